@@ -1,0 +1,559 @@
+//! The resolved experiment plan: the one data structure the DSL produces and the runner consumes.
+//!
+//! Everything in a plan is explicit and already checked: FMU paths are absolute, variables are named
+//! exactly (no globs), enumeration literals are integers, units are converted to SI, sweeps and
+//! variants are expanded into a flat list of [`Run`]s. The JSON form (`dipc plan EXP --json`) is
+//! described by `schemas/plan.schema.json`; the Python referee (fmpy suite) reads the same JSON.
+//!
+//! Data flow: `dsl` lowers text to a [`Plan`]; `runner` executes each [`Run`] of it. Neither side
+//! adds meaning the other does not know about: a field here is the whole contract.
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the plan format, bumped on any incompatible change.
+pub const PLAN_VERSION: u32 = 1;
+
+/// A complete, resolved experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plan {
+    /// Always [`PLAN_VERSION`].
+    pub version: u32,
+    /// Experiment name (file stem of the script by default); names output files.
+    pub name: String,
+    /// The experiment's source text and path, recorded in the MCAP metadata.
+    #[serde(default)]
+    pub source: Option<Source>,
+    /// FMU instances, in declaration order.
+    pub instances: Vec<Instance>,
+    /// Parameter / start-value assignments applied before initialization, in order.
+    #[serde(default)]
+    pub parameters: Vec<Assignment>,
+    /// Output → input connections, in the order used by Gauss–Seidel.
+    #[serde(default)]
+    pub connections: Vec<Connection>,
+    /// Signals driving unconnected inputs.
+    #[serde(default)]
+    pub stimuli: Vec<Stimulus>,
+    /// Timed changes of input values.
+    #[serde(default)]
+    pub events: Vec<Event>,
+    pub simulation: Simulation,
+    pub logging: Logging,
+    #[serde(default)]
+    pub metrics: Vec<Metric>,
+    #[serde(default)]
+    pub expectations: Vec<Expectation>,
+    /// The runs to execute: at least one. Variants, sweep points and seed repetitions, expanded.
+    pub runs: Vec<Run>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Source {
+    pub path: String,
+    pub text: String,
+}
+
+/// One FMU instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Instance {
+    /// Instance name, unique in the plan (`plant`, `ctrl`).
+    pub name: String,
+    /// Absolute path of the `.fmu` archive.
+    pub fmu: String,
+}
+
+/// `instance.variable`, both names exact.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VarRef {
+    pub instance: String,
+    pub variable: String,
+}
+
+impl std::fmt::Display for VarRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{}", self.instance, self.variable)
+    }
+}
+
+/// A typed value; enumeration items are already resolved to their integer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Assignment {
+    pub target: VarRef,
+    pub value: Value,
+}
+
+/// `from` (an output) drives `to` (an input): `to = gain * from + offset + noise`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Connection {
+    pub from: VarRef,
+    pub to: VarRef,
+    #[serde(default = "one")]
+    pub gain: f64,
+    #[serde(default)]
+    pub offset: f64,
+    /// Additive measurement noise, sampled once per communication step.
+    #[serde(default)]
+    pub noise: Option<Noise>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// White Gaussian noise. The runner logs every sample it applies (MCAP channel `/stimulus/...`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Noise {
+    pub level: NoiseLevel,
+    /// Base seed; the run's `seed_offset` is added (wrapping) before seeding the generator.
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum NoiseLevel {
+    /// Standard deviation in the signal's SI unit.
+    Std(f64),
+    /// Signal-to-noise ratio in dB relative to a stated signal power (mean square, SI unit²):
+    /// `std = sqrt(signal_power / 10^(snr_db/10))`.
+    Snr { snr_db: f64, signal_power: f64 },
+}
+
+/// A signal applied to an input (`mode = set`) or added to what drives it (`mode = add`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stimulus {
+    pub target: VarRef,
+    pub signal: Signal,
+    #[serde(default)]
+    pub mode: StimulusMode,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StimulusMode {
+    #[default]
+    Set,
+    Add,
+}
+
+/// Time signals, all in SI units, `t` in seconds of simulation time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Signal {
+    Constant {
+        value: f64,
+    },
+    /// `before` for t < time, `after` from time on.
+    Step {
+        time: f64,
+        before: f64,
+        after: f64,
+    },
+    /// 0 before `start`, then `slope * (t - start)`, held at `slope * (stop - start)` after `stop`.
+    Ramp {
+        start: f64,
+        slope: f64,
+        #[serde(default)]
+        stop: Option<f64>,
+    },
+    /// `offset + amplitude * sin(2π freq_hz t + phase)`.
+    Sine {
+        amplitude: f64,
+        freq_hz: f64,
+        #[serde(default)]
+        phase: f64,
+        #[serde(default)]
+        offset: f64,
+    },
+    /// `amplitude` during [start + k·period, start + k·period + width), else 0.
+    PulseTrain {
+        amplitude: f64,
+        period: f64,
+        width: f64,
+        #[serde(default)]
+        start: f64,
+    },
+    Noise(Noise),
+}
+
+/// At given times (or every period), set or add a value to an input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Event {
+    pub target: VarRef,
+    pub action: EventAction,
+    pub value: f64,
+    pub when: EventTimes,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventAction {
+    Set,
+    Add,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum EventTimes {
+    /// Explicit times in seconds.
+    At(Vec<f64>),
+    /// `first, first + period, ...` up to the stop time.
+    Every { first: f64, period: f64 },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Simulation {
+    pub start: f64,
+    pub stop: f64,
+    /// Communication step; the step count is `round((stop - start) / step)`, times are
+    /// `start + k * step` computed from the integer k (no accumulated drift).
+    pub step: f64,
+    #[serde(default)]
+    pub algorithm: Algorithm,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Instances stepped in declaration order; each input is refreshed from the latest outputs
+    /// just before its instance steps.
+    #[default]
+    GaussSeidel,
+    /// All inputs refreshed from the outputs of the previous communication point, then all step.
+    Jacobi,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Logging {
+    /// MCAP file name, relative to the output directory; `{run}` is replaced by the run name.
+    pub file: String,
+    /// Variables to log, exact names. Empty means every output of every instance.
+    #[serde(default)]
+    pub variables: Vec<VarRef>,
+    /// Log every n-th communication point (1 = all). The initial point is always logged.
+    #[serde(default = "one_u32")]
+    pub decimation: u32,
+}
+
+fn one_u32() -> u32 {
+    1
+}
+
+/// A metric computed on a logged signal over the full-rate trajectory (not the decimated one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Metric {
+    /// Unique name, used by expectations and report columns (`ts_theta1`).
+    pub name: String,
+    pub signal: VarRef,
+    pub kind: MetricKind,
+    /// Reference value the error is taken against (default 0).
+    #[serde(default)]
+    pub reference: f64,
+    /// Time window the metric looks at; defaults to the whole run.
+    #[serde(default)]
+    pub window: Option<Window>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    pub from: f64,
+    pub to: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MetricKind {
+    /// First time after which |e| stays inside the band until the window end; seconds from window start.
+    SettlingTime { band: Band },
+    /// max |e| over the window.
+    Overshoot,
+    /// mean |e| over the trailing `tail` seconds of the window.
+    SteadyStateError { tail: f64 },
+    /// sqrt(mean e²) over the window.
+    Rmse,
+    /// max |signal| (no reference).
+    MaxAbs,
+    /// signal value at the window end.
+    Final,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Band {
+    /// Percent of the peak |e| in the window.
+    PercentOfPeak(f64),
+    /// Absolute half-width in the signal's unit.
+    Absolute(f64),
+}
+
+/// `metric op value` must hold for every run (or the runs whose name matches `runs`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Expectation {
+    pub metric: String,
+    pub op: CompareOp,
+    pub value: f64,
+    /// Exact run names this applies to; empty = all runs.
+    #[serde(default)]
+    pub runs: Vec<String>,
+    /// The source text of the expectation, for messages.
+    #[serde(default)]
+    pub text: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CompareOp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl CompareOp {
+    pub fn holds(self, lhs: f64, rhs: f64) -> bool {
+        match self {
+            CompareOp::Lt => lhs < rhs,
+            CompareOp::Le => lhs <= rhs,
+            CompareOp::Gt => lhs > rhs,
+            CompareOp::Ge => lhs >= rhs,
+        }
+    }
+    pub fn symbol(self) -> &'static str {
+        match self {
+            CompareOp::Lt => "<",
+            CompareOp::Le => "<=",
+            CompareOp::Gt => ">",
+            CompareOp::Ge => ">=",
+        }
+    }
+}
+
+/// One execution of the plan: a variant, a sweep point, a seed repetition, or their product.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    /// Unique, file-name safe (`LQR`, `alpha1=9,alpha2=6`, `FLQG#seed3`).
+    pub name: String,
+    /// Assignments applied after the plan's `parameters` (later wins).
+    #[serde(default)]
+    pub overrides: Vec<Assignment>,
+    /// Added (wrapping) to every noise seed of the plan.
+    #[serde(default)]
+    pub seed_offset: u64,
+    /// Labels for grouping in reports: `variant`, `sweep` coordinates, `seed`.
+    #[serde(default)]
+    pub labels: std::collections::BTreeMap<String, String>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    #[error("plan JSON is invalid: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("plan version {found} is not supported (this build reads version {PLAN_VERSION})")]
+    Version { found: u32 },
+    #[error("plan is inconsistent: {0}")]
+    Invalid(String),
+}
+
+impl Plan {
+    pub fn from_json(text: &str) -> Result<Plan, PlanError> {
+        let plan: Plan = serde_json::from_str(text)?;
+        plan.check()?;
+        Ok(plan)
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("plan serializes")
+    }
+
+    /// Structural checks that do not need the FMUs (those are the DSL checker's job).
+    pub fn check(&self) -> Result<(), PlanError> {
+        let bad = |m: String| Err(PlanError::Invalid(m));
+        if self.version != PLAN_VERSION {
+            return Err(PlanError::Version {
+                found: self.version,
+            });
+        }
+        let s = &self.simulation;
+        if !(s.step.is_finite() && s.step > 0.0) {
+            return bad(format!("simulation step must be > 0, got {}", s.step));
+        }
+        if !(s.start.is_finite() && s.stop.is_finite() && s.stop > s.start) {
+            return bad(format!(
+                "simulation stop ({}) must be after start ({})",
+                s.stop, s.start
+            ));
+        }
+        if self.runs.is_empty() {
+            return bad("a plan needs at least one run".into());
+        }
+        let mut names = std::collections::BTreeSet::new();
+        for i in &self.instances {
+            if !names.insert(&i.name) {
+                return bad(format!("instance `{}` is declared twice", i.name));
+            }
+        }
+        let known = |v: &VarRef| names.contains(&v.instance);
+        let all_refs = self
+            .parameters
+            .iter()
+            .map(|a| &a.target)
+            .chain(self.connections.iter().flat_map(|c| [&c.from, &c.to]))
+            .chain(self.stimuli.iter().map(|s| &s.target))
+            .chain(self.events.iter().map(|e| &e.target))
+            .chain(self.logging.variables.iter())
+            .chain(self.metrics.iter().map(|m| &m.signal))
+            .chain(
+                self.runs
+                    .iter()
+                    .flat_map(|r| r.overrides.iter().map(|a| &a.target)),
+            );
+        for v in all_refs {
+            if !known(v) {
+                return bad(format!("`{v}` names an instance that is not declared"));
+            }
+        }
+        let mut run_names = std::collections::BTreeSet::new();
+        for r in &self.runs {
+            if !run_names.insert(&r.name) {
+                return bad(format!("run `{}` appears twice", r.name));
+            }
+        }
+        let metric_names: std::collections::BTreeSet<_> =
+            self.metrics.iter().map(|m| &m.name).collect();
+        if metric_names.len() != self.metrics.len() {
+            return bad("metric names must be unique".into());
+        }
+        for e in &self.expectations {
+            if !metric_names.contains(&e.metric) {
+                return bad(format!("expectation uses unknown metric `{}`", e.metric));
+            }
+        }
+        if self.logging.decimation == 0 {
+            return bad("logging decimation must be >= 1".into());
+        }
+        Ok(())
+    }
+
+    /// Number of communication steps, counted in integers.
+    pub fn step_count(&self) -> u64 {
+        let s = &self.simulation;
+        ((s.stop - s.start) / s.step).round() as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn minimal() -> Plan {
+        Plan {
+            version: PLAN_VERSION,
+            name: "t".into(),
+            source: None,
+            instances: vec![Instance {
+                name: "plant".into(),
+                fmu: "/x/DipcPlant.fmu".into(),
+            }],
+            parameters: vec![],
+            connections: vec![],
+            stimuli: vec![],
+            events: vec![],
+            simulation: Simulation {
+                start: 0.0,
+                stop: 1.0,
+                step: 0.001,
+                algorithm: Algorithm::GaussSeidel,
+            },
+            logging: Logging {
+                file: "t.mcap".into(),
+                variables: vec![],
+                decimation: 1,
+            },
+            metrics: vec![],
+            expectations: vec![],
+            runs: vec![Run {
+                name: "main".into(),
+                overrides: vec![],
+                seed_offset: 0,
+                labels: Default::default(),
+            }],
+        }
+    }
+
+    #[test]
+    fn json_round_trip_preserves_the_plan() {
+        let mut p = minimal();
+        p.connections.push(Connection {
+            from: VarRef {
+                instance: "plant".into(),
+                variable: "theta1".into(),
+            },
+            to: VarRef {
+                instance: "plant".into(),
+                variable: "u".into(),
+            },
+            gain: 2.0,
+            offset: 0.0,
+            noise: Some(Noise {
+                level: NoiseLevel::Snr {
+                    snr_db: 30.0,
+                    signal_power: 0.01,
+                },
+                seed: 4,
+            }),
+        });
+        let back = Plan::from_json(&p.to_json()).unwrap();
+        assert_eq!(back, p);
+    }
+
+    #[test]
+    fn step_count_is_exact_for_non_representable_steps() {
+        let mut p = minimal();
+        p.simulation.stop = 120.0;
+        assert_eq!(p.step_count(), 120_000);
+    }
+
+    #[test]
+    fn undeclared_instance_is_rejected() {
+        let mut p = minimal();
+        p.parameters.push(Assignment {
+            target: VarRef {
+                instance: "ctrl".into(),
+                variable: "Ts".into(),
+            },
+            value: Value::Real(0.01),
+        });
+        let err = p.check().unwrap_err().to_string();
+        assert!(err.contains("ctrl.Ts"), "{err}");
+    }
+
+    #[test]
+    fn zero_step_is_rejected() {
+        let mut p = minimal();
+        p.simulation.step = 0.0;
+        assert!(p.check().is_err());
+    }
+}
