@@ -1,0 +1,1015 @@
+//! Stimuli: the time signals, noise sources and timed events the master applies to FMU inputs.
+//!
+//! Everything here is built once from the plan ([`SignalSource::new`], [`NoiseSource::new`],
+//! [`EventSchedule::new`], which validate and may allocate) and then queried once per communication
+//! point without allocating ([`SignalSource::sample`], [`NoiseSource::next`],
+//! [`EventSchedule::due`]).
+//!
+//! Determinism: noise comes from ChaCha8 (`rand_chacha::ChaCha8Rng`, a portable, value-stable
+//! generator) seeded with `seed.wrapping_add(seed_offset)` through `SeedableRng::seed_from_u64`.
+//! Uniform doubles take the top 53 bits of `next_u64`; Gaussian variates come from Box–Muller
+//! evaluated with the pure-Rust `libm` crate (not the platform libm), so the same plan and seed give
+//! bit-identical samples on every machine. The definitions are in `docs/stimuli.md`.
+
+use dipc_plan::{Event, EventAction, EventTimes, Noise, NoiseLevel, Signal};
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Edges of step and pulse signals count as reached when `t` is within this many seconds of them,
+/// so that a grid time `start + k·step` that rounds a few ulps short of an edge is on it.
+pub const EDGE_TOLERANCE: f64 = 1e-9;
+
+/// An invalid stimulus or event in the plan. Each message names the offending field and the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StimulusError {
+    #[error("{what}: `{field}` must be {rule}, got {value}")]
+    InvalidParameter {
+        /// The signal kind or noise level (`sine signal`, `noise std`...).
+        what: &'static str,
+        field: &'static str,
+        rule: &'static str,
+        value: f64,
+    },
+    #[error(
+        "noise with snr_db = {snr_db} and signal_power = {signal_power} has a standard deviation \
+         that is not finite; use a larger snr_db"
+    )]
+    NoiseStdNotFinite { snr_db: f64, signal_power: f64 },
+    #[error(
+        "communication grid is invalid (start = {start}, step = {step}); start must be finite and \
+         step finite and > 0"
+    )]
+    InvalidGrid { start: f64, step: f64 },
+    #[error("event #{index} on `{target}`: {message}")]
+    InvalidEvent {
+        index: usize,
+        target: String,
+        message: String,
+    },
+    #[error(
+        "event #{index} on `{target}`: time {time} s is outside the simulation [{start}, {stop}] s; \
+         move it inside or remove it"
+    )]
+    EventOutsideRun {
+        index: usize,
+        target: String,
+        time: f64,
+        start: f64,
+        stop: f64,
+    },
+    #[error(
+        "event #{index} on `{target}`: time {time} s is not a communication point (step {step} s); \
+         the nearest ones are {below} s and {above} s"
+    )]
+    EventOffGrid {
+        index: usize,
+        target: String,
+        time: f64,
+        step: f64,
+        below: f64,
+        above: f64,
+    },
+}
+
+fn check(
+    what: &'static str,
+    field: &'static str,
+    rule: &'static str,
+    value: f64,
+    ok: bool,
+) -> Result<(), StimulusError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(StimulusError::InvalidParameter {
+            what,
+            field,
+            rule,
+            value,
+        })
+    }
+}
+
+fn finite(what: &'static str, field: &'static str, value: f64) -> Result<(), StimulusError> {
+    check(what, field, "finite", value, value.is_finite())
+}
+
+/// White Gaussian noise with a fixed standard deviation, one sample per call.
+#[derive(Debug, Clone)]
+pub struct NoiseSource {
+    rng: ChaCha8Rng,
+    std: f64,
+    /// The second Box–Muller variate, used by the next call.
+    spare: Option<f64>,
+}
+
+impl NoiseSource {
+    /// Validates the level and seeds the generator with `noise.seed.wrapping_add(seed_offset)`.
+    pub fn new(noise: &Noise, seed_offset: u64) -> Result<Self, StimulusError> {
+        let std = match noise.level {
+            NoiseLevel::Std(s) => {
+                check(
+                    "noise std",
+                    "std",
+                    "finite and >= 0",
+                    s,
+                    s.is_finite() && s >= 0.0,
+                )?;
+                s
+            }
+            NoiseLevel::Snr {
+                snr_db,
+                signal_power,
+            } => {
+                finite("noise snr", "snr_db", snr_db)?;
+                check(
+                    "noise snr",
+                    "signal_power",
+                    "finite and >= 0",
+                    signal_power,
+                    signal_power.is_finite() && signal_power >= 0.0,
+                )?;
+                let s = std_from_snr(snr_db, signal_power);
+                if !s.is_finite() {
+                    return Err(StimulusError::NoiseStdNotFinite {
+                        snr_db,
+                        signal_power,
+                    });
+                }
+                s
+            }
+        };
+        Ok(NoiseSource {
+            rng: ChaCha8Rng::seed_from_u64(noise.seed.wrapping_add(seed_offset)),
+            std,
+            spare: None,
+        })
+    }
+
+    /// The standard deviation of the samples, in the signal's unit.
+    pub fn std(&self) -> f64 {
+        self.std
+    }
+
+    /// The next sample, `std · z` with `z ~ N(0, 1)`. Never allocates.
+    #[allow(clippy::should_implement_trait)] // the master's API; an endless Iterator adds nothing
+    pub fn next(&mut self) -> f64 {
+        let z = match self.spare.take() {
+            Some(z) => z,
+            None => {
+                // u1 in (0, 1] so that ln(u1) is finite; u2 in [0, 1).
+                let u1 = ((self.rng.next_u64() >> 11) + 1) as f64 * TWO_POW_M53;
+                let u2 = (self.rng.next_u64() >> 11) as f64 * TWO_POW_M53;
+                let r = libm::sqrt(-2.0 * libm::log(u1));
+                let phi = 2.0 * std::f64::consts::PI * u2;
+                self.spare = Some(r * libm::sin(phi));
+                r * libm::cos(phi)
+            }
+        };
+        self.std * z
+    }
+}
+
+const TWO_POW_M53: f64 = 1.0 / (1u64 << 53) as f64;
+
+/// `std = sqrt(signal_power / 10^(snr_db / 10))`, evaluated with `libm` for portability.
+pub fn std_from_snr(snr_db: f64, signal_power: f64) -> f64 {
+    libm::sqrt(signal_power / libm::pow(10.0, snr_db / 10.0))
+}
+
+/// A validated [`Signal`], ready to be sampled at communication points.
+#[derive(Debug, Clone)]
+pub struct SignalSource {
+    kind: Kind,
+}
+
+#[derive(Debug, Clone)]
+enum Kind {
+    Constant(f64),
+    Step {
+        time: f64,
+        before: f64,
+        after: f64,
+    },
+    Ramp {
+        start: f64,
+        slope: f64,
+        stop: f64,
+    },
+    Sine {
+        amplitude: f64,
+        omega: f64,
+        phase: f64,
+        offset: f64,
+    },
+    Pulse {
+        amplitude: f64,
+        period: f64,
+        width: f64,
+        start: f64,
+    },
+    Noise(Box<NoiseSource>),
+}
+
+impl SignalSource {
+    /// Validates the signal's parameters; `seed_offset` only matters for noise.
+    pub fn new(signal: &Signal, seed_offset: u64) -> Result<Self, StimulusError> {
+        let kind = match *signal {
+            Signal::Constant { value } => {
+                finite("constant signal", "value", value)?;
+                Kind::Constant(value)
+            }
+            Signal::Step {
+                time,
+                before,
+                after,
+            } => {
+                let w = "step signal";
+                finite(w, "time", time)?;
+                finite(w, "before", before)?;
+                finite(w, "after", after)?;
+                Kind::Step {
+                    time,
+                    before,
+                    after,
+                }
+            }
+            Signal::Ramp { start, slope, stop } => {
+                let w = "ramp signal";
+                finite(w, "start", start)?;
+                finite(w, "slope", slope)?;
+                let stop = match stop {
+                    Some(s) => {
+                        check(
+                            w,
+                            "stop",
+                            "finite and >= start",
+                            s,
+                            s.is_finite() && s >= start,
+                        )?;
+                        s
+                    }
+                    None => f64::INFINITY,
+                };
+                Kind::Ramp { start, slope, stop }
+            }
+            Signal::Sine {
+                amplitude,
+                freq_hz,
+                phase,
+                offset,
+            } => {
+                let w = "sine signal";
+                finite(w, "amplitude", amplitude)?;
+                check(
+                    w,
+                    "freq_hz",
+                    "finite and >= 0",
+                    freq_hz,
+                    freq_hz.is_finite() && freq_hz >= 0.0,
+                )?;
+                finite(w, "phase", phase)?;
+                finite(w, "offset", offset)?;
+                Kind::Sine {
+                    amplitude,
+                    omega: 2.0 * std::f64::consts::PI * freq_hz,
+                    phase,
+                    offset,
+                }
+            }
+            Signal::PulseTrain {
+                amplitude,
+                period,
+                width,
+                start,
+            } => {
+                let w = "pulse_train signal";
+                finite(w, "amplitude", amplitude)?;
+                finite(w, "start", start)?;
+                check(
+                    w,
+                    "period",
+                    "finite and > 0",
+                    period,
+                    period.is_finite() && period > 0.0,
+                )?;
+                check(
+                    w,
+                    "width",
+                    "> 0 and <= period",
+                    width,
+                    width.is_finite() && width > 0.0 && width <= period,
+                )?;
+                Kind::Pulse {
+                    amplitude,
+                    period,
+                    width,
+                    start,
+                }
+            }
+            Signal::Noise(ref n) => Kind::Noise(Box::new(NoiseSource::new(n, seed_offset)?)),
+        };
+        Ok(SignalSource { kind })
+    }
+
+    /// Value at communication time t (s). Noise draws its next sample on each call: the master calls
+    /// this exactly once per communication point, in increasing time order.
+    pub fn sample(&mut self, t: f64) -> f64 {
+        match self.kind {
+            Kind::Constant(v) => v,
+            Kind::Step {
+                time,
+                before,
+                after,
+            } => {
+                if t < time - EDGE_TOLERANCE {
+                    before
+                } else {
+                    after
+                }
+            }
+            Kind::Ramp { start, slope, stop } => {
+                if t <= start {
+                    0.0
+                } else {
+                    slope * (t.min(stop) - start)
+                }
+            }
+            Kind::Sine {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => offset + amplitude * libm::sin(omega * t + phase),
+            Kind::Pulse {
+                amplitude,
+                period,
+                width,
+                start,
+            } => {
+                let since = t - start;
+                if since < -EDGE_TOLERANCE {
+                    return 0.0;
+                }
+                // Index of the period t is in, nudged so that a rising edge a rounding error
+                // ahead of t still counts as reached.
+                let k = libm::floor((since + EDGE_TOLERANCE) / period);
+                let phase = since - k * period;
+                if phase < width - EDGE_TOLERANCE {
+                    amplitude
+                } else {
+                    0.0
+                }
+            }
+            Kind::Noise(ref mut n) => n.next(),
+        }
+    }
+}
+
+/// One event occurrence mapped to the communication point at index `step`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScheduledEvent {
+    /// Index of the event in the plan's `events`.
+    pub event_index: usize,
+    /// Communication-point index k, `t_k = start + k·step`.
+    pub step: u64,
+    pub action: EventAction,
+    pub value: f64,
+}
+
+/// All event occurrences of a run, sorted by communication point and then plan order.
+#[derive(Debug, Clone, Default)]
+pub struct EventSchedule {
+    entries: Vec<ScheduledEvent>,
+    /// Index of the first entry with `step >= ` the last asked point.
+    cursor: usize,
+}
+
+impl EventSchedule {
+    /// Maps event times to communication-point indices k (t_k = start + k*step, k in 0..=n_steps);
+    /// a time not on the grid (tolerance 1e-9·step) or outside [start, stop] is an error naming the event;
+    /// `every` expands from `first` by `period` while t ≤ stop (computed as first + i·period, no drift).
+    pub fn new(
+        events: &[Event],
+        start: f64,
+        step: f64,
+        n_steps: u64,
+    ) -> Result<Self, StimulusError> {
+        if !(start.is_finite() && step.is_finite() && step > 0.0) {
+            return Err(StimulusError::InvalidGrid { start, step });
+        }
+        let tol = 1e-9 * step;
+        let stop = start + n_steps as f64 * step;
+        let mut entries = Vec::new();
+        for (index, ev) in events.iter().enumerate() {
+            let invalid = |message: String| StimulusError::InvalidEvent {
+                index,
+                target: ev.target.to_string(),
+                message,
+            };
+            if !ev.value.is_finite() {
+                return Err(invalid(format!("value must be finite, got {}", ev.value)));
+            }
+            let mut push = |time: f64| -> Result<(), StimulusError> {
+                if !(time.is_finite() && time >= start - tol && time <= stop + tol) {
+                    return Err(StimulusError::EventOutsideRun {
+                        index,
+                        target: ev.target.to_string(),
+                        time,
+                        start,
+                        stop,
+                    });
+                }
+                let k = ((time - start) / step).round().clamp(0.0, n_steps as f64) as u64;
+                let on_grid = start + k as f64 * step;
+                if (on_grid - time).abs() > tol {
+                    let below = libm::floor((time - start) / step);
+                    return Err(StimulusError::EventOffGrid {
+                        index,
+                        target: ev.target.to_string(),
+                        time,
+                        step,
+                        below: start + below * step,
+                        above: start + (below + 1.0) * step,
+                    });
+                }
+                entries.push(ScheduledEvent {
+                    event_index: index,
+                    step: k,
+                    action: ev.action,
+                    value: ev.value,
+                });
+                Ok(())
+            };
+            match ev.when {
+                EventTimes::At(ref times) => {
+                    for &time in times {
+                        push(time)?;
+                    }
+                }
+                EventTimes::Every { first, period } => {
+                    if !first.is_finite() {
+                        return Err(invalid(format!("`first` must be finite, got {first}")));
+                    }
+                    if !(period.is_finite() && period > 0.0) {
+                        return Err(invalid(format!(
+                            "`period` must be finite and > 0, got {period}"
+                        )));
+                    }
+                    // Every occurrence lands on a distinct grid point (or fails the grid check
+                    // first), so this loop runs at most n_steps + 1 times.
+                    let mut i = 0u64;
+                    loop {
+                        let time = first + i as f64 * period;
+                        if time > stop + tol {
+                            break;
+                        }
+                        push(time)?;
+                        i += 1;
+                    }
+                }
+            }
+        }
+        // Stable: equal points keep plan order (and list order within one event).
+        entries.sort_by_key(|e| (e.step, e.event_index));
+        Ok(EventSchedule { entries, cursor: 0 })
+    }
+
+    /// The events due at point k, in plan order; cheap, no allocation (keep a cursor into a sorted Vec).
+    ///
+    /// Asking for the same k again returns the same events; asking for increasing k costs O(1)
+    /// amortized, any other order a binary search.
+    pub fn due(&mut self, k: u64) -> &[ScheduledEvent] {
+        let e = &self.entries;
+        let mut c = self.cursor.min(e.len());
+        if c > 0 && e[c - 1].step >= k {
+            c = e.partition_point(|x| x.step < k);
+        }
+        while c < e.len() && e[c].step < k {
+            c += 1;
+        }
+        self.cursor = c;
+        let mut end = c;
+        while end < e.len() && e[end].step == k {
+            end += 1;
+        }
+        &e[c..end]
+    }
+
+    /// Every occurrence, sorted by point and plan order.
+    pub fn entries(&self) -> &[ScheduledEvent] {
+        &self.entries
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dipc_plan::VarRef;
+
+    fn noise(std: f64, seed: u64) -> Noise {
+        Noise {
+            level: NoiseLevel::Std(std),
+            seed,
+        }
+    }
+
+    fn draws(n: &Noise, offset: u64, count: usize) -> Vec<f64> {
+        let mut src = NoiseSource::new(n, offset).unwrap();
+        (0..count).map(|_| src.next()).collect()
+    }
+
+    /// Standard normal CDF, from `libm::erf` (independent of the generator under test).
+    fn phi(x: f64) -> f64 {
+        0.5 * (1.0 + libm::erf(x / std::f64::consts::SQRT_2))
+    }
+
+    #[test]
+    fn noise_mean_and_variance_match_the_requested_std() {
+        let n = 100_000usize;
+        let sigma = 0.3;
+        let x = draws(&noise(sigma, 7), 0, n);
+        let nf = n as f64;
+        let mean = x.iter().sum::<f64>() / nf;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (nf - 1.0);
+        // 5 standard errors of each estimator for Gaussian data.
+        assert!(mean.abs() < 5.0 * sigma / nf.sqrt(), "mean {mean}");
+        let var_se = sigma * sigma * (2.0 / (nf - 1.0)).sqrt();
+        assert!((var - sigma * sigma).abs() < 5.0 * var_se, "var {var}");
+    }
+
+    #[test]
+    fn noise_is_gaussian_by_kolmogorov_smirnov() {
+        let n = 100_000usize;
+        let mut x = draws(&noise(1.0, 11), 0, n);
+        x.sort_by(f64::total_cmp);
+        let nf = n as f64;
+        let d = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let f = phi(v);
+                (f - i as f64 / nf)
+                    .abs()
+                    .max(((i + 1) as f64 / nf - f).abs())
+            })
+            .fold(0.0, f64::max);
+        // Critical value for alpha = 0.001 is 1.95/sqrt(n).
+        assert!(d < 1.95 / nf.sqrt(), "KS statistic {d}");
+    }
+
+    #[test]
+    fn noise_consecutive_samples_are_uncorrelated() {
+        // Box–Muller pairs share a radius; check the lag-1 correlation including those pairs.
+        let n = 100_000usize;
+        let x = draws(&noise(1.0, 3), 0, n);
+        let r: f64 = x.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (n - 1) as f64;
+        assert!(r.abs() < 5.0 / (n as f64).sqrt(), "lag-1 correlation {r}");
+    }
+
+    #[test]
+    fn same_seed_gives_bit_identical_noise() {
+        let a = draws(&noise(1.0, 42), 5, 1000);
+        let b = draws(&noise(1.0, 42), 5, 1000);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+
+    #[test]
+    fn seed_and_offset_add_wrapping() {
+        let a = draws(&noise(1.0, u64::MAX), 2, 100);
+        let b = draws(&noise(1.0, 1), 0, 100);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn different_seeds_give_different_noise() {
+        let a = draws(&noise(1.0, 42), 0, 100);
+        let b = draws(&noise(1.0, 43), 0, 100);
+        let c = draws(&noise(1.0, 42), 1, 100);
+        assert!(a.iter().zip(&b).all(|(x, y)| x != y));
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn std_scales_the_same_underlying_sequence() {
+        let a = draws(&noise(1.0, 9), 0, 50);
+        let b = draws(&noise(0.25, 9), 0, 50);
+        assert!(a.iter().zip(&b).all(|(x, y)| (0.25 * x - y).abs() == 0.0));
+    }
+
+    #[test]
+    fn snr_level_gives_the_documented_std() {
+        let n = Noise {
+            level: NoiseLevel::Snr {
+                snr_db: 20.0,
+                signal_power: 0.04,
+            },
+            seed: 0,
+        };
+        // 20 dB = factor 100 in power: std = sqrt(0.04 / 100) = 0.02.
+        let s = NoiseSource::new(&n, 0).unwrap().std();
+        assert!((s - 0.02).abs() < 1e-15, "{s}");
+        let n = Noise {
+            level: NoiseLevel::Snr {
+                snr_db: 0.0,
+                signal_power: 2.0,
+            },
+            seed: 0,
+        };
+        assert!((NoiseSource::new(&n, 0).unwrap().std() - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn zero_std_noise_is_exactly_zero() {
+        assert!(draws(&noise(0.0, 1), 0, 100).iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn invalid_noise_levels_are_rejected_with_the_field_named() {
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let e = NoiseSource::new(&noise(bad, 0), 0).unwrap_err();
+            assert!(e.to_string().contains("`std`"), "{e}");
+        }
+        let snr = |snr_db, signal_power| Noise {
+            level: NoiseLevel::Snr {
+                snr_db,
+                signal_power,
+            },
+            seed: 0,
+        };
+        let e = NoiseSource::new(&snr(f64::NAN, 1.0), 0).unwrap_err();
+        assert!(e.to_string().contains("snr_db"), "{e}");
+        let e = NoiseSource::new(&snr(10.0, -1.0), 0).unwrap_err();
+        assert!(e.to_string().contains("signal_power"), "{e}");
+        let e = NoiseSource::new(&snr(-4000.0, 1.0), 0).unwrap_err();
+        assert!(matches!(e, StimulusError::NoiseStdNotFinite { .. }), "{e}");
+    }
+
+    fn src(s: Signal) -> SignalSource {
+        SignalSource::new(&s, 0).unwrap()
+    }
+
+    #[test]
+    fn constant_is_constant() {
+        let mut s = src(Signal::Constant { value: -2.5 });
+        assert_eq!(s.sample(0.0), -2.5);
+        assert_eq!(s.sample(1e6), -2.5);
+    }
+
+    #[test]
+    fn step_switches_at_its_time() {
+        let mut s = src(Signal::Step {
+            time: 0.3,
+            before: 1.0,
+            after: 4.0,
+        });
+        assert_eq!(s.sample(0.2), 1.0);
+        assert_eq!(s.sample(0.3 - 1e-6), 1.0);
+        assert_eq!(s.sample(0.3), 4.0);
+        assert_eq!(s.sample(0.5), 4.0);
+    }
+
+    #[test]
+    fn step_at_a_grid_time_that_rounds_short_is_on() {
+        // The master computes t_k = k * step; the user writes the decimal time 3k / 10.
+        // (0.3 is stored below its decimal value, so many k * 0.3 fall short of 3k / 10.)
+        let mut short = 0;
+        for k in 1..2000u32 {
+            let time = f64::from(3 * k) / 10.0;
+            let t = f64::from(k) * 0.3;
+            short += usize::from(t < time);
+            let mut s = src(Signal::Step {
+                time,
+                before: 0.0,
+                after: 1.0,
+            });
+            assert_eq!(s.sample(t), 1.0, "k = {k}");
+            assert_eq!(s.sample(t - 0.05), 0.0, "k = {k}");
+        }
+        assert!(
+            short > 0,
+            "the grid must hit some times from below for this test to bite"
+        );
+    }
+
+    #[test]
+    fn ramp_is_zero_then_linear_then_held() {
+        let mut s = src(Signal::Ramp {
+            start: 1.0,
+            slope: 2.0,
+            stop: Some(3.0),
+        });
+        assert_eq!(s.sample(0.0), 0.0);
+        assert_eq!(s.sample(1.0), 0.0);
+        assert_eq!(s.sample(2.0), 2.0);
+        assert_eq!(s.sample(3.0), 4.0);
+        assert_eq!(s.sample(10.0), 4.0);
+        let mut open = src(Signal::Ramp {
+            start: 0.0,
+            slope: -0.5,
+            stop: None,
+        });
+        assert_eq!(open.sample(100.0), -50.0);
+    }
+
+    #[test]
+    fn sine_has_its_phase_offset_and_frequency() {
+        let mut s = src(Signal::Sine {
+            amplitude: 2.0,
+            freq_hz: 0.5,
+            phase: std::f64::consts::FRAC_PI_2,
+            offset: 1.0,
+        });
+        // cos form: 1 + 2 cos(pi t).
+        assert!((s.sample(0.0) - 3.0).abs() < 1e-12);
+        assert!((s.sample(0.5) - 1.0).abs() < 1e-12);
+        assert!((s.sample(1.0) + 1.0).abs() < 1e-12);
+        assert!((s.sample(2.0) - 3.0).abs() < 1e-12);
+        let t = 0.123;
+        let want = 1.0 + 2.0 * (std::f64::consts::PI * t).cos();
+        assert!((s.sample(t) - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pulse_train_is_high_during_width_of_each_period() {
+        let mut s = src(Signal::PulseTrain {
+            amplitude: 5.0,
+            period: 0.1,
+            width: 0.03,
+            start: 1.0,
+        });
+        assert_eq!(s.sample(0.99), 0.0, "before start");
+        assert_eq!(s.sample(1.0), 5.0, "rising edge");
+        assert_eq!(s.sample(1.02), 5.0, "inside");
+        assert_eq!(s.sample(1.03), 0.0, "falling edge is exclusive");
+        assert_eq!(s.sample(1.05), 0.0, "low part");
+        // Rising edges far out, where (t - start) / period rounds below an integer.
+        for k in [3u32, 7, 29, 993, 1003] {
+            let t = 1.0 + f64::from(k) * 0.1;
+            assert_eq!(s.sample(t), 5.0, "rising edge {k} at t = {t}");
+            assert_eq!(s.sample(t + 0.03), 0.0, "falling edge {k}");
+            assert_eq!(s.sample(t + 0.01), 5.0, "inside pulse {k}");
+        }
+    }
+
+    #[test]
+    fn pulse_train_with_full_width_is_on_after_start() {
+        let mut s = src(Signal::PulseTrain {
+            amplitude: 1.0,
+            period: 0.2,
+            width: 0.2,
+            start: 0.0,
+        });
+        assert!((0..100).all(|k| s.sample(k as f64 * 0.013) == 1.0));
+    }
+
+    #[test]
+    fn noise_signal_draws_one_sample_per_call() {
+        let n = noise(0.5, 77);
+        let mut s = SignalSource::new(&Signal::Noise(n.clone()), 3).unwrap();
+        let got: Vec<f64> = (0..10).map(|k| s.sample(k as f64)).collect();
+        assert_eq!(got, draws(&n, 3, 10));
+    }
+
+    #[test]
+    fn invalid_signal_parameters_are_rejected_with_the_field_named() {
+        let cases = [
+            (
+                Signal::PulseTrain {
+                    amplitude: 1.0,
+                    period: 0.0,
+                    width: 0.0,
+                    start: 0.0,
+                },
+                "period",
+            ),
+            (
+                Signal::PulseTrain {
+                    amplitude: 1.0,
+                    period: 1.0,
+                    width: 2.0,
+                    start: 0.0,
+                },
+                "width",
+            ),
+            (
+                Signal::PulseTrain {
+                    amplitude: 1.0,
+                    period: 1.0,
+                    width: -0.5,
+                    start: 0.0,
+                },
+                "width",
+            ),
+            (
+                Signal::Ramp {
+                    start: 2.0,
+                    slope: 1.0,
+                    stop: Some(1.0),
+                },
+                "stop",
+            ),
+            (
+                Signal::Sine {
+                    amplitude: 1.0,
+                    freq_hz: -1.0,
+                    phase: 0.0,
+                    offset: 0.0,
+                },
+                "freq_hz",
+            ),
+            (
+                Signal::Step {
+                    time: f64::NAN,
+                    before: 0.0,
+                    after: 1.0,
+                },
+                "time",
+            ),
+            (
+                Signal::Constant {
+                    value: f64::INFINITY,
+                },
+                "value",
+            ),
+        ];
+        for (sig, field) in cases {
+            let e = SignalSource::new(&sig, 0).unwrap_err();
+            assert!(
+                e.to_string().contains(&format!("`{field}`")),
+                "{sig:?}: {e}"
+            );
+        }
+    }
+
+    fn ev(action: EventAction, value: f64, when: EventTimes) -> Event {
+        Event {
+            target: VarRef {
+                instance: "plant".into(),
+                variable: "shift_theta0".into(),
+            },
+            action,
+            value,
+            when,
+        }
+    }
+
+    #[test]
+    fn explicit_times_map_to_grid_indices() {
+        let evs = [ev(
+            EventAction::Set,
+            1.0,
+            EventTimes::At(vec![0.0, 0.3, 1.2]),
+        )];
+        let s = EventSchedule::new(&evs, 0.0, 0.1, 20).unwrap();
+        let ks: Vec<u64> = s.entries().iter().map(|e| e.step).collect();
+        assert_eq!(ks, [0, 3, 12]);
+    }
+
+    #[test]
+    fn grid_with_nonzero_start_is_respected() {
+        let evs = [ev(EventAction::Add, 1.0, EventTimes::At(vec![10.5]))];
+        let s = EventSchedule::new(&evs, 10.0, 0.25, 8).unwrap();
+        assert_eq!(s.entries()[0].step, 2);
+    }
+
+    #[test]
+    fn every_expands_up_to_and_including_stop_without_drift() {
+        // The paper's disturbance: every 40 s in a 120 s run at a 1 ms step.
+        let evs = [ev(
+            EventAction::Add,
+            0.5,
+            EventTimes::Every {
+                first: 40.0,
+                period: 40.0,
+            },
+        )];
+        let s = EventSchedule::new(&evs, 0.0, 0.001, 120_000).unwrap();
+        let ks: Vec<u64> = s.entries().iter().map(|e| e.step).collect();
+        assert_eq!(ks, [40_000, 80_000, 120_000]);
+        // A period of 0.1 s over 1000 s: repeated addition would drift off the grid.
+        let evs = [ev(
+            EventAction::Set,
+            0.0,
+            EventTimes::Every {
+                first: 0.0,
+                period: 0.1,
+            },
+        )];
+        let s = EventSchedule::new(&evs, 0.0, 0.001, 1_000_000).unwrap();
+        assert_eq!(s.entries().len(), 10_001);
+        assert!(s
+            .entries()
+            .iter()
+            .enumerate()
+            .all(|(i, e)| e.step == 100 * i as u64));
+    }
+
+    #[test]
+    fn off_grid_time_is_an_error_naming_event_and_neighbours() {
+        let evs = [
+            ev(EventAction::Set, 1.0, EventTimes::At(vec![0.2])),
+            ev(EventAction::Set, 1.0, EventTimes::At(vec![0.25])),
+        ];
+        let e = EventSchedule::new(&evs, 0.0, 0.1, 10).unwrap_err();
+        match &e {
+            StimulusError::EventOffGrid {
+                index,
+                below,
+                above,
+                ..
+            } => {
+                assert_eq!(*index, 1);
+                assert!((below - 0.2).abs() < 1e-12 && (above - 0.3).abs() < 1e-12);
+            }
+            other => panic!("wrong error {other:?}"),
+        }
+        assert!(e.to_string().contains("plant.shift_theta0"), "{e}");
+        // Every with a period that is not a multiple of the step fails on its second time.
+        let evs = [ev(
+            EventAction::Set,
+            1.0,
+            EventTimes::Every {
+                first: 0.0,
+                period: 0.15,
+            },
+        )];
+        assert!(matches!(
+            EventSchedule::new(&evs, 0.0, 0.1, 10),
+            Err(StimulusError::EventOffGrid { .. })
+        ));
+    }
+
+    #[test]
+    fn time_outside_the_run_is_an_error() {
+        for t in [-0.1, 1.1, f64::NAN] {
+            let evs = [ev(EventAction::Set, 1.0, EventTimes::At(vec![t]))];
+            assert!(
+                matches!(
+                    EventSchedule::new(&evs, 0.0, 0.1, 10),
+                    Err(StimulusError::EventOutsideRun { .. })
+                ),
+                "t = {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn invalid_period_and_value_are_errors() {
+        for period in [0.0, -1.0, f64::NAN] {
+            let evs = [ev(
+                EventAction::Set,
+                1.0,
+                EventTimes::Every { first: 0.0, period },
+            )];
+            let e = EventSchedule::new(&evs, 0.0, 0.1, 10).unwrap_err();
+            assert!(e.to_string().contains("period"), "{e}");
+        }
+        let evs = [ev(EventAction::Set, f64::NAN, EventTimes::At(vec![0.0]))];
+        assert!(EventSchedule::new(&evs, 0.0, 0.1, 10).is_err());
+        assert!(matches!(
+            EventSchedule::new(&[], 0.0, 0.0, 10),
+            Err(StimulusError::InvalidGrid { .. })
+        ));
+    }
+
+    #[test]
+    fn due_returns_each_occurrence_once_in_point_then_plan_order() {
+        let evs = [
+            ev(EventAction::Set, 1.0, EventTimes::At(vec![0.5, 0.2])),
+            ev(
+                EventAction::Add,
+                2.0,
+                EventTimes::Every {
+                    first: 0.2,
+                    period: 0.3,
+                },
+            ),
+        ];
+        let mut s = EventSchedule::new(&evs, 0.0, 0.1, 10).unwrap();
+        let ks: Vec<(u64, usize)> = s
+            .entries()
+            .iter()
+            .map(|e| (e.step, e.event_index))
+            .collect();
+        assert_eq!(ks, [(2, 0), (2, 1), (5, 0), (5, 1), (8, 1)]);
+        let mut seen = Vec::new();
+        for k in 0..=10 {
+            for e in s.due(k) {
+                assert_eq!(e.step, k);
+                seen.push((e.step, e.event_index));
+            }
+        }
+        assert_eq!(seen, ks);
+        let at2: Vec<usize> = s.due(2).iter().map(|e| e.event_index).collect();
+        assert_eq!(
+            at2,
+            [0, 1],
+            "asking again (and going back) gives the same events"
+        );
+        assert!(s.due(3).is_empty());
+        assert_eq!(s.due(8).len(), 1);
+        assert!(s.due(11).is_empty());
+        assert_eq!(s.due(5).len(), 2);
+    }
+}
