@@ -8,5 +8,6 @@
 //! - [`linear`]: the linearization about upright (analytic A, B and a numerical Jacobian).
 //! - [`control`]: LQR via a CARE solver, the fuzzy LQR, the Kalman filter, the high-gain observer.
 
+pub mod control;
 pub mod linear;
 pub mod plant;
