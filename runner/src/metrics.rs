@@ -502,4 +502,69 @@ mod tests {
             assert!(e.to_string().starts_with("metric `m`"), "{e}");
         }
     }
+
+    #[test]
+    fn settling_time_satisfies_its_definition_on_random_signals() {
+        use rand_chacha::rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut branches = [0; 3];
+        for case in 0..300 {
+            let n = 2 + (unit() * 300.0) as usize;
+            let t = grid(0.0, 0.01, n - 1);
+            // A decaying random walk: settles sometimes, sometimes not.
+            let decay = unit();
+            let mut v = 2.0 * unit() - 1.0;
+            let y: Vec<f64> = (0..n)
+                .map(|_| {
+                    v = decay * v + 0.1 * (2.0 * unit() - 1.0);
+                    v
+                })
+                .collect();
+            let (from, to) = (unit() * t[n - 1] * 0.5, t[n - 1] * (0.5 + 0.5 * unit()));
+            let band = if case % 2 == 0 {
+                Band::Absolute(0.1 * unit())
+            } else {
+                Band::PercentOfPeak(50.0 * unit())
+            };
+            let m = metric(settling(band.clone()), 0.0, Some((from, to)));
+            let Ok(ts) = compute(&m, &t, &y) else {
+                continue; // a window between two samples
+            };
+            let idx: Vec<usize> = (0..n)
+                .filter(|&i| t[i] >= from - 1e-9 && t[i] <= to + 1e-9)
+                .collect();
+            let peak = idx.iter().map(|&i| y[i].abs()).fold(0.0, f64::max);
+            let b = match band {
+                Band::Absolute(a) => a,
+                Band::PercentOfPeak(p) => p / 100.0 * peak,
+            };
+            let outside: Vec<usize> = idx.iter().copied().filter(|&i| y[i].abs() > b).collect();
+            match outside.last() {
+                None => {
+                    branches[0] += 1;
+                    assert_eq!(ts, 0.0, "case {case}");
+                }
+                Some(&j) if j == *idx.last().unwrap() => {
+                    branches[1] += 1;
+                    assert!(ts.is_infinite(), "case {case}");
+                }
+                Some(&j) => {
+                    branches[2] += 1;
+                    // Between the last outside sample and the next (grid) sample.
+                    assert!(
+                        ts >= t[j] - from && ts <= t[j + 1] - from,
+                        "case {case}: {ts}"
+                    );
+                    // From the crossing on, the chord and every sample stay inside the band.
+                    let tc = from + ts;
+                    let yc = y[j] + (y[j + 1] - y[j]) * (tc - t[j]) / (t[j + 1] - t[j]);
+                    assert!(
+                        (yc.abs() - b).abs() < 1e-9,
+                        "case {case}: crossing at {yc}, b {b}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -1012,4 +1012,63 @@ mod tests {
         assert!(s.due(11).is_empty());
         assert_eq!(s.due(5).len(), 2);
     }
+
+    #[test]
+    fn due_matches_a_brute_force_filter_for_random_schedules_and_queries() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2024);
+        let mut below = |n: u64| rng.next_u64() % n;
+        for _ in 0..50 {
+            let n_steps = 1 + below(200);
+            let step = 0.01;
+            let evs: Vec<Event> = (0..below(6))
+                .map(|_| {
+                    let when = if below(3) == 0 {
+                        EventTimes::Every {
+                            first: below(n_steps + 1) as f64 * step,
+                            period: (1 + below(50)) as f64 * step,
+                        }
+                    } else {
+                        EventTimes::At(
+                            (0..below(5))
+                                .map(|_| below(n_steps + 1) as f64 * step)
+                                .collect(),
+                        )
+                    };
+                    ev(EventAction::Add, below(100) as f64, when)
+                })
+                .collect();
+            let mut s = EventSchedule::new(&evs, 0.0, step, n_steps).unwrap();
+            let all = s.entries().to_vec();
+            for (i, e) in evs.iter().enumerate() {
+                let want = match e.when {
+                    EventTimes::At(ref v) => v.len() as u64,
+                    EventTimes::Every { first, period } => {
+                        let (f, p) = (
+                            (first / step).round() as u64,
+                            (period / step).round() as u64,
+                        );
+                        (n_steps - f) / p + 1
+                    }
+                };
+                let got = all.iter().filter(|x| x.event_index == i).count() as u64;
+                assert_eq!(got, want, "occurrences of event {i}: {:?}", e.when);
+            }
+            assert!(all
+                .windows(2)
+                .all(|w| (w[0].step, w[0].event_index) <= (w[1].step, w[1].event_index)));
+            // Mostly increasing queries with repeats, skips and jumps back.
+            let mut k = 0u64;
+            for _ in 0..400 {
+                k = match below(10) {
+                    0 => below(n_steps + 2),
+                    1 => k,
+                    2 => k + below(5),
+                    _ => k + 1,
+                };
+                let want: Vec<ScheduledEvent> =
+                    all.iter().copied().filter(|e| e.step == k).collect();
+                assert_eq!(s.due(k), &want[..], "k = {k}");
+            }
+        }
+    }
 }
