@@ -456,9 +456,11 @@ impl EventSchedule {
                             "`period` must be finite and > 0, got {period}"
                         )));
                     }
+                    // A first time past the stop would silently yield nothing: refuse it.
+                    push(first)?;
                     // Every occurrence lands on a distinct grid point (or fails the grid check
                     // first), so this loop runs at most n_steps + 1 times.
-                    let mut i = 0u64;
+                    let mut i = 1u64;
                     loop {
                         let time = first + i as f64 * period;
                         if time > stop + tol {
@@ -950,6 +952,21 @@ mod tests {
                     Err(StimulusError::EventOutsideRun { .. })
                 ),
                 "t = {t}"
+            );
+            let every = EventTimes::Every {
+                first: t,
+                period: 0.1,
+            };
+            let e = EventSchedule::new(&[ev(EventAction::Set, 1.0, every)], 0.0, 0.1, 10);
+            assert!(
+                match e {
+                    Err(StimulusError::EventOutsideRun { .. }) => t.is_finite(),
+                    Err(StimulusError::InvalidEvent { ref message, .. }) => {
+                        !t.is_finite() && message.contains("first")
+                    }
+                    _ => false,
+                },
+                "every from {t}: {e:?}"
             );
         }
     }
