@@ -1,0 +1,371 @@
+"""A second co-simulation master, on fmpy's `FMU2Slave`, that executes a resolved `dipc` plan.
+
+It follows docs/master-algorithm.md step by step, written from that page (not from the Rust code):
+the same FMI call order, the same communication grid `t_k = start + k*h`, the same held values,
+events and stimuli. Deterministic stimuli are computed here from their definition in
+`plan/src/lib.rs`; random samples (noisy connections, noise stimuli) cannot be re-drawn in Python, so
+they are replayed from the runner's MCAP (`replay[(instance, variable)]` = the `value` column of
+`/stimulus/<instance>/<variable>`, one sample per point k).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+# Same edge tolerance as documented for step and pulse signals: a communication point within 1e-9 s
+# of an edge counts as being on or after it.
+EDGE = 1e-9
+
+
+def signal_value(sig: dict, t: float) -> float:
+    """Deterministic plan signal at time t (plan/src/lib.rs `Signal`); noise is not handled here."""
+    kind = sig["kind"]
+    if kind == "constant":
+        return float(sig["value"])
+    if kind == "step":
+        return float(sig["before"] if t < sig["time"] - EDGE else sig["after"])
+    if kind == "ramp":
+        start, slope, stop = sig["start"], sig["slope"], sig.get("stop")
+        if t <= start:
+            return 0.0
+        end = t if stop is None else min(t, stop)
+        return slope * (end - start)
+    if kind == "sine":
+        return sig.get("offset", 0.0) + sig["amplitude"] * math.sin(
+            2.0 * math.pi * sig["freq_hz"] * t + sig.get("phase", 0.0)
+        )
+    if kind == "pulse_train":
+        since = t - sig.get("start", 0.0)
+        if since < -EDGE:
+            return 0.0
+        k = math.floor((since + EDGE) / sig["period"])
+        phase = since - k * sig["period"]
+        return float(sig["amplitude"]) if phase < sig["width"] - EDGE else 0.0
+    raise ValueError(f"signal kind {kind!r} has no deterministic value")
+
+
+def event_points(ev: dict, start: float, h: float, n: int) -> list[int]:
+    """Communication-point indices of one event: k = round((tau - start) / h), tau < stop."""
+    stop = start + n * h
+    when = ev["when"]
+    if "at" in when:
+        taus = list(when["at"])
+    else:
+        first, period = when["every"]["first"], when["every"]["period"]
+        taus, j = [], 0
+        while first + j * period < stop - 1e-9 * h:
+            taus.append(first + j * period)
+            j += 1
+    return [int(math.floor((tau - start) / h + 0.5)) for tau in taus]
+
+
+def _value_of(v: dict):
+    (tag, val), = v.items()
+    return tag, val
+
+
+@dataclass
+class _Inst:
+    name: str
+    md: object
+    fmu: FMU2Slave
+    unzip: str
+    vars: dict
+    # Real input targets of this instance that are not connection targets, in first-seen order
+    free_inputs: list = field(default_factory=list)
+    conn_inputs: list = field(default_factory=list)  # indices into plan connections
+    needed: list = field(default_factory=list)  # variable names read after each step
+
+
+@dataclass
+class Result:
+    """Values read at every communication point: `t[k]` and `values[(instance, var)][k]`."""
+
+    t: np.ndarray
+    values: dict[tuple[str, str], np.ndarray]
+    applied: dict[tuple[str, str], np.ndarray]
+
+
+class PlanMaster:
+    def __init__(self, plan: dict, run_name: str | None = None, replay=None, extra_outputs=()):
+        self.plan = plan
+        runs = plan["runs"]
+        self.run = next(r for r in runs if r["name"] == run_name) if run_name else runs[0]
+        self.replay = replay or {}
+        self.extra_outputs = list(extra_outputs)
+
+    # --- plan helpers -------------------------------------------------------------------------
+    def _targets(self):
+        """Input targets in first-seen order: connections, stimuli, events."""
+        seen = []
+        for c in self.plan.get("connections", []):
+            seen.append((c["to"]["instance"], c["to"]["variable"]))
+        for s in self.plan.get("stimuli", []):
+            seen.append((s["target"]["instance"], s["target"]["variable"]))
+        for e in self.plan.get("events", []):
+            seen.append((e["target"]["instance"], e["target"]["variable"]))
+        out = []
+        for t in seen:
+            if t not in out:
+                out.append(t)
+        return out
+
+    def run_all(self) -> Result:
+        plan, run = self.plan, self.run
+        sim = plan["simulation"]
+        start, stop, h = sim["start"], sim["stop"], sim["step"]
+        n = int(math.floor((stop - start) / h + 0.5))
+        algorithm = sim.get("algorithm", "gauss_seidel")
+        conns = plan.get("connections", [])
+        stimuli = plan.get("stimuli", [])
+        events = plan.get("events", [])
+        assignments = list(plan.get("parameters", [])) + list(run.get("overrides", []))
+
+        tmpdirs = []
+        insts: dict[str, _Inst] = {}
+        try:
+            # 1. instantiate, declaration order
+            for decl in plan["instances"]:
+                md = read_model_description(decl["fmu"])
+                unzip = extract(decl["fmu"], unzipdir=tempfile.mkdtemp(prefix="fmpy_master_"))
+                tmpdirs.append(unzip)
+                fmu = FMU2Slave(
+                    guid=md.guid,
+                    unzipDirectory=unzip,
+                    modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=decl["name"],
+                )
+                fmu.instantiate(visible=False, loggingOn=False)
+                insts[decl["name"]] = _Inst(
+                    decl["name"], md, fmu, unzip, {v.name: v for v in md.modelVariables}
+                )
+
+            targets = self._targets()
+            connected = {(c["to"]["instance"], c["to"]["variable"]): i for i, c in enumerate(conns)}
+            set_stim = {}
+            add_stims: dict[tuple, list[int]] = {}
+            for i, s in enumerate(stimuli):
+                key = (s["target"]["instance"], s["target"]["variable"])
+                if s.get("mode", "set") == "set":
+                    set_stim[key] = i
+                else:
+                    add_stims.setdefault(key, []).append(i)
+            noisy = {key for key, i in connected.items() if conns[i].get("noise")}
+            noisy |= {
+                (s["target"]["instance"], s["target"]["variable"])
+                for s in stimuli
+                if s["signal"]["kind"] == "noise"
+            }
+            for key in noisy:
+                if key not in self.replay:
+                    raise ValueError(f"{key} is noisy but no replay samples were given")
+
+            for inst in insts.values():
+                for tgt in targets:
+                    if tgt[0] == inst.name and tgt not in connected:
+                        inst.free_inputs.append(tgt[1])
+                inst.conn_inputs = [i for i, c in enumerate(conns) if c["to"]["instance"] == inst.name]
+
+            # Which outputs to read: logged ones (or all outputs), connection sources, metric signals.
+            logged = [(v["instance"], v["variable"]) for v in plan["logging"].get("variables", [])]
+            if not logged:
+                logged = [
+                    (i.name, v.name) for i in insts.values() for v in i.md.modelVariables
+                    if v.causality == "output"
+                ]
+            wanted = list(logged)
+            wanted += [(c["from"]["instance"], c["from"]["variable"]) for c in conns]
+            wanted += [(m["signal"]["instance"], m["signal"]["variable"]) for m in plan.get("metrics", [])]
+            wanted += self.extra_outputs
+            for key in wanted:
+                if key[1] not in insts[key[0]].needed:
+                    insts[key[0]].needed.append(key[1])
+
+            # held values: parameters/overrides assignments, else start, else 0
+            held: dict[tuple, float] = {}
+            for tgt in targets:
+                v = insts[tgt[0]].vars[tgt[1]]
+                held[tgt] = float(v.start) if v.start is not None else 0.0
+            for a in assignments:
+                key = (a["target"]["instance"], a["target"]["variable"])
+                if key in held:
+                    held[key] = float(_value_of(a["value"])[1])
+
+            due: dict[int, list[int]] = {}
+            for ei, ev in enumerate(events):
+                for k in event_points(ev, start, h, n):
+                    if k < n:
+                        due.setdefault(k, []).append(ei)
+            for k in due:
+                due[k].sort()
+
+            # 2. parameters then overrides, one call each
+            for a in assignments:
+                inst = insts[a["target"]["instance"]]
+                var = inst.vars[a["target"]["variable"]]
+                tag, val = _value_of(a["value"])
+                vr = [var.valueReference]
+                if tag == "real":
+                    inst.fmu.setReal(vr, [float(val)])
+                elif tag == "integer":
+                    inst.fmu.setInteger(vr, [int(val)])
+                elif tag == "boolean":
+                    inst.fmu.setBoolean(vr, [bool(val)])
+                else:
+                    inst.fmu.setString(vr, [str(val)])
+
+            # 3-4.
+            for inst in insts.values():
+                inst.fmu.setupExperiment(tolerance=None, startTime=start, stopTime=stop)
+            for inst in insts.values():
+                inst.fmu.enterInitializationMode()
+
+            current: dict[tuple, float] = {}
+            sample: dict[tuple, float] = {}  # random/stimulus part of each target at point k
+            applied_log = {key: np.full(n + 1, np.nan) for key in targets}
+
+            def draw(k: int):
+                t = start + k * h
+                for ei in due.get(k, []):
+                    ev = events[ei]
+                    key = (ev["target"]["instance"], ev["target"]["variable"])
+                    held[key] = ev["value"] if ev["action"] == "set" else held[key] + ev["value"]
+                for key in targets:
+                    if key in noisy:
+                        sample[key] = float(self.replay[key][k])
+                        continue
+                    part = 0.0
+                    if key in set_stim:
+                        part = signal_value(stimuli[set_stim[key]]["signal"], t)
+                    for i in add_stims.get(key, []):
+                        part = part + signal_value(stimuli[i]["signal"], t)
+                    sample[key] = part
+
+            def input_value(key, k) -> float:
+                if key in connected:
+                    c = conns[connected[key]]
+                    src = (c["from"]["instance"], c["from"]["variable"])
+                    u = c.get("gain", 1.0) * current[src] + c.get("offset", 0.0)
+                    if key in noisy or key in add_stims:
+                        u = u + sample[key]
+                elif key in set_stim:
+                    u = sample[key]
+                else:
+                    u = held[key] + sample[key] if key in add_stims else held[key]
+                applied_log[key][k] = u
+                return u
+
+            def set_inputs(inst: _Inst, k: int, names):
+                if not names:
+                    return
+                vrs = [inst.vars[nm].valueReference for nm in names]
+                vals = [input_value((inst.name, nm), k) for nm in names]
+                inst.fmu.setReal(vrs, vals)
+
+            def read(inst: _Inst):
+                if not inst.needed:
+                    return
+                vals = inst.fmu.getReal([inst.vars[nm].valueReference for nm in inst.needed])
+                for nm, v in zip(inst.needed, vals):
+                    current[(inst.name, nm)] = v
+
+            # 5. samples of point 0, events due at 0, free inputs
+            draw(0)
+            for inst in insts.values():
+                set_inputs(inst, 0, inst.free_inputs)
+            # 6. propagate connections
+            order, passes = self._init_order(insts, conns)
+            for _ in range(passes):
+                for ci in order:
+                    c = conns[ci]
+                    src = insts[c["from"]["instance"]]
+                    (v,) = src.fmu.getReal([src.vars[c["from"]["variable"]].valueReference])
+                    current[(src.name, c["from"]["variable"])] = v
+                    dst = insts[c["to"]["instance"]]
+                    set_inputs(dst, 0, [c["to"]["variable"]])
+            # 7-8.
+            for inst in insts.values():
+                inst.fmu.exitInitializationMode()
+            values = {(i.name, nm): np.full(n + 1, np.nan) for i in insts.values() for nm in i.needed}
+            for inst in insts.values():
+                read(inst)
+            for key in values:
+                values[key][0] = current[key]
+
+            for k in range(n):
+                if k >= 1:
+                    draw(k)
+                t_k = start + k * h
+                if algorithm == "jacobi":
+                    for inst in insts.values():
+                        set_inputs(inst, k, inst.free_inputs + [conns[i]["to"]["variable"] for i in inst.conn_inputs])
+                    for inst in insts.values():
+                        inst.fmu.doStep(t_k, h, True)
+                    for inst in insts.values():
+                        read(inst)
+                else:
+                    for inst in insts.values():
+                        set_inputs(inst, k, inst.free_inputs + [conns[i]["to"]["variable"] for i in inst.conn_inputs])
+                        inst.fmu.doStep(t_k, h, True)
+                        read(inst)
+                for key in values:
+                    values[key][k + 1] = current[key]
+
+            for inst in insts.values():
+                inst.fmu.terminate()
+            t = start + np.arange(n + 1) * h
+            return Result(t=t, values=values, applied=applied_log)
+        finally:
+            for inst in insts.values():
+                try:
+                    inst.fmu.freeInstance()
+                except Exception:  # noqa: BLE001 - best effort cleanup after a failed call
+                    pass
+            for d in tmpdirs:
+                shutil.rmtree(d, ignore_errors=True)
+
+    @staticmethod
+    def _init_order(insts, conns):
+        """Topological order from InitialUnknowns when every source is listed; else plan order xN."""
+        deps = {}
+        for ci, c in enumerate(conns):
+            inst = insts[c["from"]["instance"]]
+            unk = {u.variable.name: u for u in inst.md.initialUnknowns}
+            u = unk.get(c["from"]["variable"])
+            if u is None:
+                return list(range(len(conns))), len(conns)
+            if u.dependencies is None:  # depends on every input of its instance
+                dep_inputs = {v.name for v in inst.md.modelVariables if v.causality == "input"}
+            else:
+                dep_inputs = {v.name for v in u.dependencies if v.causality == "input"}
+            # connections whose target feeds this source must come first
+            deps[ci] = [
+                cj for cj, d in enumerate(conns)
+                if d["to"]["instance"] == c["from"]["instance"] and d["to"]["variable"] in dep_inputs
+            ]
+        order, state = [], {}
+
+        def visit(ci):
+            if state.get(ci) == 2:
+                return True
+            if state.get(ci) == 1:
+                return False
+            state[ci] = 1
+            for cj in deps[ci]:
+                if not visit(cj):
+                    return False
+            state[ci] = 2
+            order.append(ci)
+            return True
+
+        for ci in range(len(conns)):
+            if not visit(ci):
+                return list(range(len(conns))), len(conns)
+        return order, 1

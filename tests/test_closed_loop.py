@@ -1,0 +1,127 @@
+"""Coupled experiments: our Python master on fmpy's FMU2Slave reproduces `dipc run` to 1e-9.
+
+For every example (`examples/paper_*.dipc`) and for small closed loops written here, the runner's
+resolved plan (`dipc plan EXP --json`, stop time shortened to keep the suite quick) is run by both
+masters; random samples are replayed from the runner's MCAP, everything else is recomputed.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+from fmpy_master import PlanMaster
+from mcap_log import read_run
+
+from conftest import ATOL, ROOT, base_plan, ref, write_plan
+from helpers import assert_close_signals, run_files
+
+STATES = ["theta0", "theta1", "theta2", "dtheta0", "dtheta1", "dtheta2"]
+SHORT_STOP = 6.0
+
+
+def compare_plan(dipc, tmp_path, plan: dict, stop: float | None = SHORT_STOP):
+    """Run `plan` (every run of it) with dipc and with PlanMaster; assert every logged signal."""
+    plan = copy.deepcopy(plan)
+    if stop is not None and plan["simulation"]["stop"] > plan["simulation"]["start"] + stop:
+        plan["simulation"]["stop"] = plan["simulation"]["start"] + stop
+    # drop expectations: a shortened run need not meet the paper's numbers
+    plan["expectations"] = []
+    path = write_plan(tmp_path / f"{plan['name']}.plan.json", plan)
+    out = tmp_path / "out"
+    dipc.run(path, out)
+    sim = plan["simulation"]
+    n = round((sim["stop"] - sim["start"]) / sim["step"])
+    dec = plan["logging"].get("decimation", 1)
+    logged_k = np.array([k for k in range(n + 1) if k % dec == 0])
+    report = {}
+    for run in plan["runs"]:
+        mcap, _ = run_files(out, plan, run["name"])
+        log = read_run(mcap)
+        replay = {key: s["value"] for key, s in log.stimulus.items()}
+        res = PlanMaster(plan, run["name"], replay=replay).run_all()
+        ours, theirs = {}, {}
+        for inst, series in log.fmu.items():
+            np.testing.assert_allclose(series.t, res.t[logged_k], rtol=0, atol=1e-12,
+                                       err_msg=f"{run['name']}: logged times differ")
+            for var, col in series.columns.items():
+                assert (inst, var) in res.values, f"{inst}.{var} logged but not read by our master"
+                ours[f"{inst}.{var}"] = res.values[(inst, var)][logged_k]
+                theirs[f"{inst}.{var}"] = col
+        for key, s in log.stimulus.items():
+            if "applied" in s.columns:
+                ours[f"applied {key}"] = res.applied[key][: len(s.t)]
+                theirs[f"applied {key}"] = s["applied"]
+        report[run["name"]] = assert_close_signals(ours, theirs, ATOL,
+                                                   f"{plan['name']}/{run['name']}")
+    return report
+
+
+def closed_loop_plan(plant_fmu, controller_fmu, *, noise: bool, algorithm: str) -> dict:
+    plan = base_plan(f"loop_{algorithm}_{'noisy' if noise else 'ideal'}",
+                     [("plant", plant_fmu), ("ctrl", controller_fmu)], stop=3.0)
+    plan["simulation"]["algorithm"] = algorithm
+    plan["parameters"] = [
+        {"target": ref("plant", "theta1_start"), "value": {"real": 0.15}},
+        {"target": ref("plant", "theta2_start"), "value": {"real": 0.1}},
+        {"target": ref("ctrl", "law"), "value": {"integer": 2}},
+        {"target": ref("ctrl", "estimator"), "value": {"integer": 4 if noise else 1}},
+    ]
+    for i, s in enumerate(STATES):
+        c = {"from": ref("plant", s), "to": ref("ctrl", f"y_{s}"), "gain": 1.0, "offset": 0.0}
+        if noise and i < 3:
+            c["noise"] = {"level": {"std": 1e-3}, "seed": 11 + i}
+        plan["connections"].append(c)
+    plan["connections"].append({"from": ref("ctrl", "u"), "to": ref("plant", "u"),
+                                "gain": 1.0, "offset": 0.0})
+    plan["stimuli"] = [{"target": ref("plant", "F_dist"), "mode": "set",
+                        "signal": {"kind": "pulse_train", "amplitude": 2.0, "period": 1.0,
+                                   "width": 0.05, "start": 0.5}}]
+    plan["events"] = [{"target": ref("plant", "shift_theta0"), "action": "add", "value": 0.2,
+                       "when": {"every": {"first": 1.0, "period": 1.0}}}]
+    plan["runs"] = [{"name": "a", "overrides": [], "seed_offset": 0, "labels": {}},
+                    {"name": "b", "overrides": [{"target": ref("ctrl", "law"),
+                                                 "value": {"integer": 1}}],
+                     "seed_offset": 5, "labels": {}}]
+    return plan
+
+
+@pytest.mark.parametrize("algorithm", ["gauss_seidel", "jacobi"])
+@pytest.mark.parametrize("noise", [False, True], ids=["ideal", "noisy"])
+def test_closed_loop_matches_python_master(plant_fmu, controller_fmu, dipc, tmp_path, algorithm,
+                                           noise):
+    plan = closed_loop_plan(plant_fmu, controller_fmu, noise=noise, algorithm=algorithm)
+    compare_plan(dipc, tmp_path, plan, stop=None)
+
+
+def test_python_master_detects_a_changed_plant_constant(plant_fmu, controller_fmu, dipc, tmp_path):
+    """The coupled comparison is sharp: g + 1e-6 on the Python side only makes it fail."""
+    plan = closed_loop_plan(plant_fmu, controller_fmu, noise=True, algorithm="gauss_seidel")
+    plan["runs"] = plan["runs"][:1]
+    path = write_plan(tmp_path / "p.json", plan)
+    out = tmp_path / "out"
+    dipc.run(path, out)
+    log = read_run(run_files(out, plan, "a")[0])
+    tampered = copy.deepcopy(plan)
+    tampered["parameters"].append({"target": ref("plant", "g"), "value": {"real": 9.8 + 1e-6}})
+    res = PlanMaster(tampered, "a", replay={k: s["value"] for k, s in log.stimulus.items()}).run_all()
+    diff = np.max(np.abs(res.values[("plant", "theta1")] - log.fmu["plant"]["theta1"]))
+    assert diff > ATOL, f"a 1e-6 change of g went unnoticed (max diff {diff})"
+
+
+def paper_examples():
+    return sorted((ROOT / "examples").glob("paper_*.dipc"))
+
+
+def test_paper_examples_exist():
+    assert paper_examples(), "no examples/paper_*.dipc to validate"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", paper_examples(), ids=lambda p: p.stem)
+def test_paper_example_matches_python_master(example, dipc, tmp_path):
+    plan = dipc.plan(example)
+    report = compare_plan(dipc, tmp_path, plan)
+    (tmp_path / "report.json").write_text(json.dumps(report, indent=1))

@@ -1,0 +1,88 @@
+"""A third-party FMU (built here with pythonfmu, not by us) runs in `dipc` as it does in fmpy.
+
+pythonfmu's binary embeds CPython without linking libpython, so the host process must provide
+the symbols: `dipc` gets the interpreter's shared libpython through LD_PRELOAD (docs/runner.md).
+The same FMU also fails on demand (`fail_after`), to check that a run failing midway leaves a
+readable MCAP holding the trajectory up to the last completed point.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from mcap_log import read_run
+
+from conftest import ATOL, TESTS, base_plan, ref, write_plan
+from helpers import assert_close_signals, piecewise_input, run_files
+from test_single_fmu import inputs_per_point
+
+
+def libpython() -> str:
+    lib = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    if not lib.exists():
+        pytest.fail(f"this Python has no shared libpython ({lib}); pythonfmu FMUs need one")
+    return str(lib)
+
+
+@pytest.fixture(scope="module")
+def gain_fmu(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("pythonfmu")
+    shutil.copy(TESTS / "pyfmu_gain.py", d / "Gain.py")
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "Gain.py", "-d", "out"],
+                   cwd=d, check=True, capture_output=True, stdin=subprocess.DEVNULL)
+    fmu = d / "out" / "Gain.fmu"
+    assert fmu.exists()
+    return fmu
+
+
+def gain_plan(fmu: Path, stop: float, fail_after: float | None = None) -> dict:
+    plan = base_plan("third_party", [("gain", fmu)], stop=stop, step=0.01)
+    plan["parameters"] = [{"target": ref("gain", "k"), "value": {"real": 3.0}}]
+    if fail_after is not None:
+        plan["parameters"].append({"target": ref("gain", "fail_after"),
+                                   "value": {"real": fail_after}})
+    plan["stimuli"] = [{"target": ref("gain", "x"), "mode": "set",
+                        "signal": {"kind": "sine", "amplitude": 1.0, "freq_hz": 0.7,
+                                   "phase": 0.0, "offset": 0.5}}]
+    return plan
+
+
+def preload_env() -> dict:
+    return {"LD_PRELOAD": libpython()}
+
+
+def test_pythonfmu_fmu_runs_in_dipc_as_in_fmpy(gain_fmu, dipc, tmp_path):
+    plan = gain_plan(gain_fmu, stop=2.0)
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out, env=preload_env())
+    series = read_run(run_files(out, plan, "main")[0]).fmu["gain"]
+    t, cols = inputs_per_point(plan, "gain", ["x"])
+    res = simulate_fmu(str(gain_fmu), start_time=0.0, stop_time=2.0, output_interval=0.01,
+                       input=piecewise_input(t, cols), start_values={"k": 3.0},
+                       output=["y", "z"])
+    assert_close_signals({v: res[v] for v in ["y", "z"]}, {v: series[v] for v in ["y", "z"]},
+                         ATOL, "pythonfmu Gain: fmpy vs dipc")
+    # and both equal the closed form of the slave: y_k+1 = 3 x_k, z = Σ x_k h
+    np.testing.assert_allclose(series["y"][1:], 3.0 * cols["x"][:-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(series["z"][1:], np.cumsum(cols["x"][:-1]) * 0.01, atol=1e-12)
+
+
+def test_run_failing_midway_leaves_a_readable_mcap(gain_fmu, dipc, tmp_path):
+    plan = gain_plan(gain_fmu, stop=2.0, fail_after=0.5)
+    out = tmp_path / "out"
+    proc = dipc.run(write_plan(tmp_path / "p.json", plan), out, env=preload_env(), check=False)
+    assert proc.returncode != 0, "a step failure must fail the run"
+    assert "gain" in proc.stderr, f"the error should name the instance:\n{proc.stderr}"
+    mcap, _ = run_files(out, plan, "main")
+    assert mcap.exists(), f"no MCAP left behind in {list(out.rglob('*'))}"
+    series = read_run(mcap).fmu["gain"]
+    # points 0 .. 50 completed (the step starting at t = 0.5 failed)
+    np.testing.assert_allclose(series.t, np.arange(51) * 0.01, rtol=0, atol=1e-12)
+    assert series["z"][-1] > 0
