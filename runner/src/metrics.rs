@@ -47,6 +47,17 @@ pub enum MetricError {
         len: usize,
         span: String,
     },
+    #[error(
+        "metric `{metric}`: window [{from}, {to}] s reaches outside the signal, which covers \
+         [{first}, {last}] s (did the run stop early?); shrink the window to the run"
+    )]
+    WindowOutsideSignal {
+        metric: String,
+        from: f64,
+        to: f64,
+        first: f64,
+        last: f64,
+    },
     #[error("metric `{metric}`: `{field}` must be {rule}, got {value}")]
     InvalidParameter {
         metric: String,
@@ -110,6 +121,19 @@ pub fn compute(metric: &Metric, t: &[f64], y: &[f64]) -> Result<f64, MetricError
         None if t.is_empty() => (f64::NAN, f64::NAN),
         None => (t[0], t[t.len() - 1]),
     };
+    if let (Some(&first), Some(&last)) = (t.first(), t.last()) {
+        // A window past the data would silently measure less than it says (a run that failed
+        // midway, a typo in the window): refuse it.
+        if from < first - WINDOW_TOLERANCE || to > last + WINDOW_TOLERANCE {
+            return Err(MetricError::WindowOutsideSignal {
+                metric: name(),
+                from,
+                to,
+                first,
+                last,
+            });
+        }
+    }
     let lo = t.partition_point(|&x| x < from - WINDOW_TOLERANCE);
     let hi = t.partition_point(|&x| x <= to + WINDOW_TOLERANCE);
     if lo >= hi {
@@ -436,7 +460,7 @@ mod tests {
             compute(&m, &[0.0, f64::NAN], &[1.0; 2]).unwrap_err(),
             compute(&m, &[], &[]).unwrap_err(),
             compute(
-                &metric(MetricKind::Rmse, 0.0, Some((2.0, 3.0))),
+                &metric(MetricKind::Rmse, 0.0, Some((0.2, 0.8))),
                 &[0.0, 1.0],
                 &[1.0; 2],
             )
@@ -498,6 +522,18 @@ mod tests {
             errs[9],
             MetricError::InvalidParameter { field: "tail", .. }
         ));
+        for window in [(0.5, 1.5), (-0.5, 0.5), (2.0, 3.0)] {
+            let e = compute(
+                &metric(MetricKind::Rmse, 0.0, Some(window)),
+                &[0.0, 1.0],
+                &[1.0; 2],
+            )
+            .unwrap_err();
+            assert!(
+                matches!(e, MetricError::WindowOutsideSignal { .. }),
+                "{window:?}: {e}"
+            );
+        }
         for e in &errs {
             assert!(e.to_string().starts_with("metric `m`"), "{e}");
         }
