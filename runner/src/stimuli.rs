@@ -569,6 +569,47 @@ mod tests {
         assert!(r.abs() < 5.0 / (n as f64).sqrt(), "lag-1 correlation {r}");
     }
 
+    /// Values from the independent Python implementation of `docs/stimuli.md` (its appendix:
+    /// ChaCha with 8 rounds written from RFC 7539's quarter round, PCG32 key expansion, Box–Muller
+    /// with Python's `math`), for seed 42 + offset 5. They pin the generator contract the docs
+    /// state, across machines and dependency updates.
+    #[test]
+    fn generator_matches_the_documented_reference_implementation() {
+        let mut rng = ChaCha8Rng::seed_from_u64(47);
+        let words: Vec<u64> = (0..40).map(|_| rng.next_u64()).collect();
+        let want = [
+            (0, 0x8fbc2357db6c6aad_u64),
+            (1, 0x7d4bec800a3c1d41),
+            (7, 0xd20c8db04a39b330),
+            (8, 0xfd7babaf741f56d5),
+            (31, 0x47a5d8eeb12e6efd),
+            (32, 0xa5c73f0ce672fbfb),
+            (39, 0x5bd440ef8c1050d2),
+        ];
+        for (i, w) in want {
+            assert_eq!(words[i], w, "u64 #{i}");
+        }
+        let x = draws(&noise(0.5, 42), 5, 40);
+        let want = [
+            (0, -0.5360360250475613),
+            (1, 0.03561933499602357),
+            (2, -0.00459391317389974),
+            (3, 0.37795053714735416),
+            (15, 0.545308688592074),
+            (16, -0.04985916355455857),
+            (17, -0.6353950980427501),
+            (39, 0.5983378838501031),
+        ];
+        // Python's math module is the platform libm: allow a few ulps there, not in the bits above.
+        for (i, v) in want {
+            assert!(
+                (x[i] - v).abs() <= 4.0 * f64::EPSILON,
+                "sample #{i}: {} vs {v}",
+                x[i]
+            );
+        }
+    }
+
     #[test]
     fn same_seed_gives_bit_identical_noise() {
         let a = draws(&noise(1.0, 42), 5, 1000);
