@@ -381,7 +381,7 @@ pub struct ScheduledEvent {
 #[derive(Debug, Clone, Default)]
 pub struct EventSchedule {
     entries: Vec<ScheduledEvent>,
-    /// Index of the first entry with `step >= ` the last asked point.
+    /// Index of the first entry at or after the last point asked for.
     cursor: usize,
 }
 
@@ -454,6 +454,13 @@ impl EventSchedule {
                     if !(period.is_finite() && period > 0.0) {
                         return Err(invalid(format!(
                             "`period` must be finite and > 0, got {period}"
+                        )));
+                    }
+                    // Shorter periods cannot stay on the grid, and one below the tolerance would
+                    // map endless occurrences onto the same point.
+                    if period < step - tol {
+                        return Err(invalid(format!(
+                            "`period` ({period} s) must be at least one communication step ({step} s)"
                         )));
                     }
                     // A first time past the stop would silently yield nothing: refuse it.
@@ -1014,7 +1021,7 @@ mod tests {
 
     #[test]
     fn invalid_period_and_value_are_errors() {
-        for period in [0.0, -1.0, f64::NAN] {
+        for period in [0.0, -1.0, f64::NAN, 1e-15, 0.05] {
             let evs = [ev(
                 EventAction::Set,
                 1.0,
