@@ -1,1 +1,20 @@
-//! placeholder
+//! `dipc-runner`: executes resolved experiment plans over FMI 2.0 Co-Simulation FMUs.
+//!
+//! [`import`] opens any `.fmu` safely (zip checks, modelDescription, `libloading`, all 34 FMI 2.0
+//! CS functions) and wraps it in a safe API whose instances cannot outlive their library.
+//! [`master`] runs one [`dipc_plan::Run`] exactly as `docs/master-algorithm.md` specifies
+//! (Gauss–Seidel or Jacobi, fixed integer-counted step, allocation-free step loop), driving inputs
+//! from [`stimuli`] and recording the trajectory in memory. [`mcap_log`] writes that trajectory as
+//! MCAP; [`metrics`] evaluates the plan's metrics on it; [`exec`] runs all runs of a plan in parallel
+//! and merges the reports. [`validate`] checks an FMU (description rules plus binary). The `dipc`
+//! binary (`src/main.rs`) is a thin CLI over this library.
+
+pub mod exec;
+pub mod import;
+pub mod master;
+pub mod mcap_log;
+pub mod metrics;
+pub mod stimuli;
+pub mod validate;
+
+pub use import::read_model_description;

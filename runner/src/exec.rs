@@ -1,0 +1,464 @@
+//! Executes every run of a plan (in parallel with rayon), computes the metrics, evaluates the
+//! expectations, writes one MCAP per run and merges the results into one [`PlanReport`].
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64};
+
+use dipc_plan::{Plan, Run};
+use serde_json::json;
+
+use crate::import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
+use crate::master::{simulate, RunContext, SetupError, Trace};
+use crate::mcap_log::{write_mcap, FmuProvenance, McapLogError, RunMetadata};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ExecError {
+    #[error("instance `{instance}`: {source}")]
+    Import {
+        instance: String,
+        source: ImportError,
+    },
+    #[error("run `{run}`: {source}")]
+    Setup { run: String, source: SetupError },
+    #[error("run `{run}`: {source}")]
+    Mcap { run: String, source: McapLogError },
+    #[error("cannot create the output directory `{}`: {source}", path.display())]
+    OutDir {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot start the worker threads: {0}")]
+    Threads(String),
+}
+
+/// How to execute a plan.
+#[derive(Debug, Clone, Default)]
+pub struct ExecOptions {
+    /// Where MCAP files go; `None` writes no file.
+    pub out_dir: Option<PathBuf>,
+    /// Parallel runs; 0 = one per core.
+    pub jobs: usize,
+    /// Keep each run's trace in the report (tests, Python export).
+    pub keep_traces: bool,
+    pub instantiate: InstantiateOptions,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    Completed,
+    Failed(String),
+    Interrupted,
+}
+
+impl RunStatus {
+    pub fn label(&self) -> &'static str {
+        match self {
+            RunStatus::Completed => "ok",
+            RunStatus::Failed(_) => "failed",
+            RunStatus::Interrupted => "interrupted",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub name: String,
+    pub labels: BTreeMap<String, String>,
+    pub status: RunStatus,
+    /// Metric name → value (`Err` text when it could not be computed), plan order.
+    pub metrics: Vec<(String, Result<f64, String>)>,
+    pub mcap: Option<PathBuf>,
+    pub trace: Option<Trace>,
+}
+
+impl RunReport {
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| v.as_ref().ok().copied())
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ExpectationResult {
+    pub text: String,
+    pub run: String,
+    pub metric: String,
+    pub actual: Option<f64>,
+    pub holds: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct PlanReport {
+    pub plan: String,
+    pub metric_names: Vec<String>,
+    pub runs: Vec<RunReport>,
+    pub expectations: Vec<ExpectationResult>,
+}
+
+fn number_json(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        json!(x)
+    } else if x.is_nan() {
+        json!("nan")
+    } else if x > 0.0 {
+        json!("inf")
+    } else {
+        json!("-inf")
+    }
+}
+
+impl PlanReport {
+    /// All runs completed and every expectation holds.
+    pub fn success(&self) -> bool {
+        self.runs.iter().all(|r| r.status == RunStatus::Completed)
+            && self.expectations.iter().all(|e| e.holds)
+    }
+
+    /// Text table: rows = runs, columns = metrics.
+    pub fn table(&self) -> String {
+        let mut header = vec!["run".to_string(), "status".to_string()];
+        header.extend(self.metric_names.iter().cloned());
+        let mut rows = vec![header];
+        for r in &self.runs {
+            let mut row = vec![r.name.clone(), r.status.label().to_string()];
+            for m in &self.metric_names {
+                row.push(match r.metrics.iter().find(|(n, _)| n == m) {
+                    Some((_, Ok(v))) => format_metric(*v),
+                    Some((_, Err(_))) => "error".into(),
+                    None => "-".into(),
+                });
+            }
+            rows.push(row);
+        }
+        let ncol = rows[0].len();
+        let widths: Vec<usize> = (0..ncol)
+            .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+            .collect();
+        let mut out = String::new();
+        for (i, row) in rows.iter().enumerate() {
+            let cells: Vec<String> = row
+                .iter()
+                .enumerate()
+                .map(|(c, s)| {
+                    if c < 2 {
+                        format!("{s:<w$}", w = widths[c])
+                    } else {
+                        format!("{s:>w$}", w = widths[c])
+                    }
+                })
+                .collect();
+            out.push_str(cells.join("  ").trim_end());
+            out.push('\n');
+            if i == 0 {
+                let total: usize = widths.iter().sum::<usize>() + 2 * (ncol - 1);
+                out.push_str(&"-".repeat(total));
+                out.push('\n');
+            }
+        }
+        out
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        let runs: Vec<_> = self
+            .runs
+            .iter()
+            .map(|r| {
+                let mut metrics = serde_json::Map::new();
+                let mut errors = serde_json::Map::new();
+                for (n, v) in &r.metrics {
+                    match v {
+                        Ok(x) => {
+                            metrics.insert(n.clone(), number_json(*x));
+                        }
+                        Err(e) => {
+                            metrics.insert(n.clone(), serde_json::Value::Null);
+                            errors.insert(n.clone(), json!(e));
+                        }
+                    }
+                }
+                json!({
+                    "name": r.name,
+                    "labels": r.labels,
+                    "status": r.status.label(),
+                    "error": match &r.status { RunStatus::Failed(e) => json!(e), _ => serde_json::Value::Null },
+                    "mcap": r.mcap.as_ref().map(|p| p.display().to_string()),
+                    "metrics": metrics,
+                    "metric_errors": errors,
+                })
+            })
+            .collect();
+        let exps: Vec<_> = self
+            .expectations
+            .iter()
+            .map(|e| {
+                json!({
+                    "text": e.text, "run": e.run, "metric": e.metric,
+                    "actual": e.actual.map(number_json), "holds": e.holds
+                })
+            })
+            .collect();
+        json!({
+            "plan": self.plan,
+            "runner_version": env!("CARGO_PKG_VERSION"),
+            "metrics": self.metric_names,
+            "runs": runs,
+            "expectations": exps,
+            "success": self.success(),
+        })
+    }
+}
+
+/// Metric values for people: `inf` for "did not settle".
+pub fn format_metric(v: f64) -> String {
+    if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.into()
+    } else if v.is_nan() {
+        "nan".into()
+    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// Load each distinct FMU file of the plan once; instances of the same file share the binary.
+pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
+    let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
+    let mut out = BTreeMap::new();
+    for inst in &plan.instances {
+        let fmu = match by_path.get(inst.fmu.as_str()) {
+            Some(f) => f.clone(),
+            None => {
+                let f = Fmu::open(Path::new(&inst.fmu)).map_err(|e| ExecError::Import {
+                    instance: inst.name.clone(),
+                    source: e,
+                })?;
+                by_path.insert(&inst.fmu, f.clone());
+                f
+            }
+        };
+        out.insert(inst.name.clone(), fmu);
+    }
+    Ok(out)
+}
+
+/// File name of a run's MCAP: `logging.file` with `{run}` replaced; with several runs and no
+/// `{run}` in the pattern, `-<run>` is inserted before the extension so files do not collide.
+pub fn mcap_file_name(plan: &Plan, run: &Run) -> String {
+    let safe: String = run
+        .name
+        .chars()
+        .map(|c| {
+            if c == '/' || c == '\\' || c == '\0' {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    let pattern = &plan.logging.file;
+    if pattern.contains("{run}") {
+        pattern.replace("{run}", &safe)
+    } else if plan.runs.len() > 1 {
+        match pattern.rsplit_once('.') {
+            Some((stem, ext)) => format!("{stem}-{safe}.{ext}"),
+            None => format!("{pattern}-{safe}"),
+        }
+    } else {
+        pattern.clone()
+    }
+}
+
+/// Progress of every run (steps completed), readable from another thread.
+pub struct Progress {
+    pub steps: Vec<AtomicU64>,
+    pub total_per_run: u64,
+}
+
+impl Progress {
+    pub fn new(plan: &Plan) -> Progress {
+        Progress {
+            steps: plan.runs.iter().map(|_| AtomicU64::new(0)).collect(),
+            total_per_run: plan.step_count(),
+        }
+    }
+}
+
+/// Run the whole plan. `Err` only for problems that stop everything (an FMU cannot be loaded, a
+/// plan does not fit its FMUs); a run that fails is reported in its [`RunReport`].
+pub fn execute(
+    plan: &Plan,
+    opts: &ExecOptions,
+    interrupt: Option<&AtomicBool>,
+    progress: Option<&Progress>,
+) -> Result<PlanReport, ExecError> {
+    let fmus = load_fmus(plan)?;
+    if let Some(dir) = &opts.out_dir {
+        std::fs::create_dir_all(dir).map_err(|e| ExecError::OutDir {
+            path: dir.clone(),
+            source: e,
+        })?;
+    }
+    let once_only = fmus.values().any(|f| {
+        f.description()
+            .co_simulation
+            .as_ref()
+            .and_then(|c| c.can_be_instantiated_only_once_per_process)
+            .unwrap_or(false)
+    });
+    let jobs = if once_only { 1 } else { opts.jobs };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| ExecError::Threads(e.to_string()))?;
+    let plan_json = plan.to_json();
+    let results: Vec<Result<RunReport, ExecError>> = pool.install(|| {
+        use rayon::prelude::*;
+        plan.runs
+            .par_iter()
+            .enumerate()
+            .map(|(ri, run)| {
+                let ctx = RunContext {
+                    fmus: &fmus,
+                    interrupt,
+                    progress: progress.map(|p| &p.steps[ri]),
+                    instantiate: opts.instantiate,
+                };
+                execute_run(plan, run, &ctx, opts, &plan_json)
+            })
+            .collect()
+    });
+    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let expectations = evaluate_expectations(plan, &runs);
+    Ok(PlanReport {
+        plan: plan.name.clone(),
+        metric_names: plan.metrics.iter().map(|m| m.name.clone()).collect(),
+        runs,
+        expectations,
+    })
+}
+
+fn execute_run(
+    plan: &Plan,
+    run: &Run,
+    ctx: &RunContext<'_>,
+    opts: &ExecOptions,
+    plan_json: &str,
+) -> Result<RunReport, ExecError> {
+    let result = simulate(plan, run, ctx).map_err(|e| ExecError::Setup {
+        run: run.name.clone(),
+        source: e,
+    })?;
+    let trace = result.trace;
+    let status = match (&result.failure, result.interrupted) {
+        (Some(f), _) => RunStatus::Failed(f.to_string()),
+        (None, true) => RunStatus::Interrupted,
+        (None, false) => RunStatus::Completed,
+    };
+    let metrics = if status == RunStatus::Completed {
+        let t = trace.times();
+        plan.metrics
+            .iter()
+            .map(|m| {
+                let y = trace.signal(&m.signal).unwrap_or(&[]);
+                (
+                    m.name.clone(),
+                    crate::metrics::compute(m, &t, y).map_err(|e| e.to_string()),
+                )
+            })
+            .collect()
+    } else {
+        plan.metrics
+            .iter()
+            .map(|m| (m.name.clone(), Err(format!("run {}", status.label()))))
+            .collect()
+    };
+    let mut mcap = None;
+    if let Some(dir) = &opts.out_dir {
+        let path = dir.join(mcap_file_name(plan, run));
+        let extra: Vec<LogRecord> = match &status {
+            RunStatus::Completed => vec![],
+            RunStatus::Failed(e) => vec![LogRecord {
+                time: trace.time(trace.completed.unwrap_or(0)),
+                instance: "dipc".into(),
+                status: Status::Error,
+                category: "master".into(),
+                message: format!("run stopped: {e}"),
+            }],
+            RunStatus::Interrupted => vec![LogRecord {
+                time: trace.time(trace.completed.unwrap_or(0)),
+                instance: "dipc".into(),
+                status: Status::Warning,
+                category: "master".into(),
+                message: "run interrupted (Ctrl-C)".into(),
+            }],
+        };
+        let meta = RunMetadata {
+            run_name: run.name.clone(),
+            status: match &status {
+                RunStatus::Failed(e) => format!("failed: {e}"),
+                s => s.label().to_string(),
+            },
+            plan_json: plan_json.to_string(),
+            experiment_path: plan.source.as_ref().map(|s| s.path.clone()),
+            experiment_text: plan.source.as_ref().map(|s| s.text.clone()),
+            fmus: plan
+                .instances
+                .iter()
+                .map(|i| {
+                    let f = &ctx.fmus[&i.name];
+                    FmuProvenance {
+                        instance: i.name.clone(),
+                        path: i.fmu.clone(),
+                        guid: f.description().guid.clone(),
+                        sha256: f.unpacked().sha256.clone(),
+                        model_name: f.description().model_name.clone(),
+                        generation_tool: f.description().generation_tool.clone(),
+                    }
+                })
+                .collect(),
+            labels: run.labels.clone(),
+        };
+        write_mcap(&path, &trace, &meta, &extra).map_err(|e| ExecError::Mcap {
+            run: run.name.clone(),
+            source: e,
+        })?;
+        mcap = Some(path);
+    }
+    Ok(RunReport {
+        name: run.name.clone(),
+        labels: run.labels.clone(),
+        status,
+        metrics,
+        mcap,
+        trace: opts.keep_traces.then_some(trace),
+    })
+}
+
+fn evaluate_expectations(plan: &Plan, runs: &[RunReport]) -> Vec<ExpectationResult> {
+    let mut out = Vec::new();
+    for e in &plan.expectations {
+        for r in runs {
+            if !e.runs.is_empty() && !e.runs.contains(&r.name) {
+                continue;
+            }
+            let actual = r.metric(&e.metric);
+            out.push(ExpectationResult {
+                text: if e.text.is_empty() {
+                    format!("{} {} {}", e.metric, e.op.symbol(), e.value)
+                } else {
+                    e.text.clone()
+                },
+                run: r.name.clone(),
+                metric: e.metric.clone(),
+                actual,
+                holds: actual.is_some_and(|a| e.op.holds(a, e.value)),
+            });
+        }
+    }
+    out
+}

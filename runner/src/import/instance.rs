@@ -1,0 +1,555 @@
+//! The safe API over a loaded FMU: [`Fmu`] (the binary, shared through an `Arc`) and [`Instance`]
+//! (one `fmi2Component`, which holds a clone of that `Arc`, so it cannot outlive its library).
+//!
+//! Logging: each instance owns a boxed [`LogSink`] whose address is the `componentEnvironment`; the
+//! C shim formats the FMU's variadic message and calls [`forward_log`], which appends to the sink.
+//! Nothing is allocated or locked on a call that logs nothing.
+
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use super::archive::{unpack, ExtractLimits, UnpackedFmu};
+use super::ffi::{self, Capabilities, Fmi2Component, Functions, Status, FMI2_FALSE, FMI2_TRUE};
+use super::ImportError;
+
+/// One message an FMU passed to the logger callback.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogRecord {
+    /// Simulation time of the call during which it was logged (the last `t` the master passed).
+    pub time: f64,
+    pub instance: String,
+    pub status: Status,
+    pub category: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for LogRecord {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "[{} {} t={}] {}: {}",
+            self.instance, self.status, self.time, self.category, self.message
+        )
+    }
+}
+
+/// A failed FMI call: which function, on which instance, at what time, with what the FMU said.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{function} of instance `{instance}` returned {status}{}{}", time_text(*.time), messages_text(.messages))]
+pub struct FmiError {
+    pub function: &'static str,
+    pub instance: String,
+    pub status: Status,
+    pub time: Option<f64>,
+    pub messages: Vec<LogRecord>,
+}
+
+fn time_text(t: Option<f64>) -> String {
+    t.map(|t| format!(" at t = {t} s")).unwrap_or_default()
+}
+
+fn messages_text(m: &[LogRecord]) -> String {
+    if m.is_empty() {
+        return "; the FMU logged no message (try again with its logging on)".into();
+    }
+    let mut s = String::from("; the FMU said:");
+    for r in m {
+        s.push_str(&format!("\n  [{}] {}: {}", r.status, r.category, r.message));
+    }
+    s
+}
+
+type ForwardFn =
+    extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, c_int);
+
+/// The `componentEnvironment` of one instance. `repr(C)` with the forward pointer first: the C
+/// shim reads that field.
+#[repr(C)]
+pub struct LogSink {
+    forward: ForwardFn,
+    instance: String,
+    time_bits: std::sync::atomic::AtomicU64,
+    records: Mutex<Vec<LogRecord>>,
+}
+
+impl LogSink {
+    fn new(instance: &str) -> Box<LogSink> {
+        Box::new(LogSink {
+            forward: forward_log,
+            instance: instance.to_string(),
+            time_bits: std::sync::atomic::AtomicU64::new(f64::NAN.to_bits()),
+            records: Mutex::new(Vec::new()),
+        })
+    }
+    fn set_time(&self, t: f64) {
+        self.time_bits
+            .store(t.to_bits(), std::sync::atomic::Ordering::Relaxed);
+    }
+    fn time(&self) -> f64 {
+        f64::from_bits(self.time_bits.load(std::sync::atomic::Ordering::Relaxed))
+    }
+    fn take(&self) -> Vec<LogRecord> {
+        match self.records.lock() {
+            Ok(mut g) => std::mem::take(&mut *g),
+            Err(p) => std::mem::take(&mut *p.into_inner()),
+        }
+    }
+}
+
+fn c_text(p: *const c_char) -> String {
+    if p.is_null() {
+        String::new()
+    } else {
+        // SAFETY: the FMU passes NUL-terminated strings (FMI 2.0 §2.1.5); the shim's buffer is.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+/// Called by the C shim with an already formatted message. Never unwinds into C.
+extern "C" fn forward_log(
+    env: *mut c_void,
+    _instance: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+    truncated: c_int,
+) {
+    let _ = std::panic::catch_unwind(|| {
+        if env.is_null() {
+            return;
+        }
+        // SAFETY: env is the address of a live boxed LogSink: the instance owns the box and frees
+        // the component before dropping it.
+        let sink = unsafe { &*(env as *const LogSink) };
+        let mut message = c_text(message);
+        if truncated != 0 {
+            message.push_str(" […truncated]");
+        }
+        let rec = LogRecord {
+            time: sink.time(),
+            instance: sink.instance.clone(),
+            status: Status::from_raw(status),
+            category: c_text(category),
+            message,
+        };
+        match sink.records.lock() {
+            Ok(mut g) => g.push(rec),
+            Err(p) => p.into_inner().push(rec),
+        }
+    });
+}
+
+struct FmuInner {
+    functions: Functions,
+    // Dropped after `functions` (plain pointers) and before `unpacked` (its directory).
+    library: libloading::Library,
+    unpacked: UnpackedFmu,
+    capabilities: Capabilities,
+}
+
+/// A loaded FMU binary; cheap to clone (an `Arc`). Send + Sync: instances of it may run on
+/// different threads, each instance on one thread.
+#[derive(Clone)]
+pub struct Fmu {
+    inner: Arc<FmuInner>,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("archive", &self.inner.unpacked.archive_path)
+            .field("model", &self.description().model_name)
+            .finish()
+    }
+}
+
+/// Options of `fmi2Instantiate`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct InstantiateOptions {
+    pub visible: bool,
+    pub logging_on: bool,
+}
+
+impl Fmu {
+    /// Unpack, parse, require Co-Simulation, load `binaries/linux64/<id>.so`, resolve all functions.
+    pub fn open(path: &Path) -> Result<Fmu, ImportError> {
+        Self::open_with_limits(path, ExtractLimits::default())
+    }
+
+    pub fn open_with_limits(path: &Path, limits: ExtractLimits) -> Result<Fmu, ImportError> {
+        let unpacked = unpack(path, limits)?;
+        let md = &unpacked.description;
+        let cs = md
+            .co_simulation
+            .as_ref()
+            .ok_or_else(|| ImportError::NotCoSimulation {
+                path: path.to_path_buf(),
+            })?;
+        let binary = unpacked
+            .dir()
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{}.so", cs.model_identifier));
+        if !binary.is_file() {
+            return Err(ImportError::MissingBinary {
+                path: path.to_path_buf(),
+                binary: format!("binaries/linux64/{}.so", cs.model_identifier),
+            });
+        }
+        // SAFETY: loading runs the binary's initialisers; that is what importing an FMU means.
+        let library = unsafe {
+            libloading::os::unix::Library::open(
+                Some(&binary),
+                libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_LOCAL,
+            )
+        }
+        .map_err(|e| ImportError::Load {
+            binary: binary.clone(),
+            message: e.to_string(),
+        })?;
+        let library: libloading::Library = library.into();
+        let capabilities = Capabilities::of(cs);
+        // SAFETY: the symbols are FMI 2.0 functions with the standard's signatures.
+        let functions =
+            unsafe { Functions::resolve(&library, capabilities) }.map_err(|e| match e {
+                ImportError::MissingSymbols(list) => ImportError::MissingFunctions {
+                    binary: binary.clone(),
+                    list,
+                },
+                other => other,
+            })?;
+        Ok(Fmu {
+            inner: Arc::new(FmuInner {
+                functions,
+                library,
+                unpacked,
+                capabilities,
+            }),
+        })
+    }
+
+    pub fn description(&self) -> &fmi2_md::ModelDescription {
+        &self.inner.unpacked.description
+    }
+    pub fn unpacked(&self) -> &UnpackedFmu {
+        &self.inner.unpacked
+    }
+    pub fn capabilities(&self) -> Capabilities {
+        self.inner.capabilities
+    }
+    pub fn functions(&self) -> &Functions {
+        &self.inner.functions
+    }
+    /// `fmi2GetVersion()` (should be "2.0").
+    pub fn version(&self) -> String {
+        // SAFETY: a resolved FMI function with no arguments returning a static string.
+        c_text(unsafe { (self.inner.functions.get_version)() })
+    }
+    /// `fmi2GetTypesPlatform()` (should be "default").
+    pub fn types_platform(&self) -> String {
+        // SAFETY: as above.
+        c_text(unsafe { (self.inner.functions.get_types_platform)() })
+    }
+    /// Whether an optional symbol was found (for `dipc info`/`validate`).
+    pub fn has_symbol(&self, name: &str) -> bool {
+        let mut sym = name.as_bytes().to_vec();
+        sym.push(0);
+        // SAFETY: only the address is looked up, nothing is called.
+        unsafe { self.inner.library.get::<*const c_void>(sym.as_slice()) }.is_ok()
+    }
+
+    /// `fmi2Instantiate` as Co-Simulation with this crate's logger.
+    pub fn instantiate(&self, name: &str, opts: InstantiateOptions) -> Result<Instance, FmiError> {
+        let fail = |messages| FmiError {
+            function: "fmi2Instantiate",
+            instance: name.to_string(),
+            status: Status::Error,
+            time: None,
+            messages,
+        };
+        let c_name = CString::new(name).map_err(|_| fail(vec![]))?;
+        let guid = CString::new(self.description().guid.as_str()).map_err(|_| fail(vec![]))?;
+        let uri = CString::new(self.inner.unpacked.resource_uri()).map_err(|_| fail(vec![]))?;
+        let sink = LogSink::new(name);
+        let callbacks = Box::new(ffi::Fmi2CallbackFunctions {
+            logger: Some(ffi::dipc_fmi2_logger),
+            allocate_memory: Some(calloc_shim),
+            free_memory: Some(free_shim),
+            step_finished: None,
+            component_environment: &*sink as *const LogSink as *mut c_void,
+        });
+        // SAFETY: all pointers are valid NUL-terminated strings / a callbacks struct that lives
+        // in the returned Instance (FMI 2.0 lets the FMU keep the pointer) until after free.
+        let component = unsafe {
+            (self.inner.functions.instantiate)(
+                c_name.as_ptr(),
+                ffi::FMI2_COSIMULATION,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &*callbacks,
+                if opts.visible { FMI2_TRUE } else { FMI2_FALSE },
+                if opts.logging_on {
+                    FMI2_TRUE
+                } else {
+                    FMI2_FALSE
+                },
+            )
+        };
+        if component.is_null() {
+            return Err(fail(sink.take()));
+        }
+        Ok(Instance {
+            fmu: self.clone(),
+            component,
+            name: name.to_string(),
+            sink,
+            _callbacks: callbacks,
+            fatal: false,
+            freed: false,
+        })
+    }
+}
+
+unsafe extern "C" fn calloc_shim(n: usize, size: usize) -> *mut c_void {
+    // SAFETY: plain libc calloc.
+    unsafe { libc_calloc(n, size) }
+}
+unsafe extern "C" fn free_shim(p: *mut c_void) {
+    // SAFETY: p came from calloc_shim (or is null).
+    unsafe { libc_free(p) }
+}
+unsafe extern "C" {
+    #[link_name = "calloc"]
+    fn libc_calloc(n: usize, size: usize) -> *mut c_void;
+    #[link_name = "free"]
+    fn libc_free(p: *mut c_void);
+}
+
+/// One FMU instance (`fmi2Component`). Not `Send`: FMI 2.0 makes no promise that a component may
+/// move between threads, so an instance lives and dies on the thread that created it.
+pub struct Instance {
+    fmu: Fmu,
+    component: Fmi2Component,
+    name: String,
+    sink: Box<LogSink>,
+    _callbacks: Box<ffi::Fmi2CallbackFunctions>,
+    fatal: bool,
+    freed: bool,
+}
+
+impl std::fmt::Debug for Instance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance")
+            .field("name", &self.name)
+            .finish()
+    }
+}
+
+macro_rules! getset {
+    ($get:ident, $set:ident, $ty:ty, $fget:ident, $fset:ident, $gname:literal, $sname:literal) => {
+        pub fn $get(&mut self, vrs: &[u32], out: &mut [$ty]) -> Result<Status, FmiError> {
+            assert_eq!(
+                vrs.len(),
+                out.len(),
+                "value reference and value counts differ"
+            );
+            let f = self.fmu.inner.functions.$fget;
+            // SAFETY: live component; the arrays have vrs.len() elements.
+            let s = unsafe { f(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+            self.check($gname, s)
+        }
+        pub fn $set(&mut self, vrs: &[u32], values: &[$ty]) -> Result<Status, FmiError> {
+            assert_eq!(
+                vrs.len(),
+                values.len(),
+                "value reference and value counts differ"
+            );
+            let f = self.fmu.inner.functions.$fset;
+            // SAFETY: as above.
+            let s = unsafe { f(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+            self.check($sname, s)
+        }
+    };
+}
+
+impl Instance {
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn fmu(&self) -> &Fmu {
+        &self.fmu
+    }
+
+    /// Map a raw status to a result, collecting the FMU's messages on failure.
+    fn check(&mut self, function: &'static str, raw: ffi::Fmi2Status) -> Result<Status, FmiError> {
+        let status = Status::from_raw(raw);
+        if status.is_success() {
+            return Ok(status);
+        }
+        if status == Status::Fatal {
+            self.fatal = true;
+        }
+        let t = self.sink.time();
+        Err(FmiError {
+            function,
+            instance: self.name.clone(),
+            status,
+            time: if t.is_nan() { None } else { Some(t) },
+            messages: self.sink.take(),
+        })
+    }
+
+    /// Messages logged so far (successful calls included), emptying the sink.
+    pub fn take_messages(&mut self) -> Vec<LogRecord> {
+        self.sink.take()
+    }
+
+    /// Tells the sink which simulation time subsequent messages belong to.
+    pub fn set_log_time(&self, t: f64) {
+        self.sink.set_time(t);
+    }
+
+    /// Whether the FMU returned fmi2Fatal (no further call is allowed).
+    pub fn is_fatal(&self) -> bool {
+        self.fatal
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool) -> Result<Status, FmiError> {
+        // SAFETY: live component, zero categories.
+        let s = unsafe {
+            (self.fmu.inner.functions.set_debug_logging)(
+                self.component,
+                if on { FMI2_TRUE } else { FMI2_FALSE },
+                0,
+                std::ptr::null(),
+            )
+        };
+        self.check("fmi2SetDebugLogging", s)
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<Status, FmiError> {
+        self.sink.set_time(start);
+        // SAFETY: live component.
+        let s = unsafe {
+            (self.fmu.inner.functions.setup_experiment)(
+                self.component,
+                tolerance.is_some() as i32,
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<Status, FmiError> {
+        // SAFETY: live component.
+        let s = unsafe { (self.fmu.inner.functions.enter_initialization_mode)(self.component) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<Status, FmiError> {
+        // SAFETY: live component.
+        let s = unsafe { (self.fmu.inner.functions.exit_initialization_mode)(self.component) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Status, FmiError> {
+        self.sink.set_time(t);
+        // SAFETY: live component.
+        let s = unsafe { (self.fmu.inner.functions.do_step)(self.component, t, h, FMI2_TRUE) };
+        self.check("fmi2DoStep", s)
+    }
+
+    pub fn terminate(&mut self) -> Result<Status, FmiError> {
+        // SAFETY: live component.
+        let s = unsafe { (self.fmu.inner.functions.terminate)(self.component) };
+        self.check("fmi2Terminate", s)
+    }
+
+    pub fn reset(&mut self) -> Result<Status, FmiError> {
+        // SAFETY: live component.
+        let s = unsafe { (self.fmu.inner.functions.reset)(self.component) };
+        self.check("fmi2Reset", s)
+    }
+
+    getset!(
+        get_real,
+        set_real,
+        f64,
+        get_real,
+        set_real,
+        "fmi2GetReal",
+        "fmi2SetReal"
+    );
+    getset!(
+        get_integer,
+        set_integer,
+        i32,
+        get_integer,
+        set_integer,
+        "fmi2GetInteger",
+        "fmi2SetInteger"
+    );
+    getset!(
+        get_boolean,
+        set_boolean,
+        i32,
+        get_boolean,
+        set_boolean,
+        "fmi2GetBoolean",
+        "fmi2SetBoolean"
+    );
+
+    pub fn set_string(&mut self, vr: u32, value: &str) -> Result<Status, FmiError> {
+        let c = CString::new(value).map_err(|_| FmiError {
+            function: "fmi2SetString",
+            instance: self.name.clone(),
+            status: Status::Error,
+            time: None,
+            messages: vec![],
+        })?;
+        let ptr = c.as_ptr();
+        // SAFETY: one value reference, one valid string pointer.
+        let s = unsafe { (self.fmu.inner.functions.set_string)(self.component, &vr, 1, &ptr) };
+        self.check("fmi2SetString", s)
+    }
+
+    pub fn get_string(&mut self, vr: u32) -> Result<String, FmiError> {
+        let mut ptr: ffi::Fmi2String = std::ptr::null();
+        // SAFETY: one value reference, one output slot.
+        let s = unsafe { (self.fmu.inner.functions.get_string)(self.component, &vr, 1, &mut ptr) };
+        self.check("fmi2GetString", s)?;
+        Ok(c_text(ptr))
+    }
+
+    /// `fmi2FreeInstance` (skipped after fmi2Fatal, as the standard requires). Also done on drop.
+    pub fn free(mut self) {
+        self.free_inner();
+    }
+
+    fn free_inner(&mut self) {
+        if self.freed {
+            return;
+        }
+        self.freed = true;
+        if self.fatal {
+            return;
+        }
+        // SAFETY: live component, freed exactly once; the sink and callbacks outlive this call.
+        unsafe { (self.fmu.inner.functions.free_instance)(self.component) };
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        self.free_inner();
+    }
+}

@@ -1,0 +1,48 @@
+//! FMI 2.0 Co-Simulation importer: safe unpacking ([`archive`]), the C ABI and symbol table
+//! ([`ffi`]), and the safe instance API with per-instance logging ([`instance`]).
+
+pub mod archive;
+pub mod ffi;
+pub mod instance;
+
+use std::path::PathBuf;
+
+pub use archive::{read_model_description, unpack, ExtractLimits, UnpackedFmu};
+pub use ffi::{Capabilities, Status, ALL_SYMBOLS};
+pub use instance::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
+
+/// Why an FMU could not be imported. Every message names the file and says what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("cannot read `{}`: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("`{}` is not a zip archive (an .fmu must be one): {message}", path.display())]
+    NotAZip { path: PathBuf, message: String },
+    #[error("`{}` is a malformed FMU archive: {message}", path.display())]
+    BadArchive { path: PathBuf, message: String },
+    #[error("refusing `{}`: archive entry `{entry}` {why}; an FMU must only contain plain files below its root", path.display())]
+    UnsafeEntry {
+        path: PathBuf,
+        entry: String,
+        why: String,
+    },
+    #[error("refusing `{}`: it unpacks to more than {limit} bytes (zip bomb?)", path.display())]
+    TooLarge { path: PathBuf, limit: u64 },
+    #[error("`{}` has no modelDescription.xml at its root", path.display())]
+    NoDescription { path: PathBuf },
+    #[error("`{}`: {message}", path.display())]
+    BadDescription { path: PathBuf, message: String },
+    #[error("`{}` does not support Co-Simulation (no <CoSimulation> element); the runner only runs CS FMUs", path.display())]
+    NotCoSimulation { path: PathBuf },
+    #[error("`{}` has no binary `{binary}` for this platform (linux64)", path.display())]
+    MissingBinary { path: PathBuf, binary: String },
+    #[error("cannot load `{}`: {message}", binary.display())]
+    Load { binary: PathBuf, message: String },
+    #[error("missing FMI 2.0 functions: {0}")]
+    MissingSymbols(String),
+    #[error("`{}` does not export required FMI 2.0 functions: {list}", binary.display())]
+    MissingFunctions { binary: PathBuf, list: String },
+}

@@ -1,0 +1,1067 @@
+//! The co-simulation master: one [`dipc_plan::Run`] of a plan over loaded FMUs, exactly as
+//! specified in `docs/master-algorithm.md` (the fmpy referee replicates that document).
+//!
+//! [`simulate`] resolves the plan against the modelDescriptions (type and causality checks),
+//! preallocates every buffer (value references, values, full-rate signal history, decimated log
+//! rows, stimulus samples), initializes the instances and then runs the step loop, which neither
+//! allocates nor locks. The result is a [`Trace`] in memory; [`crate::mcap_log`] writes it.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use dipc_plan::{Algorithm, Plan, Run, StimulusMode, Value, VarRef};
+use fmi2_md::{BaseType, Causality, Initial, ModelDescription, ScalarVariable};
+
+use crate::import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
+use crate::stimuli::{EventSchedule, NoiseSource, SignalSource, StimulusError};
+
+/// The plan cannot run over these FMUs; found before any FMI call.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error("{0}")]
+    Plan(String),
+    #[error("instance `{instance}` ({model}) has no variable `{variable}`{hint}")]
+    UnknownVariable {
+        instance: String,
+        model: String,
+        variable: String,
+        hint: String,
+    },
+    #[error("no FMU loaded for instance `{0}`")]
+    NoFmu(String),
+    #[error("stimulus or event is invalid: {0}")]
+    Stimulus(#[from] StimulusError),
+}
+
+/// Why a run stopped before its stop time.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum RunFailure {
+    #[error("{0}")]
+    Fmi(#[from] FmiError),
+    #[error("instance `{instance}`: output `{variable}` is NaN at t = {time} s (after fmi2DoStep from t = {step_from} s)")]
+    NaN {
+        instance: String,
+        variable: String,
+        time: f64,
+        step_from: f64,
+    },
+}
+
+/// Base type as the master moves it: enumerations travel as integers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Int,
+    Bool,
+}
+
+fn kind_of(b: BaseType) -> Option<Kind> {
+    match b {
+        BaseType::Real => Some(Kind::Real),
+        BaseType::Integer | BaseType::Enumeration => Some(Kind::Int),
+        BaseType::Boolean => Some(Kind::Bool),
+        BaseType::String => None,
+    }
+}
+
+/// Value references and values of one instance for one direction, grouped by type.
+#[derive(Debug, Default)]
+struct IoBuf {
+    r_vr: Vec<u32>,
+    r_val: Vec<f64>,
+    i_vr: Vec<u32>,
+    i_val: Vec<i32>,
+    b_vr: Vec<u32>,
+    b_val: Vec<i32>,
+}
+
+impl IoBuf {
+    /// Slot of `vr` (added if new).
+    fn slot(&mut self, kind: Kind, vr: u32) -> usize {
+        let vrs = match kind {
+            Kind::Real => &mut self.r_vr,
+            Kind::Int => &mut self.i_vr,
+            Kind::Bool => &mut self.b_vr,
+        };
+        if let Some(p) = vrs.iter().position(|&v| v == vr) {
+            return p;
+        }
+        vrs.push(vr);
+        match kind {
+            Kind::Real => self.r_val.push(0.0),
+            Kind::Int => self.i_val.push(0),
+            Kind::Bool => self.b_val.push(0),
+        }
+        vrs.len() - 1
+    }
+    fn get(&self, kind: Kind, idx: usize) -> f64 {
+        match kind {
+            Kind::Real => self.r_val[idx],
+            Kind::Int => self.i_val[idx] as f64,
+            Kind::Bool => self.b_val[idx] as f64,
+        }
+    }
+    fn read(&mut self, inst: &mut Instance) -> Result<(), FmiError> {
+        if !self.r_vr.is_empty() {
+            inst.get_real(&self.r_vr, &mut self.r_val)?;
+        }
+        if !self.i_vr.is_empty() {
+            inst.get_integer(&self.i_vr, &mut self.i_val)?;
+        }
+        if !self.b_vr.is_empty() {
+            inst.get_boolean(&self.b_vr, &mut self.b_val)?;
+        }
+        Ok(())
+    }
+    fn write(&self, inst: &mut Instance) -> Result<(), FmiError> {
+        if !self.r_vr.is_empty() {
+            inst.set_real(&self.r_vr, &self.r_val)?;
+        }
+        if !self.i_vr.is_empty() {
+            inst.set_integer(&self.i_vr, &self.i_val)?;
+        }
+        if !self.b_vr.is_empty() {
+            inst.set_boolean(&self.b_vr, &self.b_val)?;
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    inst: usize,
+    kind: Kind,
+    idx: usize,
+}
+
+#[derive(Debug)]
+enum Drive {
+    Connection {
+        src: Slot,
+        gain: f64,
+        offset: f64,
+        noise: Option<usize>,
+    },
+    SetStimulus(usize),
+    Held,
+}
+
+#[derive(Debug)]
+struct Target {
+    var: VarRef,
+    inst: usize,
+    kind: Kind,
+    slot: usize,
+    drive: Drive,
+    adds: Vec<usize>,
+    held: f64,
+    record: Option<usize>,
+}
+
+/// One logged variable of an instance channel.
+#[derive(Debug, Clone)]
+pub struct LoggedVar {
+    pub name: String,
+    pub kind: Kind,
+    pub unit: Option<String>,
+    pub description: Option<String>,
+}
+
+/// The logged (decimated) rows of one instance.
+#[derive(Debug, Clone)]
+pub struct LoggedInstance {
+    pub instance: String,
+    pub model_name: String,
+    pub vars: Vec<LoggedVar>,
+    /// Row-major, `vars.len()` values per logged point (integers and booleans stored as f64).
+    pub rows: Vec<f64>,
+}
+
+/// A full-rate trajectory of one signal (metric inputs), points `0 ..= completed`.
+#[derive(Debug, Clone)]
+pub struct SignalTrace {
+    pub var: VarRef,
+    pub values: Vec<f64>,
+    slot: Slot,
+}
+
+/// The exact samples applied to one input target, points `0 .. completed`.
+#[derive(Debug, Clone)]
+pub struct StimulusTrace {
+    pub target: VarRef,
+    /// The stimulus/noise part added by the master (see the algorithm document).
+    pub values: Vec<f64>,
+    /// The value passed to fmi2SetReal.
+    pub applied: Vec<f64>,
+}
+
+/// Everything a run produced, in memory.
+#[derive(Debug, Clone)]
+pub struct Trace {
+    pub start: f64,
+    pub step: f64,
+    pub n_steps: u64,
+    /// Index of the last communication point whose outputs were read (`None`: initialization
+    /// did not complete).
+    pub completed: Option<u64>,
+    pub decimation: u32,
+    /// Indices k of the logged rows, shared by all instances.
+    pub logged_k: Vec<u64>,
+    pub instances: Vec<LoggedInstance>,
+    pub signals: Vec<SignalTrace>,
+    pub stimuli: Vec<StimulusTrace>,
+    pub messages: Vec<LogRecord>,
+}
+
+impl Trace {
+    /// `t_k` exactly as the master computes it.
+    pub fn time(&self, k: u64) -> f64 {
+        self.start + k as f64 * self.step
+    }
+    /// Full-rate times `t_0 ..= t_completed`.
+    pub fn times(&self) -> Vec<f64> {
+        match self.completed {
+            Some(c) => (0..=c).map(|k| self.time(k)).collect(),
+            None => Vec::new(),
+        }
+    }
+    pub fn signal(&self, v: &VarRef) -> Option<&[f64]> {
+        self.signals
+            .iter()
+            .find(|s| &s.var == v)
+            .map(|s| s.values.as_slice())
+    }
+    /// Logged values of `instance.variable` at the logged points.
+    pub fn logged(&self, instance: &str, variable: &str) -> Option<Vec<f64>> {
+        let li = self.instances.iter().find(|i| i.instance == instance)?;
+        let j = li.vars.iter().position(|v| v.name == variable)?;
+        let w = li.vars.len();
+        Some(li.rows.chunks(w).map(|r| r[j]).collect())
+    }
+}
+
+/// The outcome of one run: its trace, and why it stopped early if it did.
+#[derive(Debug)]
+pub struct RunResult {
+    pub run: String,
+    pub trace: Trace,
+    pub failure: Option<RunFailure>,
+    pub interrupted: bool,
+}
+
+/// What [`simulate`] needs besides the plan.
+pub struct RunContext<'a> {
+    /// Loaded FMU per instance name.
+    pub fmus: &'a BTreeMap<String, Fmu>,
+    /// Polled once per step (Ctrl-C).
+    pub interrupt: Option<&'a AtomicBool>,
+    /// Set to the number of completed steps after each step (progress display).
+    pub progress: Option<&'a AtomicU64>,
+    pub instantiate: InstantiateOptions,
+}
+
+fn lookup<'m>(
+    md: &'m ModelDescription,
+    instance: &str,
+    variable: &str,
+) -> Result<&'m ScalarVariable, SetupError> {
+    md.variable(variable).ok_or_else(|| {
+        let mut names: Vec<&str> = md
+            .variables()
+            .iter()
+            .filter(|v| matches!(v.causality(), Causality::Input | Causality::Output))
+            .map(|v| v.name.as_str())
+            .collect();
+        names.truncate(20);
+        SetupError::UnknownVariable {
+            instance: instance.to_string(),
+            model: md.model_name.clone(),
+            variable: variable.to_string(),
+            hint: if names.is_empty() {
+                String::new()
+            } else {
+                format!("; its inputs and outputs are: {}", names.join(", "))
+            },
+        }
+    })
+}
+
+fn start_value(v: &ScalarVariable) -> f64 {
+    if let Some(r) = &v.real {
+        return r.start.unwrap_or(0.0);
+    }
+    if let Some(i) = &v.integer {
+        return i.start.unwrap_or(0) as f64;
+    }
+    if let Some(e) = &v.enumeration {
+        return e.start.unwrap_or(0) as f64;
+    }
+    if let Some(b) = &v.boolean {
+        return if b.start.unwrap_or(false) { 1.0 } else { 0.0 };
+    }
+    0.0
+}
+
+/// Everything resolved and preallocated for one run.
+struct Prepared {
+    names: Vec<String>,
+    outs: Vec<IoBuf>,
+    ins: Vec<IoBuf>,
+    targets: Vec<Target>,
+    targets_of: Vec<Vec<usize>>,
+    stim_sources: Vec<SignalSource>,
+    stim_samples: Vec<f64>,
+    noise_sources: Vec<NoiseSource>,
+    noise_samples: Vec<f64>,
+    event_target: Vec<usize>,
+    schedule: EventSchedule,
+    /// Connections in initialization order: (source slot, target index); passes.
+    init_order: Vec<usize>,
+    init_passes: usize,
+    assignments: Vec<(usize, u32, BaseType, Value)>,
+    trace: Trace,
+    log_slots: Vec<Vec<(Kind, usize)>>,
+}
+
+fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepared, SetupError> {
+    let bad = |m: String| Err(SetupError::Plan(m));
+    let n_steps = plan.step_count();
+    let names: Vec<String> = plan.instances.iter().map(|i| i.name.clone()).collect();
+    let index_of = |inst: &str| names.iter().position(|n| n == inst);
+    let mut mds = Vec::with_capacity(names.len());
+    for n in &names {
+        mds.push(
+            fmus.get(n)
+                .ok_or_else(|| SetupError::NoFmu(n.clone()))?
+                .description(),
+        );
+    }
+    let resolve = |v: &VarRef| -> Result<(usize, &ScalarVariable), SetupError> {
+        let i = index_of(&v.instance).ok_or_else(|| {
+            SetupError::Plan(format!("`{v}` names an instance that is not declared"))
+        })?;
+        Ok((i, lookup(mds[i], &v.instance, &v.variable)?))
+    };
+    let mut outs: Vec<IoBuf> = names.iter().map(|_| IoBuf::default()).collect();
+    let mut ins: Vec<IoBuf> = names.iter().map(|_| IoBuf::default()).collect();
+
+    // Parameters then overrides, in order.
+    let mut assignments = Vec::new();
+    let mut assigned: BTreeMap<VarRef, f64> = BTreeMap::new();
+    for a in plan.parameters.iter().chain(run.overrides.iter()) {
+        let (i, sv) = resolve(&a.target)?;
+        let bt = sv
+            .base_type()
+            .ok_or_else(|| SetupError::Plan(format!("`{}` has no type element", a.target)))?;
+        let value = match (bt, &a.value) {
+            (BaseType::Real, Value::Real(x)) => Value::Real(*x),
+            (BaseType::Real, Value::Integer(x)) => Value::Real(*x as f64),
+            (BaseType::Integer | BaseType::Enumeration, Value::Integer(x)) => Value::Integer(*x),
+            (BaseType::Boolean, Value::Boolean(x)) => Value::Boolean(*x),
+            (BaseType::String, Value::String(x)) => Value::String(x.clone()),
+            (bt, v) => {
+                return bad(format!(
+                    "`{}` is a {bt} variable but is assigned {v:?}",
+                    a.target
+                ))
+            }
+        };
+        if sv.causality() == Causality::Output || sv.variability() == fmi2_md::Variability::Constant
+        {
+            return bad(format!(
+                "`{}` is {} and cannot be assigned; only parameters and inputs can",
+                a.target,
+                if sv.causality() == Causality::Output {
+                    "an output"
+                } else {
+                    "a constant"
+                }
+            ));
+        }
+        let num = match &value {
+            Value::Real(x) => *x,
+            Value::Integer(x) => *x as f64,
+            Value::Boolean(b) => *b as i32 as f64,
+            Value::String(_) => 0.0,
+        };
+        assigned.insert(a.target.clone(), num);
+        assignments.push((i, sv.value_reference, bt, value));
+    }
+
+    // Input targets.
+    let mut targets: Vec<Target> = Vec::new();
+    let mut target_index: BTreeMap<VarRef, usize> = BTreeMap::new();
+    let mut get_target = |v: &VarRef,
+                          targets: &mut Vec<Target>,
+                          ins: &mut Vec<IoBuf>|
+     -> Result<usize, SetupError> {
+        if let Some(&t) = target_index.get(v) {
+            return Ok(t);
+        }
+        let (i, sv) = resolve(v)?;
+        if sv.causality() != Causality::Input {
+            return Err(SetupError::Plan(format!(
+                "`{v}` is not an input (causality {:?}); connections, stimuli and events drive inputs",
+                sv.causality()
+            )));
+        }
+        let kind = sv.base_type().and_then(kind_of).ok_or_else(|| {
+            SetupError::Plan(format!("`{v}` is a String input; it cannot be driven"))
+        })?;
+        let slot = ins[i].slot(kind, sv.value_reference);
+        targets.push(Target {
+            var: v.clone(),
+            inst: i,
+            kind,
+            slot,
+            drive: Drive::Held,
+            adds: Vec::new(),
+            held: assigned.get(v).copied().unwrap_or_else(|| start_value(sv)),
+            record: None,
+        });
+        target_index.insert(v.clone(), targets.len() - 1);
+        Ok(targets.len() - 1)
+    };
+
+    let mut noise_sources = Vec::new();
+    let mut conn_targets = Vec::new();
+    for c in &plan.connections {
+        let (fi, fsv) = resolve(&c.from)?;
+        let (_ti, tsv) = resolve(&c.to)?;
+        if fsv.causality() != Causality::Output {
+            return bad(format!(
+                "connection {} -> {}: `{}` is not an output (causality {:?})",
+                c.from,
+                c.to,
+                c.from,
+                fsv.causality()
+            ));
+        }
+        let (fb, tb) = (fsv.base_type(), tsv.base_type());
+        if fb != tb {
+            return bad(format!(
+                "connection {} -> {}: types differ ({} vs {})",
+                c.from,
+                c.to,
+                fb.map(|b| b.to_string()).unwrap_or("none".into()),
+                tb.map(|b| b.to_string()).unwrap_or("none".into())
+            ));
+        }
+        let kind = fb.and_then(kind_of).ok_or_else(|| {
+            SetupError::Plan(format!(
+                "connection {} -> {}: String connections are not supported",
+                c.from, c.to
+            ))
+        })?;
+        if kind != Kind::Real && (c.gain != 1.0 || c.offset != 0.0 || c.noise.is_some()) {
+            return bad(format!(
+                "connection {} -> {}: gain, offset and noise apply to Real connections only",
+                c.from, c.to
+            ));
+        }
+        let t = get_target(&c.to, &mut targets, &mut ins)?;
+        if !matches!(targets[t].drive, Drive::Held) {
+            return bad(format!("`{}` is driven by two connections", c.to));
+        }
+        let src = Slot {
+            inst: fi,
+            kind,
+            idx: outs[fi].slot(kind, fsv.value_reference),
+        };
+        let noise = match &c.noise {
+            Some(n) => {
+                noise_sources.push(NoiseSource::new(n, run.seed_offset)?);
+                Some(noise_sources.len() - 1)
+            }
+            None => None,
+        };
+        targets[t].drive = Drive::Connection {
+            src,
+            gain: c.gain,
+            offset: c.offset,
+            noise,
+        };
+        conn_targets.push(t);
+    }
+    let mut stim_sources = Vec::new();
+    for s in &plan.stimuli {
+        let t = get_target(&s.target, &mut targets, &mut ins)?;
+        if targets[t].kind != Kind::Real {
+            return bad(format!(
+                "stimulus on `{}`: only Real inputs take stimuli",
+                s.target
+            ));
+        }
+        stim_sources.push(SignalSource::new(&s.signal, run.seed_offset)?);
+        let si = stim_sources.len() - 1;
+        match s.mode {
+            StimulusMode::Add => targets[t].adds.push(si),
+            StimulusMode::Set => match targets[t].drive {
+                Drive::Held => targets[t].drive = Drive::SetStimulus(si),
+                Drive::Connection { .. } => {
+                    return bad(format!(
+                        "`{}` is connected and also has a `set` stimulus; use mode `add`",
+                        s.target
+                    ))
+                }
+                Drive::SetStimulus(_) => {
+                    return bad(format!("`{}` has two `set` stimuli", s.target))
+                }
+            },
+        }
+    }
+    let mut event_target = Vec::new();
+    for e in &plan.events {
+        let t = get_target(&e.target, &mut targets, &mut ins)?;
+        if targets[t].kind != Kind::Real || !matches!(targets[t].drive, Drive::Held) {
+            return bad(format!(
+                "event on `{}`: events change the held value of a Real input that is neither connected nor driven by a `set` stimulus",
+                e.target
+            ));
+        }
+        event_target.push(t);
+    }
+    let schedule = EventSchedule::new(
+        &plan.events,
+        plan.simulation.start,
+        plan.simulation.step,
+        n_steps,
+    )?;
+    let mut targets_of: Vec<Vec<usize>> = names.iter().map(|_| Vec::new()).collect();
+    for (ti, t) in targets.iter().enumerate() {
+        targets_of[t.inst].push(ti);
+    }
+
+    // Stimulus recording: targets with stimuli or a noisy connection.
+    let cap_in = n_steps as usize;
+    let mut stimuli = Vec::new();
+    for t in targets.iter_mut() {
+        let noisy = matches!(t.drive, Drive::Connection { noise: Some(_), .. });
+        if noisy || matches!(t.drive, Drive::SetStimulus(_)) || !t.adds.is_empty() {
+            stimuli.push(StimulusTrace {
+                target: t.var.clone(),
+                values: Vec::with_capacity(cap_in),
+                applied: Vec::with_capacity(cap_in),
+            });
+            t.record = Some(stimuli.len() - 1);
+        }
+    }
+
+    // Logged variables.
+    let decimation = plan.logging.decimation.max(1);
+    let n_rows = (n_steps / decimation as u64) as usize + 1;
+    let mut per_inst: Vec<Vec<&ScalarVariable>> = names.iter().map(|_| Vec::new()).collect();
+    if plan.logging.variables.is_empty() {
+        for (i, md) in mds.iter().enumerate() {
+            for v in md.variables() {
+                if v.causality() == Causality::Output && v.base_type().and_then(kind_of).is_some() {
+                    per_inst[i].push(v);
+                }
+            }
+        }
+    } else {
+        for v in &plan.logging.variables {
+            let (i, sv) = resolve(v)?;
+            if sv.base_type().and_then(kind_of).is_none() {
+                return bad(format!("`{v}` is a String variable and cannot be logged"));
+            }
+            if !per_inst[i].iter().any(|x| x.name == sv.name) {
+                per_inst[i].push(sv);
+            }
+        }
+    }
+    let mut instances = Vec::new();
+    let mut log_slots = Vec::new();
+    for (i, vars) in per_inst.iter().enumerate() {
+        let mut lv = Vec::new();
+        let mut slots = Vec::new();
+        for sv in vars {
+            let kind = sv.base_type().and_then(kind_of).expect("filtered above");
+            let slot = outs[i].slot(kind, sv.value_reference);
+            slots.push((kind, slot));
+            lv.push(LoggedVar {
+                name: sv.name.clone(),
+                kind,
+                unit: sv.unit(mds[i]).map(str::to_string),
+                description: sv.description.clone(),
+            });
+        }
+        instances.push(LoggedInstance {
+            instance: names[i].clone(),
+            model_name: mds[i].model_name.clone(),
+            rows: Vec::with_capacity(n_rows * lv.len()),
+            vars: lv,
+        });
+        log_slots.push(slots);
+    }
+    // Metric signals, full rate, deduplicated.
+    let mut signals: Vec<SignalTrace> = Vec::new();
+    for m in &plan.metrics {
+        if signals.iter().any(|s| s.var == m.signal) {
+            continue;
+        }
+        let (i, sv) = resolve(&m.signal)?;
+        let kind = sv.base_type().and_then(kind_of).ok_or_else(|| {
+            SetupError::Plan(format!(
+                "metric `{}`: `{}` is not numeric",
+                m.name, m.signal
+            ))
+        })?;
+        let idx = outs[i].slot(kind, sv.value_reference);
+        signals.push(SignalTrace {
+            var: m.signal.clone(),
+            values: Vec::with_capacity(n_steps as usize + 1),
+            slot: Slot { inst: i, kind, idx },
+        });
+    }
+
+    let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
+    Ok(Prepared {
+        names,
+        outs,
+        ins,
+        stim_samples: vec![0.0; stim_sources.len()],
+        stim_sources,
+        noise_samples: vec![0.0; noise_sources.len()],
+        noise_sources,
+        targets,
+        targets_of,
+        event_target,
+        schedule,
+        init_order,
+        init_passes,
+        assignments,
+        trace: Trace {
+            start: plan.simulation.start,
+            step: plan.simulation.step,
+            n_steps,
+            completed: None,
+            decimation,
+            logged_k: Vec::with_capacity(n_rows),
+            instances,
+            signals,
+            stimuli,
+            messages: Vec::new(),
+        },
+        log_slots,
+    })
+}
+
+/// Dependencies of an output at initialization: `Some(inputs' value references)` when known.
+fn init_dependencies(md: &ModelDescription, sv: &ScalarVariable) -> Option<Vec<u32>> {
+    let index = md
+        .variables()
+        .iter()
+        .position(|v| std::ptr::eq(v, sv))
+        .map(|p| p as u32 + 1)?;
+    let listed = md
+        .model_structure
+        .initial_unknowns
+        .as_ref()
+        .and_then(|u| u.unknowns.iter().find(|u| u.index == index));
+    match listed {
+        Some(u) => match &u.dependencies {
+            Some(deps) => {
+                let mut out = Vec::new();
+                for d in deps.split_whitespace() {
+                    let i: usize = d.parse().ok()?;
+                    out.push(md.variables().get(i.checked_sub(1)?)?.value_reference);
+                }
+                Some(out)
+            }
+            // No attribute: depends on all knowns (every input).
+            None => Some(
+                md.variables()
+                    .iter()
+                    .filter(|v| v.causality() == Causality::Input)
+                    .map(|v| v.value_reference)
+                    .collect(),
+            ),
+        },
+        None if sv.initial == Some(Initial::Exact) => Some(Vec::new()),
+        None => None,
+    }
+}
+
+/// Topological order of connections by InitialUnknowns dependencies, or plan order repeated.
+fn init_order(
+    plan: &Plan,
+    mds: &[&ModelDescription],
+    conn_targets: &[usize],
+    targets: &[Target],
+    names: &[String],
+) -> (Vec<usize>, usize) {
+    let n = plan.connections.len();
+    let fallback = ((0..n).collect(), n.max(1));
+    // deps[c] = connections that must be propagated before c.
+    let mut deps: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (c, conn) in plan.connections.iter().enumerate() {
+        let Some(fi) = names.iter().position(|x| *x == conn.from.instance) else {
+            return fallback;
+        };
+        let Some(sv) = mds[fi].variable(&conn.from.variable) else {
+            return fallback;
+        };
+        let Some(inputs) = init_dependencies(mds[fi], sv) else {
+            return fallback;
+        };
+        for (c2, &t2) in conn_targets.iter().enumerate() {
+            let t = &targets[t2];
+            if t.inst == fi {
+                let vr = mds[fi].variable(&t.var.variable).map(|v| v.value_reference);
+                if vr.is_some_and(|vr| inputs.contains(&vr)) {
+                    deps[c].push(c2);
+                }
+            }
+        }
+    }
+    // Kahn, stable in plan order.
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while order.len() < n {
+        let next = (0..n).find(|&c| !done[c] && deps[c].iter().all(|&d| done[d]));
+        match next {
+            Some(c) => {
+                done[c] = true;
+                order.push(c);
+            }
+            None => return fallback, // algebraic loop
+        }
+    }
+    (order, 1)
+}
+
+fn set_assignment(inst: &mut Instance, vr: u32, value: &Value) -> Result<(), FmiError> {
+    match value {
+        Value::Real(x) => inst.set_real(&[vr], &[*x]).map(drop),
+        Value::Integer(x) => inst.set_integer(&[vr], &[*x]).map(drop),
+        Value::Boolean(b) => inst.set_boolean(&[vr], &[*b as i32]).map(drop),
+        Value::String(s) => inst.set_string(vr, s).map(drop),
+    }
+}
+
+/// Target value `u_k` and its random/stimulus part, per the algorithm document.
+#[inline]
+fn target_value(t: &Target, outs: &[IoBuf], stim: &[f64], noise: &[f64]) -> (f64, f64) {
+    let (base, mut random) = match t.drive {
+        Drive::Connection {
+            src,
+            gain,
+            offset,
+            noise: nz,
+        } => {
+            let y = outs[src.inst].get(src.kind, src.idx);
+            if t.kind != Kind::Real {
+                return (y, 0.0);
+            }
+            match nz {
+                Some(n) => ((gain * y + offset) + noise[n], noise[n]),
+                None => (gain * y + offset, 0.0),
+            }
+        }
+        Drive::SetStimulus(s) => (stim[s], stim[s]),
+        Drive::Held => (t.held, 0.0),
+    };
+    let mut u = base;
+    for &a in &t.adds {
+        u += stim[a];
+        random += stim[a];
+    }
+    (u, random)
+}
+
+impl Prepared {
+    fn draw(&mut self, t: f64) {
+        for (s, out) in self
+            .stim_sources
+            .iter_mut()
+            .zip(self.stim_samples.iter_mut())
+        {
+            *out = s.sample(t);
+        }
+        for (n, out) in self
+            .noise_sources
+            .iter_mut()
+            .zip(self.noise_samples.iter_mut())
+        {
+            *out = n.next();
+        }
+    }
+
+    fn apply_events(&mut self, k: u64) {
+        for e in self.schedule.due(k) {
+            let t = &mut self.targets[self.event_target[e.event_index]];
+            match e.action {
+                dipc_plan::EventAction::Set => t.held = e.value,
+                dipc_plan::EventAction::Add => t.held += e.value,
+            }
+        }
+    }
+
+    /// Compute and set all input targets of instance `i`; `record` stores the stimulus samples.
+    fn set_inputs(
+        &mut self,
+        i: usize,
+        inst: &mut Instance,
+        record: bool,
+        only_unconnected: bool,
+    ) -> Result<(), FmiError> {
+        let ins = &mut self.ins[i];
+        for &ti in &self.targets_of[i] {
+            let t = &self.targets[ti];
+            if only_unconnected && matches!(t.drive, Drive::Connection { .. }) {
+                continue;
+            }
+            let (u, random) = target_value(t, &self.outs, &self.stim_samples, &self.noise_samples);
+            match t.kind {
+                Kind::Real => ins.r_val[t.slot] = u,
+                Kind::Int => ins.i_val[t.slot] = u as i32,
+                Kind::Bool => ins.b_val[t.slot] = (u != 0.0) as i32,
+            }
+            if record {
+                if let Some(r) = t.record {
+                    let st = &mut self.trace.stimuli[r];
+                    st.values.push(random);
+                    st.applied.push(u);
+                }
+            }
+        }
+        if only_unconnected {
+            // Set only the unconnected Real targets, one value at a time (initialization only).
+            for &ti in &self.targets_of[i] {
+                let t = &self.targets[ti];
+                if t.kind == Kind::Real && !matches!(t.drive, Drive::Connection { .. }) {
+                    inst.set_real(&ins.r_vr[t.slot..=t.slot], &ins.r_val[t.slot..=t.slot])?;
+                }
+            }
+            return Ok(());
+        }
+        ins.write(inst)
+    }
+
+    fn read_outputs(
+        &mut self,
+        i: usize,
+        inst: &mut Instance,
+        step_from: f64,
+        t: f64,
+    ) -> Result<(), RunFailure> {
+        self.outs[i].read(inst)?;
+        let o = &self.outs[i];
+        if let Some(j) = o.r_val.iter().position(|x| x.is_nan()) {
+            let vr = o.r_vr[j];
+            let md = inst.fmu().description();
+            let variable = md
+                .variables()
+                .iter()
+                .find(|v| v.value_reference == vr && v.real.is_some())
+                .map(|v| v.name.clone())
+                .unwrap_or_else(|| format!("vr {vr}"));
+            return Err(RunFailure::NaN {
+                instance: self.names[i].clone(),
+                variable,
+                time: t,
+                step_from,
+            });
+        }
+        Ok(())
+    }
+
+    fn record_point(&mut self, k: u64) {
+        for s in &mut self.trace.signals {
+            s.values
+                .push(self.outs[s.slot.inst].get(s.slot.kind, s.slot.idx));
+        }
+        if k % self.trace.decimation as u64 == 0 {
+            self.trace.logged_k.push(k);
+            for (i, li) in self.trace.instances.iter_mut().enumerate() {
+                for &(kind, slot) in &self.log_slots[i] {
+                    li.rows.push(self.outs[i].get(kind, slot));
+                }
+            }
+        }
+        self.trace.completed = Some(k);
+    }
+
+    fn propagate_connection(
+        &mut self,
+        c: usize,
+        insts: &mut [Instance],
+        plan: &Plan,
+    ) -> Result<(), FmiError> {
+        // The target of connection c: find by its `to`.
+        let to = &plan.connections[c].to;
+        let Some(ti) = self.targets.iter().position(|t| &t.var == to) else {
+            return Ok(());
+        };
+        let (src, kind) = match self.targets[ti].drive {
+            Drive::Connection { src, .. } => (src, self.targets[ti].kind),
+            _ => return Ok(()),
+        };
+        // Read the source value now (initialization mode).
+        let vr = match src.kind {
+            Kind::Real => self.outs[src.inst].r_vr[src.idx],
+            Kind::Int => self.outs[src.inst].i_vr[src.idx],
+            Kind::Bool => self.outs[src.inst].b_vr[src.idx],
+        };
+        let from = &mut insts[src.inst];
+        match src.kind {
+            Kind::Real => {
+                let mut v = [0.0];
+                from.get_real(&[vr], &mut v)?;
+                self.outs[src.inst].r_val[src.idx] = v[0];
+            }
+            Kind::Int => {
+                let mut v = [0];
+                from.get_integer(&[vr], &mut v)?;
+                self.outs[src.inst].i_val[src.idx] = v[0];
+            }
+            Kind::Bool => {
+                let mut v = [0];
+                from.get_boolean(&[vr], &mut v)?;
+                self.outs[src.inst].b_val[src.idx] = v[0];
+            }
+        }
+        let t = &self.targets[ti];
+        let (u, _) = target_value(t, &self.outs, &self.stim_samples, &self.noise_samples);
+        let tvr = match kind {
+            Kind::Real => self.ins[t.inst].r_vr[t.slot],
+            Kind::Int => self.ins[t.inst].i_vr[t.slot],
+            Kind::Bool => self.ins[t.inst].b_vr[t.slot],
+        };
+        let dest = &mut insts[t.inst];
+        match kind {
+            Kind::Real => dest.set_real(&[tvr], &[u]).map(drop),
+            Kind::Int => dest.set_integer(&[tvr], &[u as i32]).map(drop),
+            Kind::Bool => dest.set_boolean(&[tvr], &[(u != 0.0) as i32]).map(drop),
+        }
+    }
+}
+
+/// Execute one run of the plan. `Err` means the plan does not fit the FMUs (nothing ran); a run
+/// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
+pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {
+    let mut p = prepare(plan, run, ctx.fmus)?;
+    let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
+    let mut failure = None;
+    let mut interrupted = false;
+    let mut initialized = false;
+    let outcome = run_instances(
+        plan,
+        ctx,
+        &mut p,
+        &mut insts,
+        &mut initialized,
+        &mut interrupted,
+    );
+    if let Err(e) = outcome {
+        failure = Some(e);
+    }
+    // Terminate (unless the failing instance reported Error/Fatal) and free, declaration order.
+    let failed_instance = match &failure {
+        Some(RunFailure::Fmi(e)) => Some((e.instance.clone(), e.status)),
+        _ => None,
+    };
+    for inst in insts.iter_mut() {
+        let broken = failed_instance
+            .as_ref()
+            .is_some_and(|(n, s)| n == inst.name() && *s >= crate::import::Status::Error);
+        if initialized && !broken && !inst.is_fatal() {
+            let _ = inst.terminate();
+        }
+    }
+    for inst in insts.iter_mut() {
+        p.trace.messages.extend(inst.take_messages());
+    }
+    drop(insts);
+    p.trace.messages.sort_by(|a, b| a.time.total_cmp(&b.time));
+    Ok(RunResult {
+        run: run.name.clone(),
+        trace: p.trace,
+        failure,
+        interrupted,
+    })
+}
+
+fn run_instances(
+    plan: &Plan,
+    ctx: &RunContext<'_>,
+    p: &mut Prepared,
+    insts: &mut Vec<Instance>,
+    initialized: &mut bool,
+    interrupted: &mut bool,
+) -> Result<(), RunFailure> {
+    let sim = &plan.simulation;
+    let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
+    for name in &p.names {
+        let fmu = &ctx.fmus[name];
+        insts.push(fmu.instantiate(name, ctx.instantiate)?);
+    }
+    for (i, vr, _, value) in &p.assignments {
+        set_assignment(&mut insts[*i], *vr, value)?;
+    }
+    for inst in insts.iter_mut() {
+        inst.setup_experiment(None, start, Some(sim.stop))?;
+    }
+    for inst in insts.iter_mut() {
+        inst.enter_initialization_mode()?;
+    }
+    p.draw(start);
+    p.apply_events(0);
+    for (i, inst) in insts.iter_mut().enumerate() {
+        p.set_inputs(i, inst, false, true)?;
+    }
+    for _ in 0..p.init_passes {
+        for oi in 0..p.init_order.len() {
+            let c = p.init_order[oi];
+            p.propagate_connection(c, insts, plan)?;
+        }
+    }
+    for inst in insts.iter_mut() {
+        inst.exit_initialization_mode()?;
+    }
+    *initialized = true;
+    for (i, inst) in insts.iter_mut().enumerate() {
+        p.read_outputs(i, inst, start, start)?;
+    }
+    p.record_point(0);
+
+    // The step loop: no allocation, no lock (see tests/no_alloc.rs).
+    for k in 0..n {
+        if ctx.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            *interrupted = true;
+            break;
+        }
+        let t = start + k as f64 * h;
+        let t_next = start + (k + 1) as f64 * h;
+        if k > 0 {
+            p.draw(t);
+            p.apply_events(k);
+        }
+        match sim.algorithm {
+            Algorithm::GaussSeidel => {
+                for (i, inst) in insts.iter_mut().enumerate() {
+                    p.set_inputs(i, inst, true, false)?;
+                    inst.do_step(t, h)?;
+                    p.read_outputs(i, inst, t, t_next)?;
+                }
+            }
+            Algorithm::Jacobi => {
+                for (i, inst) in insts.iter_mut().enumerate() {
+                    p.set_inputs(i, inst, true, false)?;
+                }
+                for inst in insts.iter_mut() {
+                    inst.do_step(t, h)?;
+                }
+                for (i, inst) in insts.iter_mut().enumerate() {
+                    p.read_outputs(i, inst, t, t_next)?;
+                }
+            }
+        }
+        p.record_point(k + 1);
+        if let Some(pr) = ctx.progress {
+            pr.store(k + 1, Ordering::Relaxed);
+        }
+    }
+    Ok(())
+}
