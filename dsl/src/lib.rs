@@ -1,44 +1,34 @@
-//! The experiment DSL (placeholder API until the grammar lands; the runner is written against it).
+//! The experiment DSL: the text a control engineer writes, compiled into a resolved
+//! [`dipc_plan::Plan`] for the runner.
 //!
-//! `compile_file` turns a script into a resolved [`dipc_plan::Plan`]; errors come back as
-//! [`Diagnostics`] rendered with file:line:col and a caret.
+//! Pipeline: [`parse`] (pest grammar `grammar.pest`, with line-level error recovery and a bound on
+//! nesting) turns text into an [`ast::Script`] with byte spans; `check` splices `include`s, resolves
+//! every name against the FMUs' modelDescriptions (obtained through the caller's
+//! [`DescriptionLoader`], so this crate reads no zip files), converts values with the [`units`]
+//! table, expands variants × sweep points × seeds, and lowers everything to the plan; [`fmt`]
+//! prints a script back in canonical form. All errors are [`Diagnostic`]s carrying
+//! file:line:col, the source line with an underline, and a hint; `Diagnostics` renders them
+//! compiler-style. The language is documented in `docs/dsl.md`.
 
 use std::path::{Path, PathBuf};
+
+pub mod ast;
+mod check;
+pub mod diag;
+pub mod fmt;
+pub mod parse;
+pub mod units;
+
+pub use diag::{Diagnostic, Diagnostics, Snippet, SourceFile};
 
 /// Reads the modelDescription of an FMU archive; supplied by the caller (the runner's importer),
 /// so this crate needs no zip or FFI code.
 pub type DescriptionLoader<'a> = dyn Fn(&Path) -> Result<fmi2_md::ModelDescription, String> + 'a;
 
-/// One error or warning, located in a source file.
-#[derive(Debug, Clone)]
-pub struct Diagnostic {
-    pub file: String,
-    pub line: usize,
-    pub col: usize,
-    pub message: String,
-    pub hint: Option<String>,
-}
-
-/// All diagnostics of one compilation; `Display` renders them compiler-style.
-#[derive(Debug, Clone, Default)]
-pub struct Diagnostics {
-    pub items: Vec<Diagnostic>,
-}
-
-impl std::fmt::Display for Diagnostics {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        for d in &self.items {
-            writeln!(f, "{}:{}:{}: error: {}", d.file, d.line, d.col, d.message)?;
-        }
-        Ok(())
-    }
-}
-
-impl std::error::Error for Diagnostics {}
-
 /// Options of a compilation.
 pub struct CompileOptions<'a> {
-    /// Directories searched for FMU paths that are not found relative to the script.
+    /// Directories searched for FMU paths that are not found relative to the script (the path as
+    /// written, then its file name alone, in each directory).
     pub fmu_search_path: Vec<PathBuf>,
     pub load_description: &'a DescriptionLoader<'a>,
 }
@@ -48,43 +38,41 @@ pub fn compile_file(
     path: &Path,
     options: &CompileOptions<'_>,
 ) -> Result<dipc_plan::Plan, Diagnostics> {
-    let text = std::fs::read_to_string(path).map_err(|e| Diagnostics {
-        items: vec![Diagnostic {
-            file: path.display().to_string(),
-            line: 0,
-            col: 0,
-            message: format!("cannot read the script: {e}"),
-            hint: None,
-        }],
-    })?;
+    let name = path.display().to_string();
+    let text = check::read_script(path)
+        .map_err(|e| Diagnostic::file_error(&name, format!("cannot read the script: {e}")))?;
     compile_str(
-        &path.display().to_string(),
+        &name,
         &text,
-        path.parent().unwrap_or(Path::new(".")),
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
         options,
     )
 }
 
-/// Same as [`compile_file`] for text already in memory; `base_dir` resolves relative paths.
+/// Same as [`compile_file`] for text already in memory; `base_dir` resolves relative paths
+/// (includes and FMUs). `file` names the text in diagnostics; its stem names the plan.
 pub fn compile_str(
     file: &str,
-    _text: &str,
-    _base_dir: &Path,
-    _options: &CompileOptions<'_>,
+    text: &str,
+    base_dir: &Path,
+    options: &CompileOptions<'_>,
 ) -> Result<dipc_plan::Plan, Diagnostics> {
-    Err(Diagnostics {
-        items: vec![Diagnostic {
-            file: file.to_string(),
-            line: 1,
-            col: 1,
-            message: "the DSL is not implemented yet".into(),
-            hint: None,
-        }],
-    })
+    check::Checker::new(options).compile(file, text, base_dir)
 }
 
-/// Canonical pretty-printing (`dipc fmt`).
+/// Parse only: the syntax tree of one file (includes are not followed).
+pub fn parse_str(file: &str, text: &str) -> Result<ast::Script, Diagnostics> {
+    parse::parse(&SourceFile::new(file, text))
+}
+
+/// Canonical pretty-printing (`dipc fmt`). Needs no FMUs; fails only on syntax errors.
 pub fn format_str(file: &str, text: &str) -> Result<String, Diagnostics> {
-    let _ = file;
-    Ok(text.to_string())
+    Ok(fmt::script(&parse_str(file, text)?))
+}
+
+/// `true` if `name` matches a `*`/`?` wildcard pattern, as in `log` and `connect`.
+pub fn glob_match(pattern: &str, name: &str) -> bool {
+    check::glob(pattern, name)
 }

@@ -1,0 +1,805 @@
+//! Text → [`ast::Script`]: the pest parser, error recovery and syntax diagnostics.
+//!
+//! The file is parsed one top-level `item` (a line, or a `variant` block) at a time, so a syntax
+//! error costs only its line and the next errors are still reported. Before pest runs, the
+//! parenthesis depth of every line is bounded ([`MAX_DEPTH`]): pest's parser is recursive.
+
+use crate::ast::*;
+use crate::diag::{Diagnostic, Diagnostics, SourceFile};
+use pest::iterators::Pair;
+use pest::Parser;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "grammar.pest"]
+struct DslParser;
+
+/// Deepest parenthesis nesting accepted in an expression.
+pub const MAX_DEPTH: usize = 64;
+/// Syntax errors reported before giving up on a file.
+const MAX_SYNTAX_ERRORS: usize = 20;
+
+/// Parse one file. All syntax errors found (up to a limit) are returned together.
+pub fn parse(file: &SourceFile) -> Result<Script, Diagnostics> {
+    let text = file.text.as_str();
+    let mut diags = Diagnostics::default();
+    check_depth(file, &mut diags);
+    if !diags.is_empty() {
+        return Err(diags);
+    }
+    // Literal tokens in the expected sets ("=", "->", keywords) make far better messages.
+    pest::set_error_detail(true);
+    let mut items = Vec::new();
+    let mut pos = 0;
+    while pos < text.len() {
+        let rest = &text[pos..];
+        match DslParser::parse(Rule::item, rest) {
+            Ok(mut pairs) => {
+                let Some(pair) = pairs.next() else { break };
+                let end = pair.as_span().end();
+                items.push(item(pair, pos));
+                if end == 0 {
+                    break;
+                }
+                pos += end;
+            }
+            Err(e) => {
+                let at = match e.location {
+                    pest::error::InputLocation::Pos(p) => p,
+                    pest::error::InputLocation::Span((s, _)) => s,
+                };
+                diags.push(syntax_error(file, pos, at, &e));
+                if diags.len() >= MAX_SYNTAX_ERRORS {
+                    break;
+                }
+                pos = resume_after(text, pos, pos + at);
+            }
+        }
+    }
+    if diags.is_empty() {
+        Ok(Script { items })
+    } else {
+        Err(diags)
+    }
+}
+
+/// Where to continue after an error: the next line, or after the closing `}` of a broken block.
+fn resume_after(text: &str, item_start: usize, error_at: usize) -> usize {
+    let next_line = |from: usize| {
+        text[from.min(text.len())..]
+            .find('\n')
+            .map(|i| from + i + 1)
+            .unwrap_or(text.len())
+    };
+    let first_line_end = next_line(item_start);
+    let head = &text[item_start..first_line_end];
+    let opens_block = head.trim_start().starts_with("variant") && !head.contains('}');
+    if opens_block {
+        let mut p = first_line_end;
+        while p < text.len() {
+            let n = next_line(p);
+            if text[p..n].trim_start().starts_with('}') {
+                return n.max(next_line(error_at));
+            }
+            p = n;
+        }
+        return text.len();
+    }
+    next_line(error_at)
+}
+
+/// Bound the parenthesis depth of each logical line (strings and comments excluded).
+fn check_depth(file: &SourceFile, diags: &mut Diagnostics) {
+    let bytes = file.text.as_bytes();
+    let (mut depth, mut in_str, mut in_comment) = (0usize, false, false);
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'\n' => {
+                let continued = i > 0 && bytes[i - 1] == b'\\' && !in_comment;
+                if !continued {
+                    depth = 0;
+                }
+                in_str = false;
+                in_comment = false;
+            }
+            _ if in_comment => {}
+            b'\\' if in_str => i += 1,
+            b'"' => in_str = !in_str,
+            _ if in_str => {}
+            b'#' => in_comment = true,
+            b'(' => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    diags.push(
+                        file.error(
+                            Span::new(i, i + 1),
+                            format!("expression nests parentheses more than {MAX_DEPTH} deep"),
+                        )
+                        .with_hint("split the expression or remove redundant parentheses"),
+                    );
+                    if diags.len() >= MAX_SYNTAX_ERRORS {
+                        return;
+                    }
+                    // Skip the rest of this line.
+                    while i < bytes.len() && bytes[i] != b'\n' {
+                        i += 1;
+                    }
+                    continue;
+                }
+            }
+            b')' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+}
+
+fn syntax_error(
+    file: &SourceFile,
+    base: usize,
+    at: usize,
+    e: &pest::error::Error<Rule>,
+) -> Diagnostic {
+    let abs = base + at;
+    let rest = &file.text[abs..];
+    let found = found_token(rest);
+    let len = match found {
+        Found::Token(t) => t.len(),
+        _ => 1,
+    };
+    let mut words: Vec<String> = Vec::new();
+    let mut push = |w: String| {
+        if !words.contains(&w) {
+            words.push(w);
+        }
+    };
+    if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
+        for r in positives {
+            if let Some(w) = rule_words(*r) {
+                push(w.to_string());
+            }
+        }
+    }
+    if let Some(attempts) = e.parse_attempts() {
+        for t in attempts.expected_tokens() {
+            // `ParsingToken` is not exported; its Display is the literal for sensitive tokens.
+            if let Some(w) = token_words(&t.to_string()) {
+                push(w);
+            }
+        }
+    }
+    // Whitespace and identifier characters are never what the user is missing; sign and paren
+    // tokens are implied by "a number".
+    words.retain(|w| !matches!(w.as_str(), "`\t`" | "` `" | "`_`"));
+    if words
+        .iter()
+        .any(|w| w == "a number" || w.starts_with("a value"))
+    {
+        words.retain(|w| !matches!(w.as_str(), "`(`" | "`+`" | "`-`"));
+    }
+    let keywords: Vec<&String> = words.iter().filter(|w| is_statement_kw(w)).collect();
+    if keywords.len() > 3 {
+        words.retain(|w| !is_statement_kw(w));
+        words.insert(
+            0,
+            "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `variant`, `sweep`, `repeat`, `include`)"
+                .to_string(),
+        );
+    }
+    let expected = match words.len() {
+        0 => "something else".to_string(),
+        1 => words[0].clone(),
+        n => format!("{} or {}", words[..n - 1].join(", "), words[n - 1]),
+    };
+    let found_text = match found {
+        Found::Token(t) => format!("`{}`", truncate(t, 40)),
+        Found::EndOfLine => "the end of the line".to_string(),
+        Found::EndOfFile => "the end of the file".to_string(),
+    };
+    let mut d = file.error(
+        Span::new(abs, abs + len),
+        format!("expected {expected}, found {found_text}"),
+    );
+    if let Some(h) = syntax_hint(rest, &words) {
+        d = d.with_hint(h);
+    }
+    d
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        let t: String = s.chars().take(n).collect();
+        format!("{t}…")
+    }
+}
+
+fn is_statement_kw(w: &str) -> bool {
+    matches!(
+        w,
+        "`include`"
+            | "`fmu`"
+            | "`set`"
+            | "`connect`"
+            | "`stimulus`"
+            | "`at`"
+            | "`every`"
+            | "`simulate`"
+            | "`log`"
+            | "`metric`"
+            | "`expect`"
+            | "`variant`"
+            | "`sweep`"
+            | "`repeat`"
+    )
+}
+
+enum Found<'a> {
+    Token(&'a str),
+    EndOfLine,
+    EndOfFile,
+}
+
+fn found_token(rest: &str) -> Found<'_> {
+    let Some(c) = rest.chars().next() else {
+        return Found::EndOfFile;
+    };
+    if c == '\n' || c == '\r' {
+        return Found::EndOfLine;
+    }
+    if c.is_alphanumeric() || c == '_' {
+        let end = rest
+            .char_indices()
+            .find(|(_, c)| !(c.is_alphanumeric() || *c == '_'))
+            .map(|(i, _)| i)
+            .unwrap_or(rest.len());
+        Found::Token(&rest[..end])
+    } else {
+        Found::Token(&rest[..c.len_utf8()])
+    }
+}
+
+fn syntax_hint(rest: &str, words: &[String]) -> Option<String> {
+    if rest.starts_with('"') && !rest.lines().next().unwrap_or("")[1..].contains('"') {
+        return Some("strings end on the line they start: add the closing `\"`".into());
+    }
+    if words.iter().any(|w| w == "`->`") && rest.starts_with('=') {
+        return Some("connections are written `connect a.y -> b.u`".into());
+    }
+    if words.iter().any(|w| w.starts_with("`instance.variable`")) {
+        return Some("variables are named `instance.variable`, e.g. `plant.theta1`".into());
+    }
+    None
+}
+
+fn rule_words(r: Rule) -> Option<&'static str> {
+    Some(match r {
+        Rule::EOI => "the end of the line",
+        Rule::ident | Rule::enum_item => "a name",
+        Rule::var_ref | Rule::var_name => "`instance.variable`",
+        Rule::pattern | Rule::var_glob => "`instance.variable` (wildcards `*` `?` allowed)",
+        Rule::number | Rule::expr | Rule::term | Rule::factor | Rule::quantity | Rule::pi => {
+            "a number"
+        }
+        Rule::paren => "`(`",
+        Rule::sign => "a sign",
+        Rule::integer => "an integer",
+        Rule::unit => "a unit",
+        Rule::add_op | Rule::mul_op => "an operator",
+        Rule::string => "a quoted string",
+        Rule::value => "a value (number with unit, `true`/`false`, string or enumeration item)",
+        Rule::boolean => "`true` or `false`",
+        Rule::arrow => "`->`",
+        Rule::assign_op => "`=` or `+=`",
+        Rule::cmp_op => "a comparison (`<`, `<=`, `>`, `>=`)",
+        Rule::call => "a call such as `pulse(amplitude 5 N, period 40 s)`",
+        Rule::named_arg => "an argument `name value`",
+        Rule::noise_spec => "`noise`",
+        Rule::gain_opt => "`gain`",
+        Rule::offset_opt => "`offset`",
+        Rule::noise_std => "`std`",
+        Rule::noise_snr => "`snr`",
+        Rule::range => "a range `a .. b step s`",
+        Rule::list => "a list `[a, b, ...]`",
+        Rule::sweep_axis => "`instance.variable in ...`",
+        Rule::sim_from => "`from`",
+        Rule::sim_to => "`to`",
+        Rule::sim_step => "`step`",
+        Rule::sim_using => "`using`",
+        Rule::log_file => "`to`",
+        Rule::log_every => "`every`",
+        Rule::expect_for => "`for`",
+        Rule::set_stmt => "`set`",
+        Rule::block_body => "`set`",
+        _ => return None,
+    })
+}
+
+/// Literal tokens from pest's detailed attempts: punctuation and keywords, in backticks.
+fn token_words(token: &str) -> Option<String> {
+    match token {
+        "#" | "\\" | "." | "e" | "E" | "%" | "\"" | "BUILTIN_RULE" => None,
+        t if t.contains("..") && t.chars().count() == 4 => None,
+        t if t.chars().all(|c| c.is_ascii_digit()) => None,
+        // Unit-terminating words are tried by a negative lookahead; they are not expectations.
+        "pi" | "true" | "false" => None,
+        t => Some(format!("`{t}`")),
+    }
+}
+
+// ---- pest pairs → AST ----------------------------------------------------------------------
+
+fn span(p: &Pair<'_, Rule>, base: usize) -> Span {
+    let s = p.as_span();
+    Span::new(base + s.start(), base + s.end())
+}
+
+fn ident(p: Pair<'_, Rule>, base: usize) -> Ident {
+    Spanned {
+        span: span(&p, base),
+        node: p.as_str().to_string(),
+    }
+}
+
+fn item(p: Pair<'_, Rule>, base: usize) -> Item {
+    let mut stmt = None;
+    let mut comment = None;
+    for c in p.into_inner() {
+        match c.as_rule() {
+            Rule::comment => comment = Some(c.as_str().trim_end().to_string()),
+            Rule::EOI => {}
+            _ => {
+                stmt = Some(Spanned {
+                    span: span(&c, base),
+                    node: statement(c, base),
+                })
+            }
+        }
+    }
+    match (stmt, comment) {
+        (Some(stmt), comment) => Item::Stmt { stmt, comment },
+        (None, Some(c)) => Item::Comment(c),
+        (None, None) => Item::Blank,
+    }
+}
+
+fn string(p: Pair<'_, Rule>, base: usize) -> Spanned<String> {
+    let sp = span(&p, base);
+    let body = p.into_inner().next().map(|b| b.as_str()).unwrap_or("");
+    let mut out = String::with_capacity(body.len());
+    let mut chars = body.chars();
+    while let Some(c) = chars.next() {
+        if c == '\\' {
+            match chars.next() {
+                Some('n') => out.push('\n'),
+                Some('t') => out.push('\t'),
+                Some(o) => out.push(o),
+                None => {}
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    Spanned {
+        node: out,
+        span: sp,
+    }
+}
+
+fn var_path(p: Pair<'_, Rule>, base: usize) -> VarPath {
+    let sp = span(&p, base);
+    let mut inner = p.into_inner();
+    let instance = ident(inner.next().expect("grammar: instance"), base);
+    let variable = ident(inner.next().expect("grammar: variable"), base);
+    VarPath {
+        instance,
+        variable,
+        span: sp,
+    }
+}
+
+fn uint(p: Pair<'_, Rule>, base: usize) -> Spanned<u64> {
+    // Out-of-range integers saturate; the checker reports values that do not fit their use.
+    Spanned {
+        span: span(&p, base),
+        node: p.as_str().parse().unwrap_or(u64::MAX),
+    }
+}
+
+fn quantity(p: Pair<'_, Rule>, base: usize) -> Quantity {
+    let sp = span(&p, base);
+    let mut inner = p.into_inner();
+    let e = expr(inner.next().expect("grammar: expr"), base);
+    let unit = inner.next().map(|u| ident(u, base));
+    Quantity {
+        expr: e,
+        unit,
+        span: sp,
+    }
+}
+
+fn expr(p: Pair<'_, Rule>, base: usize) -> Expr {
+    let sp = span(&p, base);
+    let mut inner = p.into_inner();
+    let first = term(inner.next().expect("grammar: term"), base);
+    let mut rest = Vec::new();
+    while let Some(op) = inner.next() {
+        let op = if op.as_str() == "+" {
+            AddOp::Add
+        } else {
+            AddOp::Sub
+        };
+        let t = term(inner.next().expect("grammar: term after op"), base);
+        rest.push((op, t));
+    }
+    Expr {
+        first,
+        rest,
+        span: sp,
+    }
+}
+
+fn term(p: Pair<'_, Rule>, base: usize) -> Term {
+    let mut inner = p.into_inner();
+    let first = factor(inner.next().expect("grammar: factor"), base);
+    let mut rest = Vec::new();
+    while let Some(op) = inner.next() {
+        let op = if op.as_str() == "*" {
+            MulOp::Mul
+        } else {
+            MulOp::Div
+        };
+        rest.push((op, factor(inner.next().expect("grammar: factor"), base)));
+    }
+    Term { first, rest }
+}
+
+fn factor(p: Pair<'_, Rule>, base: usize) -> Factor {
+    let mut signs = Vec::new();
+    let mut atom = Atom::Pi;
+    for c in p.into_inner() {
+        match c.as_rule() {
+            Rule::sign => signs.push(c.as_str() == "-"),
+            Rule::number => {
+                let text = c.as_str().to_string();
+                atom = Atom::Number(text.parse().unwrap_or(f64::NAN), text);
+            }
+            Rule::pi => atom = Atom::Pi,
+            Rule::paren => {
+                let e = c.into_inner().next().expect("grammar: paren expr");
+                atom = Atom::Paren(Box::new(expr(e, base)));
+            }
+            _ => {}
+        }
+    }
+    Factor { signs, atom }
+}
+
+fn value(p: Pair<'_, Rule>, base: usize) -> Value {
+    let c = p.into_inner().next().expect("grammar: value");
+    match c.as_rule() {
+        Rule::quantity => Value::Quantity(quantity(c, base)),
+        Rule::boolean => Value::Bool(Spanned {
+            span: span(&c, base),
+            node: c.as_str() == "true",
+        }),
+        Rule::string => Value::Str(string(c, base)),
+        _ => Value::Enum(ident(c, base)),
+    }
+}
+
+fn assign_op(p: &Pair<'_, Rule>) -> AssignOp {
+    if p.as_str() == "+=" {
+        AssignOp::Add
+    } else {
+        AssignOp::Set
+    }
+}
+
+fn call(p: Pair<'_, Rule>, base: usize) -> Call {
+    let sp = span(&p, base);
+    let mut inner = p.into_inner();
+    let name = ident(inner.next().expect("grammar: call name"), base);
+    let args = inner
+        .map(|a| match a.as_rule() {
+            Rule::named_arg => {
+                let mut i = a.into_inner();
+                let key = ident(i.next().expect("grammar: key"), base);
+                let value = quantity(i.next().expect("grammar: arg value"), base);
+                CallArg::Named { key, value }
+            }
+            _ => CallArg::Var(var_path(a, base)),
+        })
+        .collect();
+    Call {
+        name,
+        args,
+        span: sp,
+    }
+}
+
+/// Children of a statement without its leading keyword token(s).
+fn meaningful<'i>(p: Pair<'i, Rule>) -> impl Iterator<Item = Pair<'i, Rule>> {
+    p.into_inner().filter(|c| {
+        !matches!(
+            c.as_rule(),
+            Rule::kw_include
+                | Rule::kw_fmu
+                | Rule::kw_set
+                | Rule::kw_connect
+                | Rule::kw_with
+                | Rule::kw_noise
+                | Rule::kw_std
+                | Rule::kw_snr
+                | Rule::kw_power
+                | Rule::kw_seed
+                | Rule::kw_gain
+                | Rule::kw_offset
+                | Rule::kw_stimulus
+                | Rule::kw_at
+                | Rule::kw_every
+                | Rule::kw_from
+                | Rule::kw_to
+                | Rule::kw_step
+                | Rule::kw_using
+                | Rule::kw_simulate
+                | Rule::kw_log
+                | Rule::kw_metric
+                | Rule::kw_expect
+                | Rule::kw_for
+                | Rule::kw_variant
+                | Rule::kw_sweep
+                | Rule::kw_in
+                | Rule::kw_repeat
+                | Rule::kw_seeds
+                | Rule::arrow
+        )
+    })
+}
+
+fn set_stmt(p: Pair<'_, Rule>, base: usize) -> SetStmt {
+    let mut i = meaningful(p);
+    let target = var_path(i.next().expect("grammar: set target"), base);
+    let v = value(i.next().expect("grammar: set value"), base);
+    SetStmt { target, value: v }
+}
+
+fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
+    let rule = p.as_rule();
+    match rule {
+        Rule::include_stmt => {
+            let s = meaningful(p).next().expect("grammar: include path");
+            Stmt::Include {
+                path: string(s, base),
+            }
+        }
+        Rule::fmu_stmt => {
+            let mut i = meaningful(p);
+            let name = ident(i.next().expect("grammar: fmu name"), base);
+            let path = string(i.next().expect("grammar: fmu path"), base);
+            Stmt::Fmu { name, path }
+        }
+        Rule::set_stmt => Stmt::Set(set_stmt(p, base)),
+        Rule::connect_stmt => {
+            let mut i = meaningful(p);
+            let from = var_path(i.next().expect("grammar: from"), base);
+            let to = var_path(i.next().expect("grammar: to"), base);
+            let options = i.map(|o| conn_option(o, base)).collect();
+            Stmt::Connect { from, to, options }
+        }
+        Rule::stimulus_stmt => {
+            let mut i = meaningful(p);
+            let target = var_path(i.next().expect("grammar: target"), base);
+            let op = assign_op(&i.next().expect("grammar: op"));
+            let signal = call(i.next().expect("grammar: signal"), base);
+            Stmt::Stimulus { target, op, signal }
+        }
+        Rule::at_stmt => {
+            let mut times = Vec::new();
+            let mut target = None;
+            let mut op = AssignOp::Set;
+            let mut val = None;
+            for c in meaningful(p) {
+                match c.as_rule() {
+                    Rule::quantity if target.is_none() => times.push(quantity(c, base)),
+                    Rule::quantity => val = Some(quantity(c, base)),
+                    Rule::var_ref => target = Some(var_path(c, base)),
+                    Rule::assign_op => op = assign_op(&c),
+                    _ => {}
+                }
+            }
+            Stmt::At {
+                times,
+                target: target.expect("grammar: at target"),
+                op,
+                value: val.expect("grammar: at value"),
+            }
+        }
+        Rule::every_stmt => {
+            let mut qs = Vec::new();
+            let mut target = None;
+            let mut op = AssignOp::Set;
+            let mut val = None;
+            let mut has_from = false;
+            for c in p.into_inner() {
+                match c.as_rule() {
+                    Rule::kw_from => has_from = true,
+                    Rule::quantity if target.is_none() => qs.push(quantity(c, base)),
+                    Rule::quantity => val = Some(quantity(c, base)),
+                    Rule::var_ref => target = Some(var_path(c, base)),
+                    Rule::assign_op => op = assign_op(&c),
+                    _ => {}
+                }
+            }
+            let mut qs = qs.into_iter();
+            let period = qs.next().expect("grammar: period");
+            let from = if has_from { qs.next() } else { None };
+            Stmt::Every {
+                period,
+                from,
+                target: target.expect("grammar: every target"),
+                op,
+                value: val.expect("grammar: every value"),
+            }
+        }
+        Rule::simulate_stmt => {
+            let (mut from, mut to, mut step, mut using) = (None, None, None, None);
+            for c in meaningful(p) {
+                let r = c.as_rule();
+                let inner = meaningful(c).next().expect("grammar: simulate clause");
+                match r {
+                    Rule::sim_from => from = Some(quantity(inner, base)),
+                    Rule::sim_to => to = Some(quantity(inner, base)),
+                    Rule::sim_step => step = Some(quantity(inner, base)),
+                    _ => using = Some(ident(inner, base)),
+                }
+            }
+            Stmt::Simulate {
+                from,
+                to: to.expect("grammar: simulate to"),
+                step,
+                using,
+            }
+        }
+        Rule::log_stmt => {
+            let (mut file, mut patterns, mut every) = (None, Vec::new(), None);
+            for c in meaningful(p) {
+                match c.as_rule() {
+                    Rule::log_file => {
+                        file = Some(string(meaningful(c).next().expect("grammar: file"), base))
+                    }
+                    Rule::log_every => {
+                        every = Some(uint(meaningful(c).next().expect("grammar: n"), base))
+                    }
+                    _ => patterns.push(var_path(c, base)),
+                }
+            }
+            Stmt::Log {
+                file,
+                patterns,
+                every,
+            }
+        }
+        Rule::metric_stmt => {
+            let mut i = meaningful(p);
+            let name = ident(i.next().expect("grammar: metric name"), base);
+            let c = call(i.next().expect("grammar: metric call"), base);
+            Stmt::Metric { name, call: c }
+        }
+        Rule::expect_stmt => {
+            let mut i = meaningful(p);
+            let s = i.next().expect("grammar: expect subject");
+            let subject = if s.as_rule() == Rule::call {
+                ExpectSubject::Call(call(s, base))
+            } else {
+                ExpectSubject::Metric(ident(s, base))
+            };
+            let opp = i.next().expect("grammar: cmp");
+            let op = Spanned {
+                span: span(&opp, base),
+                node: match opp.as_str() {
+                    "<" => CmpOp::Lt,
+                    "<=" => CmpOp::Le,
+                    ">" => CmpOp::Gt,
+                    _ => CmpOp::Ge,
+                },
+            };
+            let v = quantity(i.next().expect("grammar: expect value"), base);
+            let runs = i
+                .next()
+                .map(|f| meaningful(f).map(|r| ident(r, base)).collect())
+                .unwrap_or_default();
+            Stmt::Expect {
+                subject,
+                op,
+                value: v,
+                runs,
+            }
+        }
+        Rule::variant_stmt => {
+            let mut i = meaningful(p);
+            let name = ident(i.next().expect("grammar: variant name"), base);
+            let body_pair = i.next().expect("grammar: block");
+            let body = body_pair
+                .into_inner()
+                .map(|c| match c.as_rule() {
+                    Rule::comment => BlockItem::Comment(c.as_str().trim_end().to_string()),
+                    _ => BlockItem::Set(Spanned {
+                        span: span(&c, base),
+                        node: set_stmt(c, base),
+                    }),
+                })
+                .collect();
+            Stmt::Variant { name, body }
+        }
+        Rule::sweep_stmt => {
+            let axes = meaningful(p)
+                .map(|a| {
+                    let mut i = meaningful(a);
+                    let target = var_path(i.next().expect("grammar: axis target"), base);
+                    let v = i.next().expect("grammar: axis values");
+                    let values = if v.as_rule() == Rule::range {
+                        let mut q = meaningful(v).map(|q| quantity(q, base));
+                        SweepValues::Range {
+                            from: q.next().expect("grammar: from"),
+                            to: q.next().expect("grammar: to"),
+                            step: q.next().expect("grammar: step"),
+                        }
+                    } else {
+                        SweepValues::List(v.into_inner().map(|x| value(x, base)).collect())
+                    };
+                    SweepAxis { target, values }
+                })
+                .collect();
+            Stmt::Sweep { axes }
+        }
+        Rule::repeat_stmt => {
+            let mut i = meaningful(p);
+            let first = uint(i.next().expect("grammar: first seed"), base);
+            let last = uint(i.next().expect("grammar: last seed"), base);
+            Stmt::Repeat { first, last }
+        }
+        other => unreachable!("grammar: unexpected statement rule {other:?}"),
+    }
+}
+
+fn conn_option(p: Pair<'_, Rule>, base: usize) -> ConnOption {
+    let sp = span(&p, base);
+    match p.as_rule() {
+        Rule::noise_spec => {
+            let mut level = None;
+            let mut seed = None;
+            for c in meaningful(p) {
+                match c.as_rule() {
+                    Rule::integer => seed = Some(uint(c, base)),
+                    r => level = Some((r, c)),
+                }
+            }
+            let (r, c) = level.expect("grammar: noise level");
+            let mut q = meaningful(c).map(|q| quantity(q, base));
+            if r == Rule::noise_std {
+                ConnOption::NoiseStd {
+                    std: q.next().expect("grammar: std"),
+                    seed,
+                    span: sp,
+                }
+            } else {
+                ConnOption::NoiseSnr {
+                    snr: q.next().expect("grammar: snr"),
+                    power: q.next().expect("grammar: power"),
+                    seed,
+                    span: sp,
+                }
+            }
+        }
+        Rule::gain_opt => {
+            ConnOption::Gain(quantity(meaningful(p).next().expect("grammar: gain"), base))
+        }
+        _ => ConnOption::Offset(quantity(
+            meaningful(p).next().expect("grammar: offset"),
+            base,
+        )),
+    }
+}
