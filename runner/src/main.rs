@@ -1,1 +1,278 @@
-fn main() {}
+//! `dipc`: the command line over `dipc_runner` (argument parsing and printing only).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use dipc_runner::exec::{execute, ExecOptions, Progress};
+
+#[derive(Parser)]
+#[command(
+    name = "dipc",
+    version,
+    about = "Run FMI 2.0 co-simulation experiments on the DIPC FMUs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run an experiment (a DSL script or a plan .json): one MCAP per run, a metrics table, JSON.
+    Run {
+        exp: PathBuf,
+        /// Output directory for the MCAP files and `<name>.metrics.json`.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// No progress bar, no table.
+        #[arg(long)]
+        quiet: bool,
+        /// Runs executed in parallel (default: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Extra directories searched for FMUs named in the script.
+        #[arg(long = "fmu-path")]
+        fmu_path: Vec<PathBuf>,
+    },
+    /// Check an experiment without running it.
+    Check {
+        exp: PathBuf,
+        #[arg(long = "fmu-path")]
+        fmu_path: Vec<PathBuf>,
+    },
+    /// Print the resolved plan.
+    Plan {
+        exp: PathBuf,
+        /// JSON output (the only format for now).
+        #[arg(long)]
+        json: bool,
+        #[arg(long = "fmu-path")]
+        fmu_path: Vec<PathBuf>,
+    },
+    /// Show an FMU's variables, units and capabilities.
+    Info { fmu: PathBuf },
+    /// Check an FMU: modelDescription rules, binary symbols, instantiate/free.
+    Validate { fmu: PathBuf },
+    /// Format an experiment script.
+    Fmt {
+        file: PathBuf,
+        /// Only check; exit 1 if the file is not formatted.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
+fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
+    if exp.extension().is_some_and(|e| e == "json") {
+        let text = std::fs::read_to_string(exp)
+            .with_context(|| format!("cannot read the plan `{}`", exp.display()))?;
+        return dipc_plan::Plan::from_json(&text).with_context(|| {
+            format!(
+                "`{}` is not a valid plan (see schemas/plan.schema.json)",
+                exp.display()
+            )
+        });
+    }
+    let loader = |p: &Path| dipc_runner::read_model_description(p).map_err(|e| e.to_string());
+    let opts = dipc_dsl::CompileOptions {
+        fmu_search_path: fmu_path.to_vec(),
+        load_description: &loader,
+    };
+    match dipc_dsl::compile_file(exp, &opts) {
+        Ok(p) => Ok(p),
+        Err(d) => bail!("{d}the experiment has errors; fix them and run `dipc check` again"),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> Result<std::process::ExitCode> {
+    let cli = Cli::parse();
+    match cli.cmd {
+        Cmd::Run {
+            exp,
+            out,
+            quiet,
+            jobs,
+            fmu_path,
+        } => run(&exp, &out, quiet, jobs, &fmu_path),
+        Cmd::Check { exp, fmu_path } => {
+            let plan = load_plan(&exp, &fmu_path)?;
+            // Also resolve against the FMUs (variables, types, causalities) without running.
+            let fmus = dipc_runner::exec::load_fmus(&plan)?;
+            for run in &plan.runs {
+                dipc_runner::master::check_run(&plan, run, &fmus)
+                    .with_context(|| format!("run `{}`", run.name))?;
+            }
+            println!(
+                "{}: ok ({} instances, {} runs, {} steps each)",
+                exp.display(),
+                plan.instances.len(),
+                plan.runs.len(),
+                plan.step_count()
+            );
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Cmd::Plan {
+            exp,
+            json: _,
+            fmu_path,
+        } => {
+            let plan = load_plan(&exp, &fmu_path)?;
+            println!("{}", plan.to_json());
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Cmd::Info { fmu } => {
+            let md = dipc_runner::read_model_description(&fmu)?;
+            print!("{}", dipc_runner::validate::describe(&md));
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        Cmd::Validate { fmu } => {
+            let v = dipc_runner::validate::validate_fmu(&fmu);
+            for n in &v.notes {
+                println!("note: {n}");
+            }
+            for p in &v.problems {
+                println!("problem: {p}");
+            }
+            if v.problems.is_empty() {
+                println!("{}: valid", fmu.display());
+                Ok(std::process::ExitCode::SUCCESS)
+            } else {
+                println!("{}: {} problem(s)", fmu.display(), v.problems.len());
+                Ok(std::process::ExitCode::from(1))
+            }
+        }
+        Cmd::Fmt { file, check } => {
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("cannot read `{}`", file.display()))?;
+            let formatted = match dipc_dsl::format_str(&file.display().to_string(), &text) {
+                Ok(f) => f,
+                Err(d) => bail!("{d}cannot format a script with syntax errors"),
+            };
+            if check {
+                if formatted != text {
+                    println!("{}: not formatted (run `dipc fmt` on it)", file.display());
+                    return Ok(std::process::ExitCode::from(1));
+                }
+            } else if formatted != text {
+                std::fs::write(&file, formatted)
+                    .with_context(|| format!("cannot write `{}`", file.display()))?;
+            }
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn run(
+    exp: &Path,
+    out: &Path,
+    quiet: bool,
+    jobs: usize,
+    fmu_path: &[PathBuf],
+) -> Result<std::process::ExitCode> {
+    let plan = load_plan(exp, fmu_path)?;
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A second Ctrl-C while finishing exits immediately.
+        ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::Relaxed) {
+                std::process::exit(130);
+            }
+        })
+        .context("cannot install the Ctrl-C handler")?;
+    }
+    let progress = Progress::new(&plan);
+    let show = !quiet && std::io::stdout().is_terminal();
+    let opts = ExecOptions {
+        out_dir: Some(out.to_path_buf()),
+        jobs,
+        ..Default::default()
+    };
+    let done = AtomicBool::new(false);
+    let report = std::thread::scope(|s| {
+        if show {
+            let (progress, done) = (&progress, &done);
+            s.spawn(move || {
+                let total = progress.total_per_run * progress.steps.len() as u64;
+                let bar = indicatif::ProgressBar::new(total);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {percent:>3}% {pos}/{len} steps, eta {eta}",
+                    )
+                    .expect("valid template"),
+                );
+                while !done.load(Ordering::Relaxed) {
+                    let sum: u64 = progress
+                        .steps
+                        .iter()
+                        .map(|a| a.load(Ordering::Relaxed))
+                        .sum();
+                    bar.set_position(sum);
+                    std::thread::sleep(std::time::Duration::from_millis(100));
+                }
+                bar.finish_and_clear();
+            });
+        }
+        let r = execute(&plan, &opts, Some(&interrupt), Some(&progress));
+        done.store(true, Ordering::Relaxed);
+        r
+    })?;
+    let json_path = out.join(format!("{}.metrics.json", plan.name));
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&report.to_json()).expect("report serializes"),
+    )
+    .with_context(|| format!("cannot write `{}`", json_path.display()))?;
+    if !quiet {
+        print!("{}", report.table());
+    }
+    for r in &report.runs {
+        if let dipc_runner::exec::RunStatus::Failed(e) = &r.status {
+            eprintln!("run `{}` failed: {e}", r.name);
+        }
+    }
+    let mut failed_expectations = 0;
+    for e in &report.expectations {
+        if !e.holds {
+            failed_expectations += 1;
+            eprintln!(
+                "expectation failed for run `{}`: {} (actual {})",
+                e.run,
+                e.text,
+                e.actual
+                    .map(dipc_runner::exec::format_metric)
+                    .unwrap_or_else(|| "not computed".into())
+            );
+        }
+    }
+    if !quiet {
+        println!(
+            "wrote {} and {} MCAP file(s) in {}",
+            json_path.display(),
+            report.runs.len(),
+            out.display()
+        );
+    }
+    if report.success() {
+        Ok(std::process::ExitCode::SUCCESS)
+    } else {
+        if failed_expectations > 0 {
+            eprintln!("{failed_expectations} expectation(s) not met");
+        }
+        Ok(std::process::ExitCode::from(1))
+    }
+}

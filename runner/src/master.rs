@@ -938,6 +938,12 @@ impl Prepared {
     }
 }
 
+/// Resolve a run against the FMUs' descriptions (names, types, causalities, stimuli, events)
+/// without instantiating anything: what `dipc check` reports.
+pub fn check_run(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<(), SetupError> {
+    prepare(plan, run, fmus).map(drop)
+}
+
 /// Execute one run of the plan. `Err` means the plan does not fit the FMUs (nothing ran); a run
 /// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
 pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {

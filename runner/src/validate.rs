@@ -69,3 +69,77 @@ pub fn validate_fmu(path: &Path) -> Validation {
     }
     v
 }
+
+/// Human-readable summary of a description (`dipc info`).
+pub fn describe(md: &fmi2_md::ModelDescription) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "model      {}", md.model_name);
+    let _ = writeln!(s, "fmiVersion {}", md.fmi_version);
+    let _ = writeln!(s, "guid       {}", md.guid);
+    if let Some(d) = &md.description {
+        let _ = writeln!(s, "about      {d}");
+    }
+    if let Some(g) = &md.generation_tool {
+        let _ = writeln!(s, "generator  {g}");
+    }
+    match &md.co_simulation {
+        Some(cs) => {
+            let flag = |b: Option<bool>| if b.unwrap_or(false) { "yes" } else { "no" };
+            let _ = writeln!(s, "CoSimulation modelIdentifier={}", cs.model_identifier);
+            let _ = writeln!(
+                s,
+                "  variable step: {}, get/set state: {}, serialize state: {}, directional derivative: {}, interpolate inputs: {}, once per process: {}",
+                flag(cs.can_handle_variable_communication_step_size),
+                flag(cs.can_get_and_set_fmu_state),
+                flag(cs.can_serialize_fmu_state),
+                flag(cs.provides_directional_derivative),
+                flag(cs.can_interpolate_inputs),
+                flag(cs.can_be_instantiated_only_once_per_process),
+            );
+        }
+        None => {
+            let _ = writeln!(s, "CoSimulation: not supported (dipc cannot run this FMU)");
+        }
+    }
+    if let Some(de) = &md.default_experiment {
+        let _ = writeln!(
+            s,
+            "default experiment: start {:?} stop {:?} step {:?} tolerance {:?}",
+            de.start_time, de.stop_time, de.step_size, de.tolerance
+        );
+    }
+    let _ = writeln!(s, "{} variables:", md.variables().len());
+    let _ = writeln!(
+        s,
+        "  {:<22} {:>5} {:<12} {:<11} {:<11} {:<8} {:>12}  description",
+        "name", "vr", "causality", "variability", "type", "unit", "start"
+    );
+    for v in md.variables() {
+        let ty = v.base_type().map(|b| b.to_string()).unwrap_or("?".into());
+        let start = if let Some(r) = &v.real {
+            r.start.map(|x| x.to_string())
+        } else if let Some(i) = &v.integer {
+            i.start.map(|x| x.to_string())
+        } else if let Some(e) = &v.enumeration {
+            e.start.map(|x| x.to_string())
+        } else if let Some(b) = &v.boolean {
+            b.start.map(|x| x.to_string())
+        } else {
+            v.string.as_ref().and_then(|x| x.start.clone())
+        };
+        let _ = writeln!(
+            s,
+            "  {:<22} {:>5} {:<12} {:<11} {:<11} {:<8} {:>12}  {}",
+            v.name,
+            v.value_reference,
+            format!("{:?}", v.causality()),
+            format!("{:?}", v.variability()),
+            ty,
+            v.unit(md).unwrap_or(""),
+            start.unwrap_or_default(),
+            v.description.as_deref().unwrap_or("")
+        );
+    }
+    s
+}

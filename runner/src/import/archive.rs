@@ -156,6 +156,15 @@ fn parse_description(path: &Path, xml: &str) -> Result<fmi2_md::ModelDescription
 
 /// Unpack the archive into a new private temporary directory and parse its description.
 pub fn unpack(path: &Path, limits: ExtractLimits) -> Result<UnpackedFmu, ImportError> {
+    unpack_in(path, limits, &std::env::temp_dir())
+}
+
+/// [`unpack`] with the private directory created inside `parent` (tests check nothing escapes).
+pub fn unpack_in(
+    path: &Path,
+    limits: ExtractLimits,
+    parent: &Path,
+) -> Result<UnpackedFmu, ImportError> {
     let bad = |message: String| ImportError::BadArchive {
         path: path.to_path_buf(),
         message,
@@ -208,9 +217,9 @@ pub fn unpack(path: &Path, limits: ExtractLimits) -> Result<UnpackedFmu, ImportE
     }
     let dir = tempfile::Builder::new()
         .prefix("dipc-fmu-")
-        .tempdir()
+        .tempdir_in(parent)
         .map_err(|e| ImportError::Io {
-            path: std::env::temp_dir(),
+            path: parent.to_path_buf(),
             source: e,
         })?;
     // Pass 2: write, counting actual bytes against the same limit.

@@ -89,6 +89,13 @@ impl LogSink {
     fn time(&self) -> f64 {
         f64::from_bits(self.time_bits.load(std::sync::atomic::Ordering::Relaxed))
     }
+    /// A copy of the messages so far; they stay in the sink for the run's `/log`.
+    fn snapshot(&self) -> Vec<LogRecord> {
+        match self.records.lock() {
+            Ok(g) => g.clone(),
+            Err(p) => p.into_inner().clone(),
+        }
+    }
     fn take(&self) -> Vec<LogRecord> {
         match self.records.lock() {
             Ok(mut g) => std::mem::take(&mut *g),
@@ -396,7 +403,7 @@ impl Instance {
             instance: self.name.clone(),
             status,
             time: if t.is_nan() { None } else { Some(t) },
-            messages: self.sink.take(),
+            messages: self.sink.snapshot(),
         })
     }
 

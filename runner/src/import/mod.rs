@@ -7,7 +7,7 @@ pub mod instance;
 
 use std::path::PathBuf;
 
-pub use archive::{read_model_description, unpack, ExtractLimits, UnpackedFmu};
+pub use archive::{read_model_description, unpack, unpack_in, ExtractLimits, UnpackedFmu};
 pub use ffi::{Capabilities, Status, ALL_SYMBOLS};
 pub use instance::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 

@@ -1,0 +1,185 @@
+//! Shared fixtures: a hand-written C FMU (`fixtures/lag_fmu.c`) compiled and zipped on the fly,
+//! zip builders for broken archives, and a plan builder.
+#![allow(dead_code)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use dipc_plan::*;
+
+pub const LAG_XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Lag" guid="{lag-fixture-1}" variableNamingConvention="flat" numberOfEventIndicators="0" generationTool="dipc-runner tests">
+  <CoSimulation modelIdentifier="Lag" canHandleVariableCommunicationStepSize="true"/>
+  <UnitDefinitions><Unit name="1/s"><BaseUnit s="-1"/></Unit><Unit name="s"><BaseUnit s="1"/></Unit></UnitDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="a" valueReference="0" causality="parameter" variability="fixed" initial="exact" description="inverse time constant"><Real unit="1/s" start="1"/></ScalarVariable>
+    <ScalarVariable name="x0" valueReference="1" causality="parameter" variability="fixed" initial="exact"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="fail_at" valueReference="2" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="-1"/></ScalarVariable>
+    <ScalarVariable name="nan_at" valueReference="3" causality="parameter" variability="fixed" initial="exact"><Real unit="s" start="-1"/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="4" causality="input" variability="continuous" description="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="5" causality="output" variability="continuous" initial="calculated" description="state"><Real/></ScalarVariable>
+    <ScalarVariable name="steps" valueReference="0" causality="output" variability="discrete" initial="calculated"><Integer/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="6" dependencies=""/><Unknown index="7" dependencies=""/></Outputs>
+    <InitialUnknowns><Unknown index="6" dependencies="2"/><Unknown index="7" dependencies=""/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"#;
+
+pub fn scratch_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dipc-runner-tests");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Compile `fixtures/lag_fmu.c` into a shared object (once per test binary).
+pub fn lag_so() -> &'static Path {
+    static SO: OnceLock<PathBuf> = OnceLock::new();
+    SO.get_or_init(|| {
+        let dir = tempfile::Builder::new()
+            .prefix("lag-so-")
+            .tempdir_in(scratch_dir())
+            .unwrap()
+            .keep();
+        let so = dir.join("Lag.so");
+        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lag_fmu.c");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let out = Command::new(&cc)
+            .args([
+                "-shared",
+                "-fPIC",
+                "-O2",
+                "-ffp-contract=off",
+                "-fvisibility=hidden",
+                "-o",
+            ])
+            .arg(&so)
+            .arg(&src)
+            .arg("-lm")
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
+        assert!(
+            out.status.success(),
+            "compiling the test FMU failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        so
+    })
+}
+
+/// Entries of a test archive.
+pub enum Entry<'a> {
+    File(&'a str, &'a [u8]),
+    Symlink(&'a str, &'a str),
+}
+
+pub fn write_zip(path: &Path, entries: &[Entry<'_>]) {
+    let f = std::fs::File::create(path).unwrap();
+    let mut z = zip::ZipWriter::new(f);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o644);
+    for e in entries {
+        match e {
+            Entry::File(name, data) => {
+                z.start_file(*name, opts).unwrap();
+                z.write_all(data).unwrap();
+            }
+            Entry::Symlink(name, target) => {
+                z.add_symlink(*name, *target, opts).unwrap();
+            }
+        }
+    }
+    z.finish().unwrap();
+}
+
+/// A complete Lag FMU archive at a fresh path.
+pub fn lag_fmu() -> PathBuf {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let so = std::fs::read(lag_so()).unwrap();
+        let path = lag_so().with_file_name("Lag.fmu");
+        write_zip(
+            &path,
+            &[
+                Entry::File("modelDescription.xml", LAG_XML.as_bytes()),
+                Entry::File("binaries/linux64/Lag.so", &so),
+            ],
+        );
+        path
+    })
+    .clone()
+}
+
+pub fn var(instance: &str, variable: &str) -> VarRef {
+    VarRef {
+        instance: instance.into(),
+        variable: variable.into(),
+    }
+}
+
+pub fn real(instance: &str, variable: &str, x: f64) -> Assignment {
+    Assignment {
+        target: var(instance, variable),
+        value: Value::Real(x),
+    }
+}
+
+/// A plan over Lag instances named `names`, logging everything, one run `main`.
+pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
+    let fmu = lag_fmu().display().to_string();
+    Plan {
+        version: PLAN_VERSION,
+        name: "lagtest".into(),
+        source: Some(Source {
+            path: "inline".into(),
+            text: "// built by the test".into(),
+        }),
+        instances: names
+            .iter()
+            .map(|n| Instance {
+                name: n.to_string(),
+                fmu: fmu.clone(),
+            })
+            .collect(),
+        parameters: vec![],
+        connections: vec![],
+        stimuli: vec![],
+        events: vec![],
+        simulation: Simulation {
+            start: 0.0,
+            stop,
+            step,
+            algorithm: Algorithm::GaussSeidel,
+        },
+        logging: Logging {
+            file: "{run}.mcap".into(),
+            variables: vec![],
+            decimation: 1,
+        },
+        metrics: vec![],
+        expectations: vec![],
+        runs: vec![Run {
+            name: "main".into(),
+            overrides: vec![],
+            seed_offset: 0,
+            labels: Default::default(),
+        }],
+    }
+}
+
+/// Read every JSON message of `topic` from an MCAP file, in file order.
+pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
+    let bytes = std::fs::read(path).unwrap();
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == topic {
+            out.push((m.log_time, serde_json::from_slice(&m.data).unwrap()));
+        }
+    }
+    out
+}

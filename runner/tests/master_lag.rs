@@ -1,0 +1,349 @@
+//! The master over the hand-written C FMU (`fixtures/lag_fmu.c`): algorithms against an
+//! independent recurrence, stimuli and events, failure paths, MCAP contents.
+
+mod common;
+
+use common::*;
+use dipc_plan::*;
+use dipc_runner::exec::{execute, ExecOptions, RunStatus};
+use dipc_runner::import::Fmu;
+use dipc_runner::master::{simulate, RunContext, RunFailure};
+use std::collections::BTreeMap;
+
+fn fmus(plan: &Plan) -> BTreeMap<String, Fmu> {
+    dipc_runner::exec::load_fmus(plan).unwrap()
+}
+
+fn ctx(f: &BTreeMap<String, Fmu>) -> RunContext<'_> {
+    RunContext {
+        fmus: f,
+        interrupt: None,
+        progress: None,
+        instantiate: Default::default(),
+    }
+}
+
+/// Two integrators in a loop: `a.u = -b.y`, `b.u = a.y` (a harmonic oscillator).
+fn oscillator(alg: Algorithm) -> Plan {
+    let mut p = lag_plan(&["a", "b"], 1.0, 0.01);
+    p.simulation.algorithm = alg;
+    p.parameters = vec![
+        real("a", "a", 0.0),
+        real("b", "a", 0.0),
+        real("a", "x0", 1.0),
+    ];
+    p.connections = vec![
+        Connection {
+            from: var("b", "y"),
+            to: var("a", "u"),
+            gain: -1.0,
+            offset: 0.0,
+            noise: None,
+        },
+        Connection {
+            from: var("a", "y"),
+            to: var("b", "u"),
+            gain: 1.0,
+            offset: 0.0,
+            noise: None,
+        },
+    ];
+    p
+}
+
+/// The recurrence the master must realise, written independently of it.
+fn reference(gauss_seidel: bool, n: usize, h: f64) -> (Vec<f64>, Vec<f64>) {
+    let (mut xa, mut xb) = (vec![1.0], vec![0.0]);
+    for k in 0..n {
+        let a_next = xa[k] + h * (-1.0 * xb[k] + 0.0);
+        let b_in = if gauss_seidel { a_next } else { xa[k] };
+        let b_next = xb[k] + h * (1.0 * b_in + 0.0);
+        xa.push(a_next);
+        xb.push(b_next);
+    }
+    (xa, xb)
+}
+
+#[test]
+fn gauss_seidel_and_jacobi_follow_their_recurrences_exactly_and_differ() {
+    let mut results = vec![];
+    for (alg, gs) in [(Algorithm::GaussSeidel, true), (Algorithm::Jacobi, false)] {
+        let plan = oscillator(alg);
+        let f = fmus(&plan);
+        let r = simulate(&plan, &plan.runs[0], &ctx(&f)).unwrap();
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        let (xa, xb) = reference(gs, 100, 0.01);
+        let ya = r.trace.logged("a", "y").unwrap();
+        let yb = r.trace.logged("b", "y").unwrap();
+        assert_eq!(ya.len(), 101);
+        assert_eq!(ya, xa, "{alg:?}: a.y");
+        assert_eq!(yb, xb, "{alg:?}: b.y");
+        let steps = r.trace.logged("a", "steps").unwrap();
+        assert_eq!(steps[100], 100.0);
+        results.push(yb);
+    }
+    // Gauss–Seidel feeds a's new value to b within the same step, Jacobi does not; the first
+    // difference appears at t_2.
+    assert_eq!(results[0][1], results[1][1]);
+    assert_ne!(results[0][2], results[1][2]);
+    let diff = (results[0][100] - results[1][100]).abs();
+    assert!(
+        diff > 1e-3,
+        "the algorithms should differ visibly, got {diff}"
+    );
+}
+
+#[test]
+fn stimuli_events_and_noise_are_applied_and_recorded() {
+    // Integrator: y_{k+1} = y_k + h * u_k, so every applied u_k is recoverable from y.
+    let mut p = lag_plan(&["a"], 1.0, 0.1);
+    p.parameters = vec![real("a", "a", 0.0)];
+    p.stimuli = vec![
+        Stimulus {
+            target: var("a", "u"),
+            signal: Signal::Step {
+                time: 0.5,
+                before: 1.0,
+                after: 3.0,
+            },
+            mode: StimulusMode::Set,
+        },
+        Stimulus {
+            target: var("a", "u"),
+            signal: Signal::Noise(Noise {
+                level: NoiseLevel::Std(0.1),
+                seed: 7,
+            }),
+            mode: StimulusMode::Add,
+        },
+    ];
+    let f = fmus(&p);
+    let r = simulate(&p, &p.runs[0], &ctx(&f)).unwrap();
+    assert!(r.failure.is_none());
+    let st = &r.trace.stimuli[0];
+    assert_eq!(st.target, var("a", "u"));
+    assert_eq!(st.applied.len(), 10);
+    // The noise part is what a fresh NoiseSource with the same seed draws, point by point.
+    let mut noise = dipc_runner::stimuli::NoiseSource::new(
+        &Noise {
+            level: NoiseLevel::Std(0.1),
+            seed: 7,
+        },
+        0,
+    )
+    .unwrap();
+    let y = r.trace.logged("a", "y").unwrap();
+    for k in 0..10 {
+        let t = k as f64 * 0.1;
+        let step = if t < 0.5 { 1.0 } else { 3.0 };
+        let w = noise.next();
+        assert_eq!(st.values[k], step + w, "k={k}");
+        assert_eq!(st.applied[k], step + w, "k={k}");
+        assert_eq!(y[k + 1], y[k] + 0.1 * st.applied[k], "k={k}");
+    }
+
+    // Events on a held input: add 2 at t = 0.3, set -1 at t = 0.6.
+    let mut p = lag_plan(&["a"], 1.0, 0.1);
+    p.parameters = vec![real("a", "a", 0.0), real("a", "u", 0.5)];
+    p.events = vec![
+        Event {
+            target: var("a", "u"),
+            action: EventAction::Add,
+            value: 2.0,
+            when: EventTimes::At(vec![0.3]),
+        },
+        Event {
+            target: var("a", "u"),
+            action: EventAction::Set,
+            value: -1.0,
+            when: EventTimes::At(vec![0.6]),
+        },
+    ];
+    let f = fmus(&p);
+    let r = simulate(&p, &p.runs[0], &ctx(&f)).unwrap();
+    let y = r.trace.logged("a", "y").unwrap();
+    let u: Vec<f64> = (0..10).map(|k| (y[k + 1] - y[k]) / 0.1).collect();
+    for (k, uk) in u.iter().enumerate() {
+        let expect = if k < 3 {
+            0.5
+        } else if k < 6 {
+            2.5
+        } else {
+            -1.0
+        };
+        assert!(
+            (uk - expect).abs() < 1e-9,
+            "k={k}: u={uk}, expected {expect}"
+        );
+    }
+}
+
+#[test]
+fn an_fmu_error_midway_stops_the_run_naming_instance_time_and_message_and_the_mcap_is_readable() {
+    let mut p = lag_plan(&["plant"], 1.0, 0.1);
+    p.parameters = vec![real("plant", "fail_at", 0.5)];
+    p.stimuli = vec![Stimulus {
+        target: var("plant", "u"),
+        signal: Signal::Constant { value: 1.0 },
+        mode: StimulusMode::Set,
+    }];
+    let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+    let opts = ExecOptions {
+        out_dir: Some(out.path().to_path_buf()),
+        keep_traces: true,
+        ..Default::default()
+    };
+    let report = execute(&p, &opts, None, None).unwrap();
+    let run = &report.runs[0];
+    let RunStatus::Failed(msg) = &run.status else {
+        panic!("expected a failure, got {:?}", run.status)
+    };
+    assert!(msg.contains("fmi2DoStep"), "{msg}");
+    assert!(msg.contains("`plant`"), "{msg}");
+    assert!(msg.contains("fmi2Error"), "{msg}");
+    assert!(msg.contains("t = 0.5"), "{msg}");
+    // Formatted by the C shim from "%g" arguments.
+    assert!(
+        msg.contains("step from t=0.5 failed on purpose (fail_at=0.5)"),
+        "{msg}"
+    );
+    assert!(!report.success());
+    // Points 0..=5 were simulated (the step from t_5 failed) and all are in the file.
+    let trace = run.trace.as_ref().unwrap();
+    assert_eq!(trace.completed, Some(5));
+    let mcap = run.mcap.as_ref().unwrap();
+    let msgs = read_topic(mcap, "/fmu/plant");
+    assert_eq!(msgs.len(), 6);
+    let y = trace.logged("plant", "y").unwrap();
+    for (i, (log_time, m)) in msgs.iter().enumerate() {
+        assert_eq!(m["t"].as_f64().unwrap(), i as f64 * 0.1);
+        assert_eq!(*log_time, (i as f64 * 0.1 * 1e9).round() as u64);
+        assert_eq!(m["y"].as_f64().unwrap(), y[i]);
+        assert_eq!(m["steps"].as_i64().unwrap(), i as i64);
+    }
+    let logs = read_topic(mcap, "/log");
+    assert!(
+        logs.iter().any(
+            |(_, m)| m["message"].as_str().unwrap().contains("failed on purpose")
+                && m["level"] == 4
+                && m["name"] == "plant"
+        ),
+        "{logs:?}"
+    );
+    assert!(logs.iter().any(|(_, m)| m["name"] == "dipc"));
+}
+
+#[test]
+fn a_nan_output_stops_the_run_with_the_variable_named() {
+    let mut p = lag_plan(&["lag"], 1.0, 0.1);
+    p.parameters = vec![real("lag", "nan_at", 0.3)];
+    let f = fmus(&p);
+    let r = simulate(&p, &p.runs[0], &ctx(&f)).unwrap();
+    match r.failure {
+        Some(RunFailure::NaN {
+            ref instance,
+            ref variable,
+            time,
+            ..
+        }) => {
+            assert_eq!(instance, "lag");
+            assert_eq!(variable, "y");
+            assert!((time - 0.3).abs() < 1e-12);
+        }
+        ref other => panic!("expected a NaN failure, got {other:?}"),
+    }
+    // t_0, t_1, t_2 are valid; the NaN point is not recorded.
+    assert_eq!(r.trace.completed, Some(2));
+}
+
+#[test]
+fn connecting_an_input_to_an_input_or_across_types_is_refused_before_running() {
+    let mut p = lag_plan(&["a", "b"], 1.0, 0.1);
+    p.connections = vec![Connection {
+        from: var("a", "u"),
+        to: var("b", "u"),
+        gain: 1.0,
+        offset: 0.0,
+        noise: None,
+    }];
+    let f = fmus(&p);
+    let e = simulate(&p, &p.runs[0], &ctx(&f)).unwrap_err().to_string();
+    assert!(e.contains("`a.u` is not an output"), "{e}");
+
+    p.connections[0].from = var("a", "steps");
+    let e = simulate(&p, &p.runs[0], &ctx(&f)).unwrap_err().to_string();
+    assert!(e.contains("types differ (Integer vs Real)"), "{e}");
+
+    p.connections[0].from = var("a", "nope");
+    let e = simulate(&p, &p.runs[0], &ctx(&f)).unwrap_err().to_string();
+    assert!(e.contains("has no variable `nope`"), "{e}");
+}
+
+#[test]
+fn sweeps_run_in_parallel_and_merge_into_one_report_with_expectations() {
+    let mut p = lag_plan(&["lag"], 2.0, 0.01);
+    p.stimuli = vec![Stimulus {
+        target: var("lag", "u"),
+        signal: Signal::Constant { value: 1.0 },
+        mode: StimulusMode::Set,
+    }];
+    p.metrics = vec![Metric {
+        name: "y_end".into(),
+        signal: var("lag", "y"),
+        kind: MetricKind::Final,
+        reference: 0.0,
+        window: None,
+    }];
+    p.expectations = vec![Expectation {
+        metric: "y_end".into(),
+        op: CompareOp::Gt,
+        value: 0.5,
+        runs: vec![],
+        text: "y_end > 0.5".into(),
+    }];
+    p.runs = [0.5, 1.0, 4.0]
+        .iter()
+        .map(|a| Run {
+            name: format!("a={a}"),
+            overrides: vec![real("lag", "a", *a)],
+            seed_offset: 0,
+            labels: [("a".to_string(), a.to_string())].into(),
+        })
+        .collect();
+    let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+    let opts = ExecOptions {
+        out_dir: Some(out.path().to_path_buf()),
+        jobs: 2,
+        ..Default::default()
+    };
+    let report = execute(&p, &opts, None, None).unwrap();
+    assert_eq!(report.runs.len(), 3);
+    for (r, a) in report.runs.iter().zip([0.5f64, 1.0, 4.0]) {
+        // Exact ZOH lag step response: y(t) = (1 - e^{-a t}) / a.
+        let expect = (1.0 - (-a * 2.0).exp()) / a;
+        let got = r.metric("y_end").unwrap();
+        assert!((got - expect).abs() < 1e-9, "{}: {got} vs {expect}", r.name);
+        assert!(r.mcap.as_ref().unwrap().is_file());
+    }
+    // y_end = 0.2454 for a = 4 fails the expectation; the others hold.
+    let holds: Vec<bool> = report.expectations.iter().map(|e| e.holds).collect();
+    assert_eq!(holds, vec![true, true, false]);
+    assert!(!report.success());
+    let table = report.table();
+    assert!(table.contains("a=4") && table.contains("y_end"), "{table}");
+    let json = report.to_json();
+    assert_eq!(json["runs"][2]["name"], "a=4");
+    assert_eq!(json["success"], false);
+}
+
+#[test]
+fn interrupt_flag_stops_the_loop_and_keeps_the_trace() {
+    let p = lag_plan(&["lag"], 1.0, 0.1);
+    let f = fmus(&p);
+    let flag = std::sync::atomic::AtomicBool::new(true);
+    let mut c = ctx(&f);
+    c.interrupt = Some(&flag);
+    let r = simulate(&p, &p.runs[0], &c).unwrap();
+    assert!(r.interrupted);
+    assert_eq!(r.trace.completed, Some(0));
+}
