@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -109,3 +111,29 @@ def base_plan(name: str, instances: list[tuple[str, Path]], stop: float, step: f
 
 def ref(instance: str, variable: str) -> dict:
     return {"instance": instance, "variable": variable}
+
+
+# --- a third-party FMU built with pythonfmu ---------------------------------------------------
+
+def libpython() -> str:
+    lib = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    if not lib.exists():
+        pytest.fail(f"this Python has no shared libpython ({lib}); pythonfmu FMUs need one")
+    return str(lib)
+
+
+@pytest.fixture(scope="session")
+def gain_fmu(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("pythonfmu")
+    shutil.copy(TESTS / "pyfmu_gain.py", d / "Gain.py")
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "Gain.py", "-d", "out"],
+                   cwd=d, check=True, capture_output=True, stdin=subprocess.DEVNULL)
+    fmu = d / "out" / "Gain.fmu"
+    assert fmu.exists()
+    return fmu
+
+
+def preload_env() -> dict:
+    return {"LD_PRELOAD": libpython()}
+
+

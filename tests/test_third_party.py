@@ -8,10 +8,6 @@ readable MCAP holding the trajectory up to the last completed point.
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-import sys
-import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -19,27 +15,9 @@ import pytest
 from fmpy import simulate_fmu
 from mcap_log import read_run
 
-from conftest import ATOL, TESTS, base_plan, ref, write_plan
+from conftest import ATOL, base_plan, preload_env, ref, write_plan
 from helpers import assert_close_signals, piecewise_input, run_files
 from test_single_fmu import inputs_per_point
-
-
-def libpython() -> str:
-    lib = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
-    if not lib.exists():
-        pytest.fail(f"this Python has no shared libpython ({lib}); pythonfmu FMUs need one")
-    return str(lib)
-
-
-@pytest.fixture(scope="module")
-def gain_fmu(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("pythonfmu")
-    shutil.copy(TESTS / "pyfmu_gain.py", d / "Gain.py")
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "Gain.py", "-d", "out"],
-                   cwd=d, check=True, capture_output=True, stdin=subprocess.DEVNULL)
-    fmu = d / "out" / "Gain.fmu"
-    assert fmu.exists()
-    return fmu
 
 
 def gain_plan(fmu: Path, stop: float, fail_after: float | None = None) -> dict:
@@ -52,10 +30,6 @@ def gain_plan(fmu: Path, stop: float, fail_after: float | None = None) -> dict:
                         "signal": {"kind": "sine", "amplitude": 1.0, "freq_hz": 0.7,
                                    "phase": 0.0, "offset": 0.5}}]
     return plan
-
-
-def preload_env() -> dict:
-    return {"LD_PRELOAD": libpython()}
 
 
 def test_pythonfmu_fmu_runs_in_dipc_as_in_fmpy(gain_fmu, dipc, tmp_path):

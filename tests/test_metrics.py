@@ -1,0 +1,130 @@
+"""The runner's `<name>.metrics.json` equals a numpy implementation of docs/metrics.md on the MCAP.
+
+Metrics are computed by the runner on the full-rate trajectory, so these runs log at decimation 1
+and the MCAP holds exactly the samples the runner used.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+from mcap_log import read_run
+
+import metrics_ref
+from conftest import ROOT, ref, write_plan
+from test_closed_loop import closed_loop_plan
+from conftest import preload_env
+from test_third_party import gain_plan
+
+ALL_KINDS = [
+    ("ts2", {"kind": "settling_time", "band": {"percent_of_peak": 2.0}}, None, 0.0),
+    ("ts_abs", {"kind": "settling_time", "band": {"absolute": 0.01}}, {"from": 0.5, "to": 2.5}, 0.0),
+    ("po", {"kind": "overshoot"}, None, 0.0),
+    ("po_ref", {"kind": "overshoot"}, {"from": 1.0, "to": 3.0}, 0.02),
+    ("ess", {"kind": "steady_state_error", "tail": 0.5}, None, 0.0),
+    ("ess0", {"kind": "steady_state_error", "tail": 0.0}, {"from": 0.0, "to": 1.5}, 0.0),
+    ("rmse", {"kind": "rmse"}, None, 0.0),
+    ("rmse_w", {"kind": "rmse"}, {"from": 0.25, "to": 1.75}, -0.01),
+    ("maxabs", {"kind": "max_abs"}, None, 0.0),
+    ("final", {"kind": "final"}, {"from": 0.0, "to": 2.0}, 0.0),
+]
+
+
+def metric_defs(instance: str, signals: list[str]) -> list[dict]:
+    out = []
+    for sig in signals:
+        for name, kind, window, reference in ALL_KINDS:
+            m = {"name": f"{name}_{sig}", "signal": ref(instance, sig), "kind": kind,
+                 "reference": reference}
+            if window is not None:
+                m["window"] = window
+            out.append(m)
+    return out
+
+
+def load_metrics(out, plan) -> dict:
+    path = out / f"{plan['name']}.metrics.json"
+    assert path.exists(), f"no metrics JSON in {sorted(p.name for p in out.iterdir())}"
+    return json.loads(path.read_text())
+
+
+def as_float(v) -> float:
+    if isinstance(v, str):
+        return {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}[v]
+    return float(v)
+
+
+def check_metrics(out, plan, rtol=1e-12, atol=1e-12):
+    report = load_metrics(out, plan)
+    assert len(report["runs"]) == len(plan["runs"])
+    checked = 0
+    for run in report["runs"]:
+        assert run["status"] == "ok", run
+        log = read_run(run["mcap"] if run.get("mcap") else out / plan["logging"]["file"].replace(
+            "{run}", run["name"]))
+        for m in plan["metrics"]:
+            series = log.fmu[m["signal"]["instance"]]
+            want = metrics_ref.compute(m, series.t, series[m["signal"]["variable"]])
+            got = as_float(run["metrics"][m["name"]])
+            if math.isinf(want):
+                assert got == want, f"{run['name']}/{m['name']}: {got} vs numpy {want}"
+            else:
+                assert got == pytest.approx(want, rel=rtol, abs=atol), \
+                    f"{run['name']}/{m['name']}: runner {got!r} vs numpy {want!r}"
+            checked += 1
+    return report, checked
+
+
+def test_metrics_of_a_third_party_run_match_numpy(gain_fmu, dipc, tmp_path):
+    plan = gain_plan(gain_fmu, stop=3.0)
+    # a decaying input so that settling, overshoot and steady state all mean something
+    plan["stimuli"] = [
+        {"target": ref("gain", "x"), "mode": "set",
+         "signal": {"kind": "step", "time": 0.8, "before": 0.3, "after": 0.0}},
+        {"target": ref("gain", "x"), "mode": "add",
+         "signal": {"kind": "sine", "amplitude": 0.01, "freq_hz": 2.0, "phase": 0.0,
+                    "offset": 0.0}},
+    ]
+    plan["metrics"] = metric_defs("gain", ["y", "z"])
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out, env=preload_env())
+    report, checked = check_metrics(out, plan)
+    assert checked == len(plan["metrics"])
+    # the metrics are not trivially equal: y settles after its step at 0.8 s, the ripple
+    # (0.03) is above the absolute 0.01 band until the window end, z is still rising at the end
+    got = {k: as_float(v) for k, v in report["runs"][0]["metrics"].items()}
+    assert 0.8 < got["ts2_y"] < 3.0
+    assert got["po_y"] == pytest.approx(0.93, abs=1e-3)
+    assert got["final_z"] > 0.2
+
+
+def test_metrics_of_a_closed_loop_run_match_numpy(plant_fmu, controller_fmu, dipc, tmp_path):
+    plan = closed_loop_plan(plant_fmu, controller_fmu, noise=True, algorithm="gauss_seidel")
+    plan["metrics"] = metric_defs("plant", ["theta0", "theta1", "theta2"])
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out)
+    _, checked = check_metrics(out, plan)
+    assert checked == len(plan["metrics"]) * len(plan["runs"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("paper_*.dipc")),
+                         ids=lambda p: p.stem)
+def test_paper_example_metrics_match_numpy(example, dipc, tmp_path):
+    """The paper's full-length runs (120 s), logged at full rate, metrics recomputed in numpy."""
+    plan = copy.deepcopy(dipc.plan(example))
+    plan["logging"]["decimation"] = 1
+    logged = plan["logging"].get("variables", [])
+    if logged:
+        for m in plan["metrics"]:
+            if m["signal"] not in logged:
+                logged.append(m["signal"])
+    plan["expectations"] = []
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out)
+    _, checked = check_metrics(out, plan, rtol=1e-9, atol=1e-12)
+    assert checked > 0, f"{example.name} defines no metrics"
