@@ -96,7 +96,7 @@ def plant_plan(plant_fmu, stop=1.5):
     ]
     plan["events"] = [
         {"target": ref("plant", "shift_theta0"), "action": "add", "value": 0.1,
-         "when": {"at": [0.5, 1.0]}},
+         "when": {"at": [x for x in (0.25, 0.5, 1.0) if x < stop]}},
     ]
     return plan
 

@@ -22,15 +22,15 @@ CONTROLLER_VARS = {
 
 
 @pytest.mark.parametrize("which", ["plant", "controller"])
-def test_fmpy_validation_reports_no_problems(which, plant_fmu, controller_fmu):
-    fmu = plant_fmu if which == "plant" else controller_fmu
+def test_fmpy_validation_reports_no_problems(which, request):
+    fmu = request.getfixturevalue(f"{which}_fmu")
     problems = validate_fmu(str(fmu))
     assert problems == [], "\n".join(problems)
 
 
 @pytest.mark.parametrize("which", ["plant", "controller"])
-def test_dipc_validate_accepts_the_fmu(which, plant_fmu, controller_fmu, dipc):
-    fmu = plant_fmu if which == "plant" else controller_fmu
+def test_dipc_validate_accepts_the_fmu(which, request, dipc):
+    fmu = request.getfixturevalue(f"{which}_fmu")
     proc = dipc.call("validate", fmu, check=False)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
@@ -55,8 +55,9 @@ def test_dipc_validate_rejects_a_broken_model_description(plant_fmu, dipc, tmp_p
 
 
 @pytest.mark.parametrize("which", ["plant", "controller"])
-def test_fixed_interface_names_and_causalities(which, plant_fmu, controller_fmu):
-    fmu, want = (plant_fmu, PLANT_VARS) if which == "plant" else (controller_fmu, CONTROLLER_VARS)
+def test_fixed_interface_names_and_causalities(which, request):
+    fmu = request.getfixturevalue(f"{which}_fmu")
+    want = PLANT_VARS if which == "plant" else CONTROLLER_VARS
     md = read_model_description(str(fmu))
     assert md.fmiVersion == "2.0"
     assert md.coSimulation is not None
