@@ -1,0 +1,118 @@
+//! The master's step loop allocates nothing: a counting global allocator sees the same number of
+//! allocations for a run of N steps and one of 2N steps (setup cost is independent of N; buffers
+//! are preallocated with capacities derived from N). The FMU's own C allocations do not go through
+//! Rust's allocator and are not counted: this pins the runner's side.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use common::*;
+use dipc_plan::*;
+use dipc_runner::master::{simulate, RunContext};
+
+struct Counting;
+
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// A loop with everything the step path does: two instances, a noisy connection with gain,
+/// set and add stimuli, events, metrics, decimated logging, Gauss–Seidel or Jacobi.
+fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
+    let mut p = lag_plan(&["a", "b"], stop, 0.01);
+    p.simulation.algorithm = alg;
+    p.logging.decimation = 3;
+    p.connections = vec![Connection {
+        from: var("a", "y"),
+        to: var("b", "u"),
+        gain: 2.0,
+        offset: 0.5,
+        noise: Some(Noise {
+            level: NoiseLevel::Std(0.01),
+            seed: 1,
+        }),
+    }];
+    p.stimuli = vec![
+        Stimulus {
+            target: var("a", "u"),
+            signal: Signal::Sine {
+                amplitude: 1.0,
+                freq_hz: 0.5,
+                phase: 0.0,
+                offset: 0.0,
+            },
+            mode: StimulusMode::Set,
+        },
+        Stimulus {
+            target: var("b", "u"),
+            signal: Signal::PulseTrain {
+                amplitude: 1.0,
+                period: 0.5,
+                width: 0.1,
+                start: 0.0,
+            },
+            mode: StimulusMode::Add,
+        },
+    ];
+    p.metrics = vec![Metric {
+        name: "rmse_b".into(),
+        signal: var("b", "y"),
+        kind: MetricKind::Rmse,
+        reference: 0.0,
+        window: None,
+    }];
+    p
+}
+
+fn count_allocations(plan: &Plan) -> usize {
+    let fmus = dipc_runner::exec::load_fmus(plan).unwrap();
+    let ctx = RunContext {
+        fmus: &fmus,
+        interrupt: None,
+        progress: None,
+        instantiate: Default::default(),
+    };
+    ALLOCS.store(0, Ordering::SeqCst);
+    COUNTING.store(true, Ordering::SeqCst);
+    let r = simulate(plan, &plan.runs[0], &ctx).unwrap();
+    COUNTING.store(false, Ordering::SeqCst);
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    assert_eq!(r.trace.completed, Some(plan.step_count()));
+    ALLOCS.load(Ordering::SeqCst)
+}
+
+// One test function: the counter is global, parallel tests would disturb it.
+#[test]
+fn the_step_loop_allocates_nothing_for_either_algorithm() {
+    for alg in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
+        let n = count_allocations(&busy_plan(3.0, alg));
+        let n2 = count_allocations(&busy_plan(6.0, alg));
+        assert!(n > 0, "the counter must see setup allocations");
+        assert_eq!(
+            n, n2,
+            "{alg:?}: {n} allocations for 300 steps, {n2} for 600"
+        );
+    }
+}
