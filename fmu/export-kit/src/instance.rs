@@ -1,0 +1,765 @@
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine, the value store, logging, and
+//! FMU-state snapshots. Safe Rust only; the C pointers are handled in [`crate::abi`].
+//!
+//! Errors caused by the *arguments* of a call (unknown value reference, NaN input, a fixed
+//! parameter after initialization, a wrong communication point, an illegal call sequence) return
+//! `fmi2Error` and leave the instance as it was, so that an importer can report and continue
+//! tearing down. Errors of the *model* (initialization refused, a step failed) move the instance
+//! to the `error` state, from which only getters, `fmi2Reset` and `fmi2FreeInstance` lead on.
+
+use crate::model::{space_index, Kind, Model, Space, Values, Var};
+use crate::types::*;
+use fmi2_md::{Causality, Variability};
+use std::ffi::{c_void, CStr, CString};
+
+/// Log categories every kit FMU declares; a model may add its own after these.
+pub const KIT_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusWarning",
+        "Messages of calls that return fmi2Warning (on by default)",
+    ),
+    (
+        "logStatusDiscard",
+        "Messages of calls that return fmi2Discard (on by default)",
+    ),
+    (
+        "logStatusError",
+        "Messages of calls that return fmi2Error (on by default)",
+    ),
+    (
+        "logStatusFatal",
+        "Messages of calls that return fmi2Fatal (on by default)",
+    ),
+    (
+        "logCalls",
+        "Every FMI function call with its main arguments (off by default)",
+    ),
+    ("logAll", "Everything, in every category (off by default)"),
+];
+pub(crate) const CAT_WARNING: usize = 0;
+pub(crate) const CAT_DISCARD: usize = 1;
+pub(crate) const CAT_ERROR: usize = 2;
+pub(crate) const CAT_FATAL: usize = 3;
+pub(crate) const CAT_CALLS: usize = 4;
+pub(crate) const CAT_ALL: usize = 5;
+
+/// The states of the FMI 2.0 Co-Simulation state machine (FMI 2.0 section 4.2.4). `stepInProgress`
+/// does not occur: the kit's doStep is synchronous.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum State {
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepComplete = 4,
+    StepFailed = 8,
+    StepCanceled = 16,
+    Terminated = 32,
+    Error = 64,
+    Fatal = 128,
+}
+
+impl State {
+    pub(crate) fn from_u8(v: u8) -> Option<State> {
+        use State::*;
+        [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+            Fatal,
+        ]
+        .into_iter()
+        .find(|s| *s as u8 == v)
+    }
+}
+
+/// Which states each function may be called in.
+pub(crate) mod allowed {
+    use super::State::*;
+    pub const ANY_BUT_FATAL: u8 = Instantiated as u8
+        | InitializationMode as u8
+        | StepComplete as u8
+        | StepFailed as u8
+        | StepCanceled as u8
+        | Terminated as u8
+        | Error as u8;
+    pub const SETUP: u8 = Instantiated as u8;
+    pub const ENTER_INIT: u8 = Instantiated as u8;
+    pub const EXIT_INIT: u8 = InitializationMode as u8;
+    pub const TERMINATE: u8 = StepComplete as u8 | StepFailed as u8;
+    pub const GET: u8 = InitializationMode as u8
+        | StepComplete as u8
+        | StepFailed as u8
+        | StepCanceled as u8
+        | Terminated as u8
+        | Error as u8;
+    pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepComplete as u8;
+    pub const SET_INPUT_DERIVATIVES: u8 = SET;
+    pub const GET_OUTPUT_DERIVATIVES: u8 =
+        StepComplete as u8 | StepFailed as u8 | StepCanceled as u8 | Terminated as u8 | Error as u8;
+    pub const DO_STEP: u8 = StepComplete as u8;
+    /// Only during an asynchronous step, which never happens here.
+    pub const CANCEL_STEP: u8 = 0;
+    pub const STATUS: u8 =
+        StepComplete as u8 | StepFailed as u8 | StepCanceled as u8 | Terminated as u8;
+}
+
+/// Tag in front of every instance, checked before use, to refuse a pointer that is not a live
+/// instance of this kit (a freed one, or another library's).
+pub(crate) const INSTANCE_MAGIC: u64 = 0x4649_3252_5349_4e53; // "FI2RSINS"
+pub(crate) const SNAPSHOT_MAGIC: u64 = 0x4649_3252_5353_4e50; // "FI2RSSNP"
+
+type Logger = unsafe extern "C" fn(
+    fmi2ComponentEnvironment,
+    fmi2String,
+    fmi2Status,
+    fmi2String,
+    fmi2String,
+    ...
+);
+
+/// An in-memory FMU state (`fmi2FMUstate` points at one of these).
+#[repr(C)]
+#[derive(Clone)]
+pub(crate) struct Snapshot<M: Model> {
+    pub magic: u64,
+    pub state: State,
+    pub values: Values,
+    pub model: Option<M>,
+    pub dirty: bool,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub last_step_status: fmi2Status,
+}
+
+#[repr(C)]
+pub struct Instance<M: Model> {
+    pub(crate) magic: u64,
+    name: CString,
+    logger: Logger,
+    env: *mut c_void,
+    categories: Vec<CString>,
+    enabled: Vec<bool>,
+    pub(crate) state: State,
+    values: Values,
+    model: Option<M>,
+    /// A parameter or input changed since the model was last initialized.
+    dirty: bool,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    last_successful_time: f64,
+    last_step_status: fmi2Status,
+    /// Variable (index into the definition) of each value reference, per space.
+    by_vr: [Vec<usize>; 4],
+    pub(crate) interface_hash: [u8; 32],
+}
+
+fn state_name(s: State) -> &'static str {
+    match s {
+        State::Instantiated => "instantiated",
+        State::InitializationMode => "initializationMode",
+        State::StepComplete => "stepComplete",
+        State::StepFailed => "stepFailed",
+        State::StepCanceled => "stepCanceled",
+        State::Terminated => "terminated",
+        State::Error => "error",
+        State::Fatal => "fatal",
+    }
+}
+
+/// Relative tolerance for "the communication point equals the FMU's time".
+const TIME_RTOL: f64 = 1e-9;
+
+impl<M: Model> Instance<M> {
+    pub(crate) fn new(name: CString, logger: Logger, env: *mut c_void, logging_on: bool) -> Self {
+        let def = M::DEFINITION;
+        let categories: Vec<CString> = KIT_CATEGORIES
+            .iter()
+            .map(|(n, _)| *n)
+            .chain(def.log_categories.iter().map(|c| c.name))
+            .map(|n| CString::new(n).unwrap_or_default())
+            .collect();
+        let mut enabled = vec![logging_on; categories.len()];
+        for c in [CAT_WARNING, CAT_DISCARD, CAT_ERROR, CAT_FATAL] {
+            enabled[c] = true;
+        }
+        let mut by_vr: [Vec<usize>; 4] = Default::default();
+        for (i, n) in def.space_sizes().iter().enumerate() {
+            by_vr[i] = vec![usize::MAX; *n];
+        }
+        for (i, v) in def.variables.iter().enumerate() {
+            by_vr[space_index(v.kind.space())][v.vr as usize] = i;
+        }
+        Instance {
+            magic: INSTANCE_MAGIC,
+            name,
+            logger,
+            env,
+            categories,
+            enabled,
+            state: State::Instantiated,
+            values: Values::from_start(def),
+            model: None,
+            dirty: true,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            last_step_status: fmi2Status::fmi2OK,
+            by_vr,
+            interface_hash: crate::describe::interface_hash(def),
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    fn category_on(&self, cat: usize) -> bool {
+        self.enabled.get(cat).copied().unwrap_or(false) || self.enabled[CAT_ALL]
+    }
+
+    /// Send one message to the importer's logger: format `"%s"`, the text as the argument.
+    pub(crate) fn log(&self, status: fmi2Status, cat: usize, msg: &str) {
+        if !self.category_on(cat) {
+            return;
+        }
+        let text = CString::new(msg.replace('\0', "\\0")).unwrap_or_default();
+        // SAFETY: the logger was checked non-NULL at instantiation; all strings are NUL-terminated
+        // and outlive the call; "%s" consumes exactly the one string argument we pass.
+        unsafe {
+            (self.logger)(
+                self.env,
+                self.name.as_ptr(),
+                status,
+                self.categories[cat].as_ptr(),
+                c"%s".as_ptr(),
+                text.as_ptr(),
+            );
+        }
+    }
+
+    /// Log an error naming the instance and the function; returns `fmi2Error`.
+    pub(crate) fn fail(&self, func: &str, msg: impl std::fmt::Display) -> fmi2Status {
+        self.log(
+            fmi2Status::fmi2Error,
+            CAT_ERROR,
+            &format!("instance `{}`: {func}: {msg}", self.name.to_string_lossy()),
+        );
+        fmi2Status::fmi2Error
+    }
+
+    pub(crate) fn log_call(&self, func: &str, args: std::fmt::Arguments) {
+        if self.category_on(CAT_CALLS) {
+            self.log(fmi2Status::fmi2OK, CAT_CALLS, &format!("{func}({args})"));
+        }
+    }
+
+    /// The call-sequence check: is `func` legal in the current state?
+    pub(crate) fn sequence(&self, func: &str, mask: u8) -> Result<(), fmi2Status> {
+        if self.state as u8 & mask != 0 {
+            return Ok(());
+        }
+        Err(self.fail(
+            func,
+            format!(
+                "illegal call sequence: not allowed in state {}",
+                state_name(self.state)
+            ),
+        ))
+    }
+
+    // ---- life cycle -----------------------------------------------------------------------
+
+    pub(crate) fn set_debug_logging(&mut self, on: bool, names: &[&CStr]) -> fmi2Status {
+        const F: &str = "fmi2SetDebugLogging";
+        if let Err(s) = self.sequence(F, allowed::ANY_BUT_FATAL) {
+            return s;
+        }
+        if names.is_empty() {
+            self.enabled.iter_mut().for_each(|e| *e = on);
+            return fmi2Status::fmi2OK;
+        }
+        let mut idx = Vec::with_capacity(names.len());
+        for n in names {
+            match self.categories.iter().position(|c| c.as_c_str() == *n) {
+                Some(i) => idx.push(i),
+                None => {
+                    return self.fail(F, format!("unknown log category `{}`", n.to_string_lossy()))
+                }
+            }
+        }
+        for i in idx {
+            self.enabled[i] = on;
+        }
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn setup_experiment(
+        &mut self,
+        _tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> fmi2Status {
+        const F: &str = "fmi2SetupExperiment";
+        if let Err(s) = self.sequence(F, allowed::SETUP) {
+            return s;
+        }
+        self.log_call(F, format_args!("startTime={start}, stopTime={stop:?}"));
+        if !start.is_finite() {
+            return self.fail(F, format!("startTime must be finite, got {start}"));
+        }
+        if let Some(t) = stop {
+            if !(t.is_finite() && t >= start) {
+                return self.fail(
+                    F,
+                    format!("stopTime {t} must be finite and >= startTime {start}"),
+                );
+            }
+        }
+        self.start_time = start;
+        self.time = start;
+        self.last_successful_time = start;
+        self.stop_time = stop;
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn enter_initialization_mode(&mut self) -> fmi2Status {
+        const F: &str = "fmi2EnterInitializationMode";
+        if let Err(s) = self.sequence(F, allowed::ENTER_INIT) {
+            return s;
+        }
+        self.log_call(F, format_args!(""));
+        self.state = State::InitializationMode;
+        fmi2Status::fmi2OK
+    }
+
+    /// (Re)build the model from the current values if anything changed since the last time.
+    fn ensure_initialized(&mut self, func: &str) -> Result<(), fmi2Status> {
+        if self.model.is_some() && !self.dirty {
+            return Ok(());
+        }
+        match M::initialize(&mut self.values) {
+            Ok(m) => {
+                self.model = Some(m);
+                self.dirty = false;
+            }
+            Err(e) => {
+                self.model = None;
+                return Err(self.fail(func, format!("the model refused its parameters: {e}")));
+            }
+        }
+        if let Some(name) = self.first_non_finite() {
+            self.model = None;
+            return Err(self.fail(
+                func,
+                format!("initialization produced a non-finite value in `{name}`"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn first_non_finite(&self) -> Option<&'static str> {
+        let vr = self.values.reals.iter().position(|x| !x.is_finite())?;
+        Some(M::DEFINITION.variables[self.by_vr[0][vr]].name)
+    }
+
+    pub(crate) fn exit_initialization_mode(&mut self) -> fmi2Status {
+        const F: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.sequence(F, allowed::EXIT_INIT) {
+            return s;
+        }
+        self.log_call(F, format_args!(""));
+        if let Err(s) = self.ensure_initialized(F) {
+            self.state = State::Error;
+            return s;
+        }
+        self.state = State::StepComplete;
+        self.last_successful_time = self.time;
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn terminate(&mut self) -> fmi2Status {
+        const F: &str = "fmi2Terminate";
+        if let Err(s) = self.sequence(F, allowed::TERMINATE) {
+            return s;
+        }
+        self.log_call(F, format_args!(""));
+        self.state = State::Terminated;
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn reset(&mut self) -> fmi2Status {
+        const F: &str = "fmi2Reset";
+        if let Err(s) = self.sequence(F, allowed::ANY_BUT_FATAL) {
+            return s;
+        }
+        self.log_call(F, format_args!(""));
+        self.values = Values::from_start(M::DEFINITION);
+        self.model = None;
+        self.dirty = true;
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.last_successful_time = 0.0;
+        self.last_step_status = fmi2Status::fmi2OK;
+        self.state = State::Instantiated;
+        fmi2Status::fmi2OK
+    }
+
+    // ---- get / set ------------------------------------------------------------------------
+
+    fn var(&self, space: Space, vr: fmi2ValueReference) -> Option<&'static Var> {
+        let i = *self.by_vr[space_index(space)].get(vr as usize)?;
+        M::DEFINITION.variables.get(i)
+    }
+
+    fn lookup(
+        &self,
+        func: &str,
+        space: Space,
+        vrs: &[fmi2ValueReference],
+    ) -> Result<(), fmi2Status> {
+        for &vr in vrs {
+            if self.var(space, vr).is_none() {
+                return Err(self.fail(
+                    func,
+                    format!("unknown value reference {vr} for a {space:?} variable"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Before a getter: check the state and bring calculated values up to date.
+    fn prepare_get(
+        &mut self,
+        func: &str,
+        space: Space,
+        vrs: &[fmi2ValueReference],
+    ) -> Result<(), fmi2Status> {
+        self.sequence(func, allowed::GET)?;
+        self.lookup(func, space, vrs)?;
+        if self.state == State::InitializationMode {
+            self.ensure_initialized(func)?;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        if let Err(s) = self.prepare_get("fmi2GetReal", Space::Real, vrs) {
+            return s;
+        }
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            *o = self.values.reals[*vr as usize];
+        }
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
+        if let Err(s) = self.prepare_get("fmi2GetInteger", Space::Integer, vrs) {
+            return s;
+        }
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            *o = self.values.ints[*vr as usize];
+        }
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn get_boolean(&mut self, vrs: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
+        if let Err(s) = self.prepare_get("fmi2GetBoolean", Space::Boolean, vrs) {
+            return s;
+        }
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            *o = self.values.bools[*vr as usize] as fmi2Boolean;
+        }
+        fmi2Status::fmi2OK
+    }
+
+    /// The pointers stay valid until the next call that changes a String or frees the instance.
+    pub(crate) fn get_string(&mut self, vrs: &[u32], out: &mut [fmi2String]) -> fmi2Status {
+        if let Err(s) = self.prepare_get("fmi2GetString", Space::String, vrs) {
+            return s;
+        }
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            *o = self.values.strings[*vr as usize].as_ptr();
+        }
+        fmi2Status::fmi2OK
+    }
+
+    /// May this variable be set now? (causality, variability and state rules of FMI 2.0.)
+    fn settable(&self, v: &Var) -> Result<(), String> {
+        let before_end_of_init =
+            matches!(self.state, State::Instantiated | State::InitializationMode);
+        match (v.causality, v.variability) {
+            (_, Variability::Constant) => Err(format!("`{}` is a constant", v.name)),
+            (Causality::Input, _) => Ok(()),
+            (Causality::Parameter, Variability::Tunable) => Ok(()),
+            (Causality::Parameter, _) if before_end_of_init => Ok(()),
+            (Causality::Parameter, _) => Err(format!(
+                "`{}` is a fixed parameter and cannot change after initialization",
+                v.name
+            )),
+            (c, _) => Err(format!(
+                "`{}` has causality {c:?} and cannot be set",
+                v.name
+            )),
+        }
+    }
+
+    /// Validate every (variable, value) pair before changing anything, so a refused call has no effect.
+    fn prepare_set<T: Copy>(
+        &mut self,
+        func: &str,
+        space: Space,
+        vrs: &[u32],
+        vals: &[T],
+        check: impl Fn(&Var, T) -> Result<(), String>,
+    ) -> Result<(), fmi2Status> {
+        self.sequence(func, allowed::SET)?;
+        self.lookup(func, space, vrs)?;
+        for (vr, x) in vrs.iter().zip(vals) {
+            let v = self.var(space, *vr).expect("looked up");
+            if let Err(e) = self.settable(v).and_then(|_| check(v, *x)) {
+                return Err(self.fail(func, e));
+            }
+        }
+        if matches!(self.state, State::Instantiated | State::InitializationMode) {
+            self.dirty = true;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        let check = |v: &Var, x: f64| {
+            if !x.is_finite() {
+                return Err(format!("refusing non-finite value {x} for `{}`", v.name));
+            }
+            if let Kind::Real { min, max, .. } = v.kind {
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    return Err(format!(
+                        "value {x} for `{}` is outside [{}, {}]",
+                        v.name,
+                        min.unwrap_or(f64::NEG_INFINITY),
+                        max.unwrap_or(f64::INFINITY)
+                    ));
+                }
+            }
+            Ok(())
+        };
+        if let Err(s) = self.prepare_set("fmi2SetReal", Space::Real, vrs, vals, check) {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.values.reals[*vr as usize] = *x;
+        }
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        let check = |v: &Var, x: i32| match v.kind {
+            Kind::Integer { min, max, .. } => {
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    Err(format!(
+                        "value {x} for `{}` is outside [{}, {}]",
+                        v.name,
+                        min.unwrap_or(i32::MIN),
+                        max.unwrap_or(i32::MAX)
+                    ))
+                } else {
+                    Ok(())
+                }
+            }
+            Kind::Enumeration { declared_type, .. } => {
+                let ok = M::DEFINITION
+                    .enumerations
+                    .iter()
+                    .find(|e| e.name == declared_type)
+                    .is_some_and(|e| e.items.iter().any(|i| i.1 == x));
+                if ok {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "value {x} for `{}` is not an item of enumeration `{declared_type}`",
+                        v.name
+                    ))
+                }
+            }
+            _ => Ok(()),
+        };
+        if let Err(s) = self.prepare_set("fmi2SetInteger", Space::Integer, vrs, vals, check) {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.values.ints[*vr as usize] = *x;
+        }
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn set_boolean(&mut self, vrs: &[u32], vals: &[fmi2Boolean]) -> fmi2Status {
+        if let Err(s) = self.prepare_set("fmi2SetBoolean", Space::Boolean, vrs, vals, |_, _| Ok(()))
+        {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.values.bools[*vr as usize] = *x != fmi2False;
+        }
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn set_string(&mut self, vrs: &[u32], vals: &[Option<&CStr>]) -> fmi2Status {
+        let check = |v: &Var, x: Option<&CStr>| match x {
+            None => Err(format!("NULL string for `{}`", v.name)),
+            Some(s) if s.to_str().is_err() => Err(format!("value for `{}` is not UTF-8", v.name)),
+            Some(_) => Ok(()),
+        };
+        if let Err(s) = self.prepare_set("fmi2SetString", Space::String, vrs, vals, check) {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.values.strings[*vr as usize] = x.expect("checked").to_owned();
+        }
+        fmi2Status::fmi2OK
+    }
+
+    // ---- stepping -------------------------------------------------------------------------
+
+    pub(crate) fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.sequence(F, allowed::DO_STEP) {
+            return s;
+        }
+        self.log_call(
+            F,
+            format_args!("currentCommunicationPoint={t}, communicationStepSize={h}"),
+        );
+        if !(h > 0.0 && h.is_finite()) {
+            return self.fail(
+                F,
+                format!("communicationStepSize must be finite and > 0, got {h}"),
+            );
+        }
+        let tol = TIME_RTOL * (1.0 + self.time.abs());
+        if !t.is_finite() || (t - self.time).abs() > tol {
+            return self.fail(
+                F,
+                format!(
+                    "currentCommunicationPoint {t} does not match the FMU's time {}",
+                    self.time
+                ),
+            );
+        }
+        let Some(model) = self.model.as_mut() else {
+            self.state = State::Error;
+            return self.fail(F, "no model state (internal error)");
+        };
+        if let Err(e) = model.do_step(&mut self.values, t, h) {
+            self.state = State::Error;
+            self.last_step_status = fmi2Status::fmi2Error;
+            return self.fail(F, format!("the step from t={t} failed: {e}"));
+        }
+        if let Some(name) = self.first_non_finite() {
+            self.state = State::StepFailed;
+            self.last_step_status = fmi2Status::fmi2Discard;
+            self.log(
+                fmi2Status::fmi2Discard,
+                CAT_DISCARD,
+                &format!(
+                    "instance `{}`: {F}: `{name}` became non-finite in the step from t={t} to t={}; \
+                     restore an earlier FMU state or reset",
+                    self.name.to_string_lossy(),
+                    t + h
+                ),
+            );
+            return fmi2Status::fmi2Discard;
+        }
+        self.time = t + h;
+        self.last_successful_time = self.time;
+        self.last_step_status = fmi2Status::fmi2OK;
+        fmi2Status::fmi2OK
+    }
+
+    pub(crate) fn not_supported(&self, func: &str, mask: u8, what: &str) -> fmi2Status {
+        if let Err(s) = self.sequence(func, mask) {
+            return s;
+        }
+        self.fail(func, format!("{what} is not supported by this FMU"))
+    }
+
+    pub(crate) fn get_status(&self, func: &str, kind: fmi2StatusKind) -> Result<(), fmi2Status> {
+        self.sequence(func, allowed::STATUS)?;
+        let _ = kind;
+        Ok(())
+    }
+
+    pub(crate) fn status_unavailable(&self, func: &str, kind: fmi2StatusKind) -> fmi2Status {
+        self.log(
+            fmi2Status::fmi2Discard,
+            CAT_DISCARD,
+            &format!(
+                "instance `{}`: {func}: status kind {kind} is not available (no asynchronous steps)",
+                self.name.to_string_lossy()
+            ),
+        );
+        fmi2Status::fmi2Discard
+    }
+
+    pub(crate) fn last_step_status(&self) -> fmi2Status {
+        self.last_step_status
+    }
+    pub(crate) fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+
+    // ---- FMU state ------------------------------------------------------------------------
+
+    pub(crate) fn snapshot_into(&self, snap: &mut Snapshot<M>) {
+        snap.magic = SNAPSHOT_MAGIC;
+        snap.state = self.state;
+        snap.values.clone_from(&self.values);
+        snap.model.clone_from(&self.model);
+        snap.dirty = self.dirty;
+        snap.time = self.time;
+        snap.start_time = self.start_time;
+        snap.stop_time = self.stop_time;
+        snap.last_successful_time = self.last_successful_time;
+        snap.last_step_status = self.last_step_status;
+    }
+
+    pub(crate) fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            magic: SNAPSHOT_MAGIC,
+            state: self.state,
+            values: self.values.clone(),
+            model: self.model.clone(),
+            dirty: self.dirty,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            last_successful_time: self.last_successful_time,
+            last_step_status: self.last_step_status,
+        }
+    }
+
+    pub(crate) fn restore(&mut self, snap: &Snapshot<M>) {
+        self.state = snap.state;
+        self.values.clone_from(&snap.values);
+        self.model.clone_from(&snap.model);
+        self.dirty = snap.dirty;
+        self.time = snap.time;
+        self.start_time = snap.start_time;
+        self.stop_time = snap.stop_time;
+        self.last_successful_time = snap.last_successful_time;
+        self.last_step_status = snap.last_step_status;
+    }
+
+    pub(crate) fn name(&self) -> &CStr {
+        &self.name
+    }
+}

@@ -1,0 +1,80 @@
+//! Writing the `.fmu` archive (feature `package`): a zip with `modelDescription.xml`,
+//! `binaries/linux64/<modelIdentifier>.so` and `documentation/index.html`.
+
+use std::io::Write;
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("modelDescription.xml is unusable: {0}")]
+    Description(String),
+    #[error("cannot read the binary {path}: {source}")]
+    Binary {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("zip: {0}")]
+    Zip(#[from] zip::result::ZipError),
+}
+
+/// What goes into one archive.
+pub struct FmuContents<'a> {
+    pub model_description_xml: &'a str,
+    pub documentation_html: &'a str,
+    /// The built shared library; stored as `binaries/linux64/<modelIdentifier>.so`.
+    pub binary: &'a Path,
+}
+
+/// Write `out` (parent directories are created). The model identifier is taken from the XML,
+/// which is parsed and checked to be FMI 2.0 Co-Simulation first.
+pub fn write_fmu(out: &Path, contents: &FmuContents<'_>) -> Result<(), PackageError> {
+    let md = fmi2_md::ModelDescription::from_xml(contents.model_description_xml)
+        .map_err(|e| PackageError::Description(e.to_string()))?;
+    if md.fmi_version != "2.0" {
+        return Err(PackageError::Description(format!(
+            "fmiVersion {} is not 2.0",
+            md.fmi_version
+        )));
+    }
+    let id = md
+        .cs_identifier()
+        .ok_or_else(|| PackageError::Description("no CoSimulation element".into()))?
+        .to_string();
+    let so = std::fs::read(contents.binary).map_err(|source| PackageError::Binary {
+        path: contents.binary.display().to_string(),
+        source,
+    })?;
+    let io = |source| PackageError::Io {
+        path: out.display().to_string(),
+        source,
+    };
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    // Write to a temporary name first so a half-written archive never carries the final name.
+    let tmp = out.with_extension("fmu.partial");
+    let file = std::fs::File::create(&tmp).map_err(io)?;
+    let mut zip = zip::ZipWriter::new(file);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o644);
+    zip.start_file("modelDescription.xml", opts)?;
+    zip.write_all(contents.model_description_xml.as_bytes())
+        .map_err(io)?;
+    zip.start_file(
+        format!("binaries/linux64/{id}.so"),
+        opts.unix_permissions(0o755),
+    )?;
+    zip.write_all(&so).map_err(io)?;
+    zip.start_file("documentation/index.html", opts)?;
+    zip.write_all(contents.documentation_html.as_bytes())
+        .map_err(io)?;
+    zip.finish()?;
+    std::fs::rename(&tmp, out).map_err(io)?;
+    Ok(())
+}
