@@ -14,6 +14,7 @@ pub mod import;
 pub mod master;
 pub mod mcap_log;
 pub mod metrics;
+pub mod report;
 pub mod stimuli;
 pub mod validate;
 

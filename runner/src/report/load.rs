@@ -1,0 +1,333 @@
+//! Reading what `dipc run` left in an output directory: the per-plan metrics JSON (the format of
+//! [`crate::exec::PlanReport::to_json`]) and the runs' MCAP trajectories.
+//!
+//! Discovery is by content, not by file name: every `*.json` below the directory (up to three
+//! levels, `figures/` skipped) that is an object with a string `plan` and an array `runs` is one
+//! experiment. A run's MCAP is the file its `mcap` field names (relative paths are taken against the
+//! JSON's directory, and a moved directory is tolerated by retrying the bare file name there).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+/// One run as the metrics JSON describes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    pub name: String,
+    pub labels: BTreeMap<String, String>,
+    /// `ok`, `failed` or `interrupted` (anything else is kept verbatim).
+    pub status: String,
+    pub error: Option<String>,
+    /// Metric name → value; `inf` for a settling time that never settled, NaN for `null`/`nan`.
+    pub metrics: BTreeMap<String, f64>,
+    pub metric_errors: BTreeMap<String, String>,
+    pub mcap: Option<PathBuf>,
+}
+
+impl RunRecord {
+    pub fn ok(&self) -> bool {
+        self.status == "ok"
+    }
+
+    /// The value of a metric of a completed run (may be ±∞, never NaN).
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        if !self.ok() {
+            return None;
+        }
+        self.metrics.get(name).copied().filter(|v| !v.is_nan())
+    }
+}
+
+/// One plan's results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    pub name: String,
+    /// The metrics JSON it was read from.
+    pub source: PathBuf,
+    /// Metric names in plan order.
+    pub metric_names: Vec<String>,
+    pub runs: Vec<RunRecord>,
+}
+
+impl Experiment {
+    /// The run called `name`, else the run whose `variant` label is `name`.
+    pub fn run(&self, name: &str) -> Option<&RunRecord> {
+        self.runs.iter().find(|r| r.name == name).or_else(|| {
+            self.runs
+                .iter()
+                .find(|r| r.labels.get("variant").map(String::as_str) == Some(name))
+        })
+    }
+}
+
+fn number(v: &Value) -> f64 {
+    match v {
+        Value::Number(n) => n.as_f64().unwrap_or(f64::NAN),
+        Value::String(s) => match s.trim() {
+            "inf" | "+inf" | "Infinity" | "infinity" => f64::INFINITY,
+            "-inf" | "-Infinity" | "-infinity" => f64::NEG_INFINITY,
+            other => other.parse().unwrap_or(f64::NAN),
+        },
+        _ => f64::NAN,
+    }
+}
+
+fn label_text(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn resolve_mcap(field: Option<&str>, json_dir: &Path) -> Option<PathBuf> {
+    let p = PathBuf::from(field?);
+    let direct = if p.is_absolute() {
+        p.clone()
+    } else {
+        json_dir.join(&p)
+    };
+    if direct.is_file() {
+        return Some(direct);
+    }
+    let moved = json_dir.join(p.file_name()?);
+    moved.is_file().then_some(moved)
+}
+
+/// Parses one metrics JSON document; `None` if it is not a plan report.
+pub fn parse_experiment(text: &str, source: &Path) -> Option<Experiment> {
+    let v: Value = serde_json::from_str(text).ok()?;
+    let obj = v.as_object()?;
+    let name = obj.get("plan")?.as_str()?.to_string();
+    let runs_json = obj.get("runs")?.as_array()?;
+    let dir = source.parent().unwrap_or(Path::new("."));
+    let metric_names: Vec<String> = obj
+        .get("metrics")
+        .and_then(Value::as_array)
+        .map(|a| {
+            a.iter()
+                .filter_map(|m| m.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut runs = Vec::new();
+    for r in runs_json {
+        let Some(r) = r.as_object() else { continue };
+        let Some(run_name) = r.get("name").and_then(Value::as_str) else {
+            continue;
+        };
+        let labels = r
+            .get("labels")
+            .and_then(Value::as_object)
+            .map(|m| m.iter().map(|(k, v)| (k.clone(), label_text(v))).collect())
+            .unwrap_or_default();
+        let metrics = r
+            .get("metrics")
+            .and_then(Value::as_object)
+            .map(|m| m.iter().map(|(k, v)| (k.clone(), number(v))).collect())
+            .unwrap_or_default();
+        let metric_errors = r
+            .get("metric_errors")
+            .and_then(Value::as_object)
+            .map(|m| m.iter().map(|(k, v)| (k.clone(), label_text(v))).collect())
+            .unwrap_or_default();
+        runs.push(RunRecord {
+            name: run_name.to_string(),
+            labels,
+            status: r
+                .get("status")
+                .and_then(Value::as_str)
+                .unwrap_or("unknown")
+                .to_string(),
+            error: r.get("error").and_then(Value::as_str).map(String::from),
+            metrics,
+            metric_errors,
+            mcap: resolve_mcap(r.get("mcap").and_then(Value::as_str), dir),
+        });
+    }
+    Some(Experiment {
+        name,
+        source: source.to_path_buf(),
+        metric_names,
+        runs,
+    })
+}
+
+fn json_files(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            if depth > 0 && p.file_name().is_some_and(|n| n != "figures") {
+                json_files(&p, depth - 1, out);
+            }
+        } else if p.extension().is_some_and(|e| e == "json") {
+            out.push(p);
+        }
+    }
+}
+
+/// Every experiment found below `out_dir`, by plan name; later duplicates are reported in the
+/// warnings and the most recently modified file wins.
+pub fn discover(out_dir: &Path) -> (BTreeMap<String, Experiment>, Vec<String>) {
+    let mut files = Vec::new();
+    json_files(out_dir, 3, &mut files);
+    let mut found: BTreeMap<String, (Experiment, std::time::SystemTime)> = BTreeMap::new();
+    let mut warnings = Vec::new();
+    for f in files {
+        let Ok(text) = std::fs::read_to_string(&f) else {
+            continue;
+        };
+        let Some(exp) = parse_experiment(&text, &f) else {
+            continue;
+        };
+        let mtime = std::fs::metadata(&f)
+            .and_then(|m| m.modified())
+            .unwrap_or(std::time::UNIX_EPOCH);
+        if let Some((old, old_time)) = found.get(&exp.name) {
+            let (keep, drop) = if mtime >= *old_time {
+                (&f, &old.source)
+            } else {
+                (&old.source, &f)
+            };
+            warnings.push(format!(
+                "experiment `{}` has two result files; using `{}`, ignoring `{}`",
+                exp.name,
+                keep.display(),
+                drop.display()
+            ));
+            if mtime < *old_time {
+                continue;
+            }
+        }
+        found.insert(exp.name.clone(), (exp, mtime));
+    }
+    (
+        found.into_iter().map(|(k, (e, _))| (k, e)).collect(),
+        warnings,
+    )
+}
+
+/// Logged samples of one instance (`/fmu/<instance>`): times and the requested variables.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    pub t: Vec<f64>,
+    pub columns: BTreeMap<String, Vec<f64>>,
+}
+
+impl Trajectory {
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns.get(name).map(Vec::as_slice)
+    }
+}
+
+/// What [`read_trajectories`] got from one MCAP file.
+#[derive(Debug, Clone, Default)]
+pub struct McapContent {
+    /// Instance name → its logged variables among the wanted ones.
+    pub instances: BTreeMap<String, Trajectory>,
+    /// Set when the file ended early or a record was unreadable (what was read is kept).
+    pub problem: Option<String>,
+}
+
+/// Reads the `/fmu/<instance>` channels of an MCAP file, keeping only `wanted` variables
+/// (missing values become NaN so all columns stay aligned with `t`).
+pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapContent> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
+    let mut out = McapContent::default();
+    let stream = mcap::MessageStream::new(&bytes)
+        .map_err(|e| anyhow::anyhow!("`{}` is not an MCAP file: {e}", path.display()))?;
+    for msg in stream {
+        let msg = match msg {
+            Ok(m) => m,
+            Err(e) => {
+                out.problem = Some(format!("`{}` ends early: {e}", path.display()));
+                break;
+            }
+        };
+        let Some(instance) = msg.channel.topic.strip_prefix("/fmu/") else {
+            continue;
+        };
+        if instance.contains('/') || msg.channel.message_encoding != "json" {
+            continue;
+        }
+        let Ok(Value::Object(obj)) = serde_json::from_slice::<Value>(&msg.data) else {
+            continue;
+        };
+        let Some(t) = obj.get("t").map(number).filter(|t| t.is_finite()) else {
+            continue;
+        };
+        let traj = out.instances.entry(instance.to_string()).or_default();
+        let n = traj.t.len();
+        traj.t.push(t);
+        for &w in wanted {
+            if let Some(v) = obj.get(w) {
+                let col = traj
+                    .columns
+                    .entry(w.to_string())
+                    .or_insert_with(|| vec![f64::NAN; n]);
+                col.push(number(v));
+            }
+        }
+        for col in traj.columns.values_mut() {
+            if col.len() < n + 1 {
+                col.push(f64::NAN);
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plan_report_json_is_parsed_with_infinities_nulls_and_failures() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("x-LQR.mcap"), b"").unwrap();
+        let text = r#"{"plan": "x", "metrics": ["ts_theta0", "po_theta0"], "runs": [
+            {"name": "LQR", "labels": {"variant": "LQR", "seed": 3}, "status": "ok", "error": null,
+             "mcap": "/elsewhere/x-LQR.mcap", "metrics": {"ts_theta0": "inf", "po_theta0": 1.5},
+             "metric_errors": {}},
+            {"name": "FLQR", "labels": {}, "status": "failed", "error": "fmi2DoStep: Discard",
+             "mcap": null, "metrics": {"ts_theta0": null}, "metric_errors": {"ts_theta0": "empty"}}
+        ]}"#;
+        let e = parse_experiment(text, &dir.path().join("x.json")).unwrap();
+        assert_eq!(e.name, "x");
+        assert_eq!(e.metric_names, ["ts_theta0", "po_theta0"]);
+        let lqr = e.run("LQR").unwrap();
+        assert_eq!(lqr.metric("ts_theta0"), Some(f64::INFINITY));
+        assert_eq!(lqr.metric("po_theta0"), Some(1.5));
+        assert_eq!(lqr.labels["seed"], "3");
+        assert_eq!(
+            lqr.mcap.as_deref(),
+            Some(dir.path().join("x-LQR.mcap").as_path())
+        );
+        let flqr = e.run("FLQR").unwrap();
+        assert!(!flqr.ok());
+        assert_eq!(flqr.metric("ts_theta0"), None);
+        assert_eq!(flqr.error.as_deref(), Some("fmi2DoStep: Discard"));
+        assert_eq!(flqr.metric_errors["ts_theta0"], "empty");
+    }
+
+    #[test]
+    fn json_files_that_are_not_plan_reports_are_ignored() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("a.json"), r#"{"hello": 1}"#).unwrap();
+        std::fs::write(dir.path().join("b.json"), "not json").unwrap();
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        std::fs::write(
+            dir.path().join("sub/c.json"),
+            r#"{"plan": "c", "runs": []}"#,
+        )
+        .unwrap();
+        let (exps, warnings) = discover(dir.path());
+        assert_eq!(exps.keys().collect::<Vec<_>>(), ["c"]);
+        assert!(warnings.is_empty());
+    }
+}

@@ -1,0 +1,80 @@
+//! The paper-reproduction report: `report.md` plus `figures/*.png|svg`, written next to the runs.
+//!
+//! [`generate`] reads what `dipc run` left in a directory ([`load`]: the plan-report JSON of each
+//! experiment and the runs' MCAP files), the paper's printed numbers ([`paper`], the one
+//! transcribed file `docs/paper/paper_numbers.json`), and writes Tables 2 and 3 next to the paper's
+//! values with generated verdicts ([`tables`]), the Monte Carlo intervals ([`stats`]), the HGO scan
+//! and the figures ([`plots`], long trajectories thinned by [`decimate`]). The format of the output
+//! is documented in `docs/report-format.md`. A missing experiment yields "not run", a failed run
+//! "failed"; neither stops the report.
+
+pub mod decimate;
+pub mod load;
+pub mod paper;
+pub mod plots;
+pub mod stats;
+pub mod tables;
+
+use std::path::{Path, PathBuf};
+
+/// Experiment names the report knows (the scripts in `examples/`).
+pub const IDEAL: &str = "paper_ideal";
+pub const REALISTIC: &str = "paper_realistic";
+pub const MONTE_CARLO: &str = "paper_realistic_mc";
+pub const HGO_SCAN: &str = "hgo_scan";
+pub const CONSTANTS: &str = "paper_constants";
+
+/// Plotted trajectories are thinned to at most this many points per curve.
+pub const MAX_PLOT_POINTS: usize = 4000;
+
+/// How a section of the report came out.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SectionStatus {
+    /// Every input was there.
+    Complete,
+    /// Written, with gaps (failed runs, missing files): the reasons.
+    Partial(Vec<String>),
+    /// The experiment was not in the directory.
+    NotRun,
+}
+
+/// What [`generate`] wrote.
+#[derive(Debug, Clone)]
+pub struct ReportSummary {
+    pub report: PathBuf,
+    /// Every figure file written (PNG and SVG).
+    pub figures: Vec<PathBuf>,
+    /// Section title → status, in report order.
+    pub sections: Vec<(String, SectionStatus)>,
+    /// Experiments found in the directory.
+    pub experiments: Vec<String>,
+    /// Problems that did not stop the report (duplicate files, unreadable MCAPs, …).
+    pub warnings: Vec<String>,
+}
+
+/// Writes `out_dir/report.md` and `out_dir/figures/` from the run files in `out_dir`.
+pub fn generate(out_dir: &Path) -> anyhow::Result<ReportSummary> {
+    if !out_dir.is_dir() {
+        anyhow::bail!(
+            "`{}` is not a directory; pass the --out directory of `dipc run`",
+            out_dir.display()
+        );
+    }
+    let paper = paper::load()?;
+    let (experiments, warnings) = load::discover(out_dir);
+    let mut ctx = tables::Ctx::new(out_dir, paper, experiments, warnings);
+    let md = ctx.render()?;
+    let report = out_dir.join("report.md");
+    std::fs::write(&report, md)
+        .map_err(|e| anyhow::anyhow!("cannot write `{}`: {e}", report.display()))?;
+    Ok(ReportSummary {
+        report,
+        figures: ctx.figures,
+        sections: ctx.sections,
+        experiments: ctx.experiments.keys().cloned().collect(),
+        warnings: ctx.warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,357 @@
+//! End-to-end tests of [`super::generate`] on a small synthetic output directory: MCAP files
+//! written with the `mcap` crate in the runner's layout, and plan-report JSON files.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde_json::json;
+
+use super::paper;
+use super::*;
+
+/// Writes an MCAP like `dipc run`: `/fmu/plant` with the states, `/fmu/ctrl` with `u`, a stimulus
+/// channel and a `dipc.run` metadata record. Signals are damped oscillations scaled by `gain`.
+fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::Writer::new(file).unwrap();
+    let meta = BTreeMap::new();
+    let plant = w.add_channel(0, "/fmu/plant", "json", &meta).unwrap();
+    let ctrl = w.add_channel(0, "/fmu/ctrl", "json", &meta).unwrap();
+    let stim = w
+        .add_channel(0, "/stimulus/plant/y_theta0", "json", &meta)
+        .unwrap();
+    let mut md = BTreeMap::new();
+    md.insert("run".to_string(), run.to_string());
+    w.write_metadata(&mcap::records::Metadata {
+        name: "dipc.run".into(),
+        metadata: md,
+    })
+    .unwrap();
+    for k in 0..n {
+        let t = k as f64 * 0.01;
+        let d = (-0.5 * t).exp();
+        let data = [
+            (
+                plant,
+                json!({"t": t, "theta0": gain * d * (2.0 * t).sin(),
+                       "theta1": gain * 0.52 * d * (3.0 * t).cos(),
+                       "theta2": gain * 0.52 * d * (3.1 * t).cos(),
+                       "dtheta0": 0.0, "dtheta1": 0.0, "dtheta2": 0.0}),
+            ),
+            (
+                ctrl,
+                json!({"t": t, "u": -gain * 20.0 * d * (3.0 * t).sin()}),
+            ),
+            (stim, json!({"t": t, "value": 0.001, "applied": 0.001})),
+        ];
+        for (ch, v) in data {
+            let bytes = serde_json::to_vec(&v).unwrap();
+            let ns = (t * 1e9).round() as u64;
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: k as u32,
+                    log_time: ns,
+                    publish_time: ns,
+                },
+                &bytes,
+            )
+            .unwrap();
+        }
+    }
+    w.finish().unwrap();
+}
+
+fn metric_names() -> Vec<String> {
+    let mut v = Vec::new();
+    for k in ["ts", "po", "ess", "rmse"] {
+        for j in ["theta0", "theta1", "theta2"] {
+            v.push(format!("{k}_{j}"));
+        }
+    }
+    v
+}
+
+/// Distinct, recognisable metric values: `base + 0.01·index` (index in plan order).
+fn metrics(base: f64) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (i, n) in metric_names().iter().enumerate() {
+        m.insert(n.clone(), json!(base + 0.01 * i as f64));
+    }
+    serde_json::Value::Object(m)
+}
+
+fn run_json(
+    name: &str,
+    labels: serde_json::Value,
+    mcap: Option<&str>,
+    m: serde_json::Value,
+) -> serde_json::Value {
+    json!({"name": name, "labels": labels, "status": "ok", "error": null, "mcap": mcap,
+           "metrics": m, "metric_errors": {}})
+}
+
+fn plan_json(dir: &Path, plan: &str, runs: Vec<serde_json::Value>) {
+    let v = json!({"plan": plan, "runner_version": "0.1.0", "metrics": metric_names(),
+                   "runs": runs, "expectations": [], "success": true});
+    std::fs::write(
+        dir.join(format!("{plan}.json")),
+        serde_json::to_string_pretty(&v).unwrap(),
+    )
+    .unwrap();
+}
+
+fn assert_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        bytes.starts_with(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n']),
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 10_000,
+        "{} is only {} bytes",
+        path.display(),
+        bytes.len()
+    );
+}
+
+fn assert_svg(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut root = None;
+    let mut elements = 0usize;
+    loop {
+        match reader.read_event() {
+            Ok(quick_xml::events::Event::Start(e)) | Ok(quick_xml::events::Event::Empty(e)) => {
+                elements += 1;
+                if root.is_none() {
+                    root = Some(e.name().into_inner().to_string());
+                }
+            }
+            Ok(quick_xml::events::Event::Eof) => break,
+            Ok(_) => {}
+            Err(e) => panic!("{} is not well-formed XML: {e}", path.display()),
+        }
+    }
+    assert_eq!(root.as_deref(), Some("svg"), "{}", path.display());
+    assert!(
+        elements > 20,
+        "{} has only {elements} elements",
+        path.display()
+    );
+}
+
+/// Row of a Markdown table that starts with `| {first} | {second} |`, split into cells.
+fn row<'a>(md: &'a str, first: &str, second: &str) -> Vec<&'a str> {
+    let prefix = format!("| {first} | {second} |");
+    let line = md
+        .lines()
+        .find(|l| l.starts_with(&prefix))
+        .unwrap_or_else(|| panic!("no row `{prefix}` in\n{md}"));
+    line.trim_matches('|').split('|').map(str::trim).collect()
+}
+
+#[test]
+fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_mcap(&d.join("paper_ideal-LQR.mcap"), "LQR", 1.0, 3000);
+    write_mcap(&d.join("paper_ideal-FLQR.mcap"), "FLQR", 0.8, 3000);
+    plan_json(
+        d,
+        IDEAL,
+        vec![
+            run_json(
+                "LQR",
+                json!({"variant": "LQR"}),
+                Some("paper_ideal-LQR.mcap"),
+                metrics(10.0),
+            ),
+            run_json(
+                "FLQR",
+                json!({"variant": "FLQR"}),
+                Some("paper_ideal-FLQR.mcap"),
+                metrics(20.0),
+            ),
+        ],
+    );
+    // The realistic case: FLQG failed.
+    write_mcap(&d.join("paper_realistic-LQG.mcap"), "LQG", 1.0, 500);
+    let mut failed = run_json("FLQG", json!({}), None, json!({}));
+    failed["status"] = json!("failed");
+    failed["error"] = json!("fmi2DoStep returned fmi2Error at t = 3.2 s");
+    plan_json(
+        d,
+        REALISTIC,
+        vec![
+            run_json(
+                "LQG",
+                json!({}),
+                Some("paper_realistic-LQG.mcap"),
+                metrics(30.0),
+            ),
+            failed,
+        ],
+    );
+
+    let summary = generate(d).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    let p = paper::load().unwrap();
+
+    // Table 2, LQR Ts row: θ0 ours = 10 (index 0), paper 5.39, ratio; θ2 ours = 10.02.
+    let r = row(&md, "LQR", "Ts");
+    assert_eq!(r[2], "10 s");
+    assert_eq!(
+        r[3],
+        format!(
+            "{} s",
+            tables::fmt(p.tables["table2"].value("LQR", "ts_theta0").unwrap())
+        )
+    );
+    assert_eq!(r[4], format!("{}×", tables::fmt(10.0 / 5.39)));
+    assert_eq!(r[8], "10.02 s");
+    // FLQR RMSE θ1: metric index 10 → 20.1, paper 0.055.
+    let r = row(&md, "FLQR", "RMSE");
+    assert_eq!(r[5], "20.1 rad");
+    assert_eq!(r[6], "0.055 rad");
+    // Table 3: LQG values present, FLQG failed in every cell, paper values still shown.
+    let r = row(&md, "LQG", "PO");
+    assert_eq!(r[2], "30.03 m"); // po_theta0 is metric index 3
+    assert_eq!(r[3], "1.8 m");
+    let r = row(&md, "FLQG", "Ess");
+    assert_eq!((r[2], r[5], r[8]), ("failed", "failed", "failed"));
+    assert_eq!(r[3], "0.01 m");
+    assert!(md.contains("fmi2DoStep returned fmi2Error at t = 3.2 s"));
+    // Verdicts are generated: FLQR (20) is not lower than LQR (10) anywhere in ours.
+    let ts_verdict = md
+        .lines()
+        .find(|l| l.starts_with("- **Ts** — *FLQR settles faster than LQR*"))
+        .unwrap();
+    assert!(ts_verdict.contains("paper **yes**"), "{ts_verdict}");
+    assert!(ts_verdict.contains("ours **no**"), "{ts_verdict}");
+    assert!(ts_verdict.contains("**differ**"), "{ts_verdict}");
+
+    // Figures: Fig. 6 (both runs), Fig. 7 (LQG only), Fig. 3; each as valid PNG and SVG.
+    for stem in ["fig6_ideal", "fig7_realistic", "fig3_fuzzy_surface"] {
+        assert_png(&d.join(format!("figures/{stem}.png")));
+        assert_svg(&d.join(format!("figures/{stem}.svg")));
+        assert!(
+            md.contains(&format!("figures/{stem}.png")),
+            "{stem} not linked"
+        );
+    }
+    assert!(summary.figures.len() >= 6);
+    // The experiments that were not in the directory are "not run", and the report says so.
+    for name in [MONTE_CARLO, HGO_SCAN, CONSTANTS] {
+        assert!(md.contains(&format!("| `{name}` | not run |")), "{name}");
+    }
+    assert!(summary
+        .sections
+        .iter()
+        .any(|(t, s)| t.starts_with("Monte Carlo") && *s == SectionStatus::NotRun));
+    assert!(summary
+        .sections
+        .iter()
+        .any(|(t, s)| t.starts_with("Table 3") && matches!(s, SectionStatus::Partial(_))));
+    assert!(summary
+        .sections
+        .iter()
+        .any(|(t, s)| t.starts_with("Table 2") && *s == SectionStatus::Complete));
+}
+
+#[test]
+fn empty_directory_gives_a_report_of_not_run_sections() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = generate(dir.path()).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    assert!(md.contains("Ours: **not run** — no results of experiment `paper_ideal`"));
+    assert!(md.contains("Ours: **not run** — no results of experiment `paper_realistic`"));
+    let r = row(&md, "LQR", "Ts");
+    assert_eq!((r[2], r[3]), ("not run", "5.39 s"));
+    assert!(summary.experiments.is_empty());
+    let not_run = summary
+        .sections
+        .iter()
+        .filter(|(_, s)| *s == SectionStatus::NotRun)
+        .count();
+    assert_eq!(not_run, 5, "{:?}", summary.sections);
+}
+
+#[test]
+fn monte_carlo_intervals_and_paired_verdict_come_from_the_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 10 seeds; FLQG = LQG − 1 + small seed-dependent jitter: significantly better everywhere.
+    let mut runs = Vec::new();
+    let mut lqg_ts0 = Vec::new();
+    for s in 0..10 {
+        let base = 5.0 + 0.1 * ((s * 7) % 5) as f64;
+        lqg_ts0.push(base);
+        runs.push(run_json(
+            &format!("LQG#seed{s}"),
+            json!({"variant": "LQG", "seed": s.to_string()}),
+            None,
+            metrics(base),
+        ));
+        runs.push(run_json(
+            &format!("FLQG#seed{s}"),
+            json!({"variant": "FLQG", "seed": s.to_string()}),
+            None,
+            metrics(base - 1.0 + 0.01 * (s % 3) as f64),
+        ));
+    }
+    plan_json(d, MONTE_CARLO, runs);
+    let summary = generate(d).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    let r = row(&md, "`ts_theta0`", &{
+        let i = stats::mean_ci95(&lqg_ts0).unwrap();
+        format!(
+            "{} ± {} (10)",
+            tables::fmt(i.mean),
+            tables::fmt(i.half_width)
+        )
+    });
+    assert_eq!(r[3], "6.3", "paper LQG Ts θ0");
+    assert!(r[8].contains("FLQG better"), "{r:?}");
+    assert_eq!(r[6], "10/10");
+    assert!(md.contains("FLQG is significantly lower in 12, significantly higher in 0"));
+    assert_png(&d.join("figures/mc_intervals.png"));
+    assert_svg(&d.join("figures/mc_intervals.svg"));
+}
+
+#[test]
+fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut runs = Vec::new();
+    for a1 in 5..=12 {
+        for a2 in 3..=8 {
+            let name = format!("alpha1={a1},alpha2={a2}");
+            let labels = json!({"alpha1": a1.to_string(), "alpha2": a2.to_string()});
+            if a1 == 12 && a2 == 3 {
+                let mut r = run_json(&name, labels, None, json!({}));
+                r["status"] = json!("failed");
+                r["error"] = json!("diverged");
+                runs.push(r);
+            } else {
+                let v = 0.05 + 0.001 * ((a1 - 9) * (a1 - 9) + (a2 - 5) * (a2 - 5)) as f64;
+                runs.push(run_json(&name, labels, None, json!({"rmse_theta1": v})));
+            }
+        }
+    }
+    let v = json!({"plan": HGO_SCAN, "metrics": ["rmse_theta1"], "runs": runs});
+    std::fs::write(d.join("scan.json"), v.to_string()).unwrap();
+    let summary = generate(d).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    // Row α2 = 6: the paper's cell (α1 = 9) in bold, value 0.05 + 0.001·1.
+    let r = row(&md, "**6**", "0.067");
+    assert_eq!(r[5], "**0.051**");
+    let r = row(&md, "**3**", "0.07");
+    assert_eq!(r[8], "failed");
+    assert!(md.contains("Lowest: 0.05 at α1 = 9, α2 = 5."), "{md}");
+    // Four points tie at 0.051; the rank counts only strictly lower values.
+    assert!(md.contains("gives 0.051 (rank 2 of 47)"), "{md}");
+    assert_png(&d.join("figures/hgo_scan_rmse_theta1.png"));
+    assert_svg(&d.join("figures/hgo_scan_rmse_theta1.svg"));
+}
