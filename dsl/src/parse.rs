@@ -181,11 +181,7 @@ fn syntax_error(
     let keywords: Vec<&String> = words.iter().filter(|w| is_statement_kw(w)).collect();
     if keywords.len() > 3 {
         words.retain(|w| !is_statement_kw(w));
-        words.insert(
-            0,
-            "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `variant`, `sweep`, `repeat`, `include`)"
-                .to_string(),
-        );
+        words.insert(0, STATEMENTS.to_string());
     }
     let expected = match words.len() {
         0 => "something else".to_string(),
@@ -206,6 +202,8 @@ fn syntax_error(
     }
     d
 }
+
+const STATEMENTS: &str = "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `variant`, `sweep`, `repeat`, `include`) or a comment";
 
 fn truncate(s: &str, n: usize) -> String {
     if s.chars().count() <= n {
@@ -277,6 +275,7 @@ fn syntax_hint(rest: &str, words: &[String]) -> Option<String> {
 fn rule_words(r: Rule) -> Option<&'static str> {
     Some(match r {
         Rule::EOI => "the end of the line",
+        Rule::item => STATEMENTS,
         Rule::ident | Rule::enum_item => "a name",
         Rule::var_ref | Rule::var_name => "`instance.variable`",
         Rule::pattern | Rule::var_glob => "`instance.variable` (wildcards `*` `?` allowed)",
@@ -323,6 +322,7 @@ fn token_words(token: &str) -> Option<String> {
         "#" | "\\" | "." | "e" | "E" | "%" | "\"" | "BUILTIN_RULE" => None,
         t if t.contains("..") && t.chars().count() == 4 => None,
         t if t.chars().all(|c| c.is_ascii_digit()) => None,
+        "\n" | "\r" | "\r\n" => Some("the end of the line".into()),
         // Unit-terminating words are tried by a negative lookahead; they are not expectations.
         "pi" | "true" | "false" => None,
         t => Some(format!("`{t}`")),
