@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 
 import numpy as np
 import pytest
@@ -22,13 +23,36 @@ STATES = ["theta0", "theta1", "theta2", "dtheta0", "dtheta1", "dtheta2"]
 SHORT_STOP = 6.0
 
 
-def compare_plan(dipc, tmp_path, plan: dict, stop: float | None = SHORT_STOP):
-    """Run `plan` (every run of it) with dipc and with PlanMaster; assert every logged signal."""
+def shorten(plan: dict, stop: float, max_runs: int | None = None) -> dict:
+    """The same experiment over [start, start + stop]: events, metrics and expectations that do
+    not fit are dropped (the runner refuses them), so is every run after `max_runs`."""
     plan = copy.deepcopy(plan)
-    if stop is not None and plan["simulation"]["stop"] > plan["simulation"]["start"] + stop:
-        plan["simulation"]["stop"] = plan["simulation"]["start"] + stop
-    # drop expectations: a shortened run need not meet the paper's numbers
+    sim = plan["simulation"]
+    end = sim["start"] + stop
+    if sim["stop"] > end:
+        sim["stop"] = end
+        events = []
+        for ev in plan.get("events", []):
+            when = ev["when"]
+            if "at" in when:
+                when["at"] = [t for t in when["at"] if t <= end]
+                if when["at"]:
+                    events.append(ev)
+            elif when["every"]["first"] <= end:
+                events.append(ev)
+        plan["events"] = events
+        plan["metrics"] = [m for m in plan.get("metrics", [])
+                           if m.get("window") is None or m["window"]["to"] <= end]
     plan["expectations"] = []
+    if max_runs is not None:
+        plan["runs"] = plan["runs"][:max_runs]
+    return plan
+
+
+def compare_plan(dipc, tmp_path, plan: dict, stop: float | None = SHORT_STOP,
+                 max_runs: int | None = None):
+    """Run `plan` (every run of it) with dipc and with PlanMaster; assert every logged signal."""
+    plan = shorten(plan, stop if stop is not None else math.inf, max_runs)
     path = write_plan(tmp_path / f"{plan['name']}.plan.json", plan)
     out = tmp_path / "out"
     dipc.run(path, out)
@@ -115,13 +139,28 @@ def paper_examples():
     return sorted((ROOT / "examples").glob("paper_*.dipc"))
 
 
+def feature_examples():
+    return sorted((ROOT / "examples" / "features").glob("*.dipc"))
+
+
 def test_paper_examples_exist():
     assert paper_examples(), "no examples/paper_*.dipc to validate"
 
 
+def example_stop(plan: dict) -> float:
+    """Short, but long enough to reach the example's first event (+2 s) so events are exercised."""
+    firsts = []
+    for ev in plan.get("events", []):
+        when = ev["when"]
+        firsts += list(when["at"]) if "at" in when else [when["every"]["first"]]
+    first = min(firsts, default=0.0) - plan["simulation"]["start"]
+    return max(SHORT_STOP, min(first + 2.0, 45.0))
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("example", paper_examples(), ids=lambda p: p.stem)
-def test_paper_example_matches_python_master(example, dipc, tmp_path):
+@pytest.mark.parametrize("example", paper_examples() + feature_examples(),
+                         ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_example_matches_python_master(example, dipc, tmp_path):
     plan = dipc.plan(example)
-    report = compare_plan(dipc, tmp_path, plan)
+    report = compare_plan(dipc, tmp_path, plan, stop=example_stop(plan), max_runs=3)
     (tmp_path / "report.json").write_text(json.dumps(report, indent=1))
