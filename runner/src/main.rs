@@ -57,6 +57,8 @@ enum Cmd {
     Info { fmu: PathBuf },
     /// Check an FMU: modelDescription rules, binary symbols, instantiate/free.
     Validate { fmu: PathBuf },
+    /// Write DIR/report.md and DIR/figures/ from the run files in DIR (the --out of `dipc run`).
+    Report { dir: PathBuf },
     /// Format an experiment script.
     Fmt {
         file: PathBuf,
@@ -154,6 +156,11 @@ fn real_main() -> Result<std::process::ExitCode> {
                 println!("{}: {} problem(s)", fmu.display(), v.problems.len());
                 Ok(std::process::ExitCode::from(1))
             }
+        }
+        Cmd::Report { dir } => {
+            let summary = dipc_runner::report::generate(&dir)?;
+            print!("{}", summary.describe());
+            Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Fmt { file, check } => {
             let text = std::fs::read_to_string(&file)

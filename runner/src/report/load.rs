@@ -80,18 +80,22 @@ fn label_text(v: &Value) -> String {
     }
 }
 
+/// The MCAP a run names: as written (absolute, or relative to the JSON's directory), else the bare
+/// file name beside the JSON (the runner records paths relative to its working directory, and
+/// directories get moved), else the path relative to the current directory.
 fn resolve_mcap(field: Option<&str>, json_dir: &Path) -> Option<PathBuf> {
     let p = PathBuf::from(field?);
-    let direct = if p.is_absolute() {
-        p.clone()
+    let mut candidates = Vec::new();
+    if p.is_absolute() {
+        candidates.push(p.clone());
     } else {
-        json_dir.join(&p)
-    };
-    if direct.is_file() {
-        return Some(direct);
+        candidates.push(json_dir.join(&p));
     }
-    let moved = json_dir.join(p.file_name()?);
-    moved.is_file().then_some(moved)
+    if let Some(name) = p.file_name() {
+        candidates.push(json_dir.join(name));
+    }
+    candidates.push(p);
+    candidates.into_iter().find(|c| c.is_file())
 }
 
 /// Parses one metrics JSON document; `None` if it is not a plan report.

@@ -52,6 +52,39 @@ pub struct ReportSummary {
     pub warnings: Vec<String>,
 }
 
+impl ReportSummary {
+    /// A few lines for the terminal: what was written, which sections have gaps, the warnings.
+    pub fn describe(&self) -> String {
+        use std::fmt::Write as _;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "wrote {} and {} figure file(s) in {}",
+            self.report.display(),
+            self.figures.len(),
+            self.report
+                .parent()
+                .map(|p| p.join("figures").display().to_string())
+                .unwrap_or_default()
+        );
+        for (title, status) in &self.sections {
+            match status {
+                SectionStatus::Complete => {}
+                SectionStatus::NotRun => {
+                    let _ = writeln!(s, "  {title}: not run");
+                }
+                SectionStatus::Partial(why) => {
+                    let _ = writeln!(s, "  {title}: partial ({})", why.join("; "));
+                }
+            }
+        }
+        for w in &self.warnings {
+            let _ = writeln!(s, "warning: {w}");
+        }
+        s
+    }
+}
+
 /// Writes `out_dir/report.md` and `out_dir/figures/` from the run files in `out_dir`.
 pub fn generate(out_dir: &Path) -> anyhow::Result<ReportSummary> {
     if !out_dir.is_dir() {

@@ -95,7 +95,7 @@ fn plan_json(dir: &Path, plan: &str, runs: Vec<serde_json::Value>) {
     let v = json!({"plan": plan, "runner_version": "0.1.0", "metrics": metric_names(),
                    "runs": runs, "expectations": [], "success": true});
     std::fs::write(
-        dir.join(format!("{plan}.json")),
+        dir.join(format!("{plan}.metrics.json")),
         serde_json::to_string_pretty(&v).unwrap(),
     )
     .unwrap();
