@@ -1297,7 +1297,20 @@ impl Checker<'_, '_> {
                 let val = self.number(f, value, &self.target_of(&v))?;
                 let mut ts = Vec::new();
                 for t in times {
-                    ts.push(self.number(f, t, &Target::time())?);
+                    let x = self.number(f, t, &Target::time())?;
+                    if let Some(sim) = sim.filter(|s| !(s.start..=s.stop).contains(&x)) {
+                        return Err(vec![self.err(
+                            f,
+                            t.span,
+                            format!(
+                                "the event time {} s is outside the simulation [{}, {}] s",
+                                fmt_num(x),
+                                fmt_num(sim.start),
+                                fmt_num(sim.stop)
+                            ),
+                        )]);
+                    }
+                    ts.push(x);
                 }
                 low.events.push(plan::Event {
                     target: v.vref,

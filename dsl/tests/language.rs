@@ -516,3 +516,12 @@ fn an_error_in_an_included_file_names_that_file() {
     assert_eq!((d.items[0].line, d.items[0].col), (3, 9));
     assert!(d.items[0].message.starts_with("cannot include"));
 }
+
+#[test]
+fn event_times_outside_the_simulation_are_errors() {
+    let d = errors("at 1 s, 40 s: plant.F_dist = 1 N\nsimulate to 10 s\n");
+    assert_eq!(
+        first(&d),
+        "3:9: the event time 40 s is outside the simulation [0, 10] s"
+    );
+}
