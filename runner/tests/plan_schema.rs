@@ -1,0 +1,296 @@
+//! `schemas/plan.schema.json` describes what serde writes for a [`dipc_plan::Plan`]: a plan using
+//! every variant validates, and broken plans do not. The validator below implements the subset of
+//! JSON Schema 2020-12 the schema uses (the Python suite checks it with `jsonschema` too).
+
+mod common;
+
+use common::*;
+use dipc_plan::*;
+use serde_json::{json, Value as J};
+
+fn schema() -> J {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../schemas/plan.schema.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Errors of `v` against `s` (empty = valid).
+fn validate(root: &J, s: &J, v: &J, at: &str, errs: &mut Vec<String>) {
+    let Some(s) = s.as_object() else { return };
+    if let Some(r) = s.get("$ref").and_then(J::as_str) {
+        let name = r.strip_prefix("#/$defs/").expect("only local refs");
+        validate(root, &root["$defs"][name], v, at, errs);
+    }
+    if let Some(t) = s.get("type").and_then(J::as_str) {
+        let ok = match t {
+            "object" => v.is_object(),
+            "array" => v.is_array(),
+            "string" => v.is_string(),
+            "number" => v.is_number(),
+            "integer" => v.is_u64() || v.is_i64(),
+            "boolean" => v.is_boolean(),
+            "null" => v.is_null(),
+            other => panic!("type {other} not supported"),
+        };
+        if !ok {
+            errs.push(format!("{at}: expected {t}, got {v}"));
+            return;
+        }
+    }
+    if let Some(c) = s.get("const") {
+        if c != v {
+            errs.push(format!("{at}: expected {c}, got {v}"));
+        }
+    }
+    if let Some(e) = s.get("enum").and_then(J::as_array) {
+        if !e.contains(v) {
+            errs.push(format!("{at}: {v} not in {e:?}"));
+        }
+    }
+    if let Some(x) = v.as_f64() {
+        if s.get("minimum").and_then(J::as_f64).is_some_and(|m| x < m) {
+            errs.push(format!("{at}: {x} below minimum"));
+        }
+        if s.get("exclusiveMinimum")
+            .and_then(J::as_f64)
+            .is_some_and(|m| x <= m)
+        {
+            errs.push(format!("{at}: {x} not above exclusiveMinimum"));
+        }
+    }
+    if let (Some(m), Some(st)) = (s.get("minLength").and_then(J::as_u64), v.as_str()) {
+        if (st.chars().count() as u64) < m {
+            errs.push(format!("{at}: string too short"));
+        }
+    }
+    if let Some(arr) = v.as_array() {
+        if s.get("minItems")
+            .and_then(J::as_u64)
+            .is_some_and(|m| (arr.len() as u64) < m)
+        {
+            errs.push(format!("{at}: too few items"));
+        }
+        if let Some(items) = s.get("items") {
+            for (i, x) in arr.iter().enumerate() {
+                validate(root, items, x, &format!("{at}[{i}]"), errs);
+            }
+        }
+    }
+    if let Some(o) = v.as_object() {
+        let props = s.get("properties").and_then(J::as_object);
+        for r in s
+            .get("required")
+            .and_then(J::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let r = r.as_str().unwrap();
+            if !o.contains_key(r) {
+                errs.push(format!("{at}: missing required `{r}`"));
+            }
+        }
+        for (k, x) in o {
+            match props.and_then(|p| p.get(k)) {
+                Some(ps) => validate(root, ps, x, &format!("{at}.{k}"), errs),
+                None => match s.get("additionalProperties") {
+                    Some(J::Bool(false)) => errs.push(format!("{at}: unknown property `{k}`")),
+                    Some(ap @ J::Object(_)) => validate(root, ap, x, &format!("{at}.{k}"), errs),
+                    _ => {}
+                },
+            }
+        }
+    }
+    if let Some(one) = s.get("oneOf").and_then(J::as_array) {
+        let passing = one
+            .iter()
+            .filter(|alt| {
+                let mut e = vec![];
+                validate(root, alt, v, at, &mut e);
+                e.is_empty()
+            })
+            .count();
+        if passing != 1 {
+            errs.push(format!(
+                "{at}: matches {passing} of the oneOf alternatives: {v}"
+            ));
+        }
+    }
+}
+
+fn errors(v: &J) -> Vec<String> {
+    let root = schema();
+    let mut e = vec![];
+    validate(&root, &root, v, "$", &mut e);
+    e
+}
+
+/// A plan exercising every enum variant of the plan types.
+fn full_plan() -> Plan {
+    let mut p = lag_plan(&["a", "b"], 1.0, 0.001);
+    p.parameters = vec![
+        real("a", "a", 2.0),
+        Assignment {
+            target: var("a", "n"),
+            value: Value::Integer(3),
+        },
+        Assignment {
+            target: var("a", "flag"),
+            value: Value::Boolean(true),
+        },
+        Assignment {
+            target: var("a", "s"),
+            value: Value::String("x".into()),
+        },
+    ];
+    let noise = |level| Noise { level, seed: 3 };
+    p.connections = vec![Connection {
+        from: var("a", "y"),
+        to: var("b", "u"),
+        gain: -2.0,
+        offset: 0.1,
+        noise: Some(noise(NoiseLevel::Snr {
+            snr_db: 30.0,
+            signal_power: 0.01,
+        })),
+    }];
+    let sig = [
+        Signal::Constant { value: 1.0 },
+        Signal::Step {
+            time: 0.1,
+            before: 0.0,
+            after: 1.0,
+        },
+        Signal::Ramp {
+            start: 0.0,
+            slope: 1.0,
+            stop: Some(0.5),
+        },
+        Signal::Ramp {
+            start: 0.0,
+            slope: 1.0,
+            stop: None,
+        },
+        Signal::Sine {
+            amplitude: 1.0,
+            freq_hz: 2.0,
+            phase: 0.1,
+            offset: 0.0,
+        },
+        Signal::PulseTrain {
+            amplitude: 1.0,
+            period: 0.2,
+            width: 0.05,
+            start: 0.0,
+        },
+        Signal::Noise(noise(NoiseLevel::Std(0.1))),
+    ];
+    p.stimuli = sig
+        .into_iter()
+        .map(|signal| Stimulus {
+            target: var("a", "u"),
+            signal,
+            mode: StimulusMode::Add,
+        })
+        .collect();
+    p.events = vec![
+        Event {
+            target: var("a", "u"),
+            action: EventAction::Set,
+            value: 1.0,
+            when: EventTimes::At(vec![0.5]),
+        },
+        Event {
+            target: var("a", "u"),
+            action: EventAction::Add,
+            value: 0.5,
+            when: EventTimes::Every {
+                first: 0.1,
+                period: 0.2,
+            },
+        },
+    ];
+    p.simulation.algorithm = Algorithm::Jacobi;
+    p.logging.variables = vec![var("a", "y")];
+    p.logging.decimation = 10;
+    let kinds = [
+        MetricKind::SettlingTime {
+            band: Band::PercentOfPeak(2.0),
+        },
+        MetricKind::SettlingTime {
+            band: Band::Absolute(0.01),
+        },
+        MetricKind::Overshoot,
+        MetricKind::SteadyStateError { tail: 0.1 },
+        MetricKind::Rmse,
+        MetricKind::MaxAbs,
+        MetricKind::Final,
+    ];
+    p.metrics = kinds
+        .into_iter()
+        .enumerate()
+        .map(|(i, kind)| Metric {
+            name: format!("m{i}"),
+            signal: var("a", "y"),
+            kind,
+            reference: 0.0,
+            window: if i % 2 == 0 {
+                Some(Window { from: 0.0, to: 1.0 })
+            } else {
+                None
+            },
+        })
+        .collect();
+    p.expectations = [CompareOp::Lt, CompareOp::Le, CompareOp::Gt, CompareOp::Ge]
+        .into_iter()
+        .map(|op| Expectation {
+            metric: "m0".into(),
+            op,
+            value: 1.0,
+            runs: vec!["main".into()],
+            text: "m0 < 1".into(),
+        })
+        .collect();
+    p.runs[0].labels.insert("variant".into(), "LQR".into());
+    p.runs[0].seed_offset = u64::MAX;
+    p
+}
+
+#[test]
+fn a_plan_using_every_variant_validates_against_the_schema() {
+    let p = full_plan();
+    p.check().unwrap();
+    let v: J = serde_json::from_str(&p.to_json()).unwrap();
+    assert_eq!(errors(&v), Vec::<String>::new());
+}
+
+#[test]
+fn the_schema_rejects_unknown_fields_wrong_variants_and_missing_fields() {
+    let good: J = serde_json::from_str(&full_plan().to_json()).unwrap();
+
+    let mut v = good.clone();
+    v["surprise"] = json!(1);
+    assert!(errors(&v)
+        .iter()
+        .any(|e| e.contains("unknown property `surprise`")));
+
+    let mut v = good.clone();
+    v["stimuli"][0]["signal"] = json!({"kind": "square", "value": 1.0});
+    assert!(!errors(&v).is_empty());
+
+    let mut v = good.clone();
+    v["simulation"].as_object_mut().unwrap().remove("step");
+    assert!(errors(&v)
+        .iter()
+        .any(|e| e.contains("missing required `step`")));
+
+    let mut v = good.clone();
+    v["simulation"]["algorithm"] = json!("newton");
+    assert!(!errors(&v).is_empty());
+
+    let mut v = good.clone();
+    v["runs"] = json!([]);
+    assert!(errors(&v).iter().any(|e| e.contains("too few items")));
+
+    let mut v = good;
+    v["parameters"][0]["value"] = json!({"real": "1.0"});
+    assert!(!errors(&v).is_empty());
+}
