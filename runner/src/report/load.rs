@@ -235,6 +235,52 @@ pub struct McapContent {
     pub instances: BTreeMap<String, Trajectory>,
     /// Set when the file ended early or a record was unreadable (what was read is kept).
     pub problem: Option<String>,
+    /// The plan recorded in the `dipc.experiment` metadata (`plan_json`), if readable.
+    pub plan: Option<dipc_plan::Plan>,
+}
+
+/// The plan a `dipc run` MCAP carries in its `dipc.experiment` metadata record (needs the summary
+/// section, which the runner always writes).
+fn recorded_plan(bytes: &[u8]) -> Option<dipc_plan::Plan> {
+    let summary = mcap::Summary::read(bytes).ok()??;
+    let idx = summary
+        .metadata_indexes
+        .iter()
+        .find(|i| i.name == "dipc.experiment")?;
+    let md = mcap::read::metadata(bytes, idx).ok()?;
+    serde_json::from_str(md.metadata.get("plan_json")?).ok()
+}
+
+/// Times (s) of the plan's events inside the simulated interval, with a short description each:
+/// the disturbance instants of the paper experiments.
+pub fn event_times(plan: &dipc_plan::Plan) -> Vec<(f64, String)> {
+    use dipc_plan::{EventAction, EventTimes};
+    let (start, stop) = (plan.simulation.start, plan.simulation.stop);
+    let mut out = Vec::new();
+    for e in &plan.events {
+        let op = match e.action {
+            EventAction::Set => "=",
+            EventAction::Add => "+=",
+        };
+        let what = format!("{} {op} {}", e.target, e.value);
+        let times: Vec<f64> = match &e.when {
+            EventTimes::At(v) => v.clone(),
+            EventTimes::Every { first, period } if *period > 0.0 => (0..10_000)
+                .map(|j| first + j as f64 * period)
+                .take_while(|t| *t <= stop)
+                .collect(),
+            EventTimes::Every { first, .. } => vec![*first],
+        };
+        // An event at the stop time is never applied (no step follows it).
+        out.extend(
+            times
+                .into_iter()
+                .filter(|t| *t >= start && *t < stop)
+                .map(|t| (t, what.clone())),
+        );
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
 }
 
 /// Reads the `/fmu/<instance>` channels of an MCAP file, keeping only `wanted` variables
@@ -242,7 +288,10 @@ pub struct McapContent {
 pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapContent> {
     let bytes = std::fs::read(path)
         .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
-    let mut out = McapContent::default();
+    let mut out = McapContent {
+        plan: recorded_plan(&bytes),
+        ..Default::default()
+    };
     let stream = mcap::MessageStream::new(&bytes)
         .map_err(|e| anyhow::anyhow!("`{}` is not an MCAP file: {e}", path.display()))?;
     for msg in stream {

@@ -150,6 +150,9 @@ pub struct StackedLines {
     pub title: String,
     pub x_label: String,
     pub panels: Vec<Panel>,
+    /// Vertical dashed lines at these times (the disturbance instants), labelled once.
+    pub markers: Vec<f64>,
+    pub marker_label: String,
 }
 
 impl Figure for StackedLines {
@@ -206,6 +209,17 @@ impl Figure for StackedLines {
                 mesh.x_desc(self.x_label.as_str());
             }
             mesh.draw().map_err(de)?;
+            for (k, &tm) in self.markers.iter().enumerate() {
+                let style = RGBColor(90, 90, 90).stroke_width(1);
+                let series = chart
+                    .draw_series(DashedLineSeries::new(vec![(tm, y0), (tm, y1)], 6, 4, style))
+                    .map_err(de)?;
+                if k == 0 && i == 0 && !self.marker_label.is_empty() {
+                    series
+                        .label(self.marker_label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                }
+            }
             for s in &panel.series {
                 let color = s.color;
                 chart

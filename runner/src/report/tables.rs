@@ -532,6 +532,7 @@ impl Ctx {
             })
             .collect();
         let mut any = false;
+        let mut markers: Vec<(f64, String)> = Vec::new();
         for (c, color) in ctrls.iter().zip([plots::BASELINE, plots::PROPOSED]) {
             let Some(run) = e.run(c) else { continue };
             let Some(path) = &run.mcap else {
@@ -542,6 +543,11 @@ impl Ctx {
             let content = load::read_trajectories(path, &wanted).map_err(|e| format!("{e:#}"))?;
             if let Some(p) = content.problem {
                 self.warnings.push(p);
+            }
+            if markers.is_empty() {
+                if let Some(plan) = &content.plan {
+                    markers = load::event_times(plan);
+                }
             }
             let label = if run.ok() {
                 c.clone()
@@ -582,10 +588,20 @@ impl Ctx {
         if !any {
             return Ok(None);
         }
+        let mut what: Vec<&str> = markers.iter().map(|m| m.1.as_str()).collect();
+        what.dedup();
         let fig = plots::StackedLines {
             title: title.to_string(),
             x_label: "time t (s)".into(),
             panels,
+            markers: markers.iter().map(|m| m.0).collect(),
+            marker_label: if what.len() == 1 {
+                format!("event: {}", what[0])
+            } else if what.is_empty() {
+                String::new()
+            } else {
+                "events".into()
+            },
         };
         Ok(self.save(&fig, stem))
     }

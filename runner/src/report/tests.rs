@@ -21,9 +21,16 @@ fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
         .add_channel(0, "/stimulus/plant/y_theta0", "json", &meta)
         .unwrap();
     let mut md = BTreeMap::new();
-    md.insert("run".to_string(), run.to_string());
+    md.insert("run_name".to_string(), run.to_string());
     w.write_metadata(&mcap::records::Metadata {
         name: "dipc.run".into(),
+        metadata: md,
+    })
+    .unwrap();
+    let mut md = BTreeMap::new();
+    md.insert("plan_json".to_string(), plan_with_events(n).to_json());
+    w.write_metadata(&mcap::records::Metadata {
+        name: "dipc.experiment".into(),
         metadata: md,
     })
     .unwrap();
@@ -60,6 +67,63 @@ fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
         }
     }
     w.finish().unwrap();
+}
+
+/// A plan like the paper's: the cart is shifted by 0.5 m every 10 s from 10 s (stop = last point).
+fn plan_with_events(n: usize) -> dipc_plan::Plan {
+    use dipc_plan::*;
+    let v = |i: &str, n: &str| VarRef {
+        instance: i.into(),
+        variable: n.into(),
+    };
+    Plan {
+        version: PLAN_VERSION,
+        name: "paper_ideal".into(),
+        source: None,
+        instances: vec![Instance {
+            name: "plant".into(),
+            fmu: "/x/DipcPlant.fmu".into(),
+        }],
+        parameters: vec![],
+        connections: vec![],
+        stimuli: vec![],
+        events: vec![Event {
+            target: v("plant", "shift_theta0"),
+            action: EventAction::Add,
+            value: 0.5,
+            when: EventTimes::Every {
+                first: 10.0,
+                period: 10.0,
+            },
+        }],
+        simulation: Simulation {
+            start: 0.0,
+            stop: (n - 1) as f64 * 0.01,
+            step: 0.01,
+            algorithm: Algorithm::GaussSeidel,
+        },
+        logging: Logging {
+            file: "{run}.mcap".into(),
+            variables: vec![],
+            decimation: 1,
+        },
+        metrics: vec![],
+        expectations: vec![],
+        runs: vec![Run {
+            name: "LQR".into(),
+            overrides: vec![],
+            seed_offset: 0,
+            labels: Default::default(),
+        }],
+    }
+}
+
+#[test]
+fn event_times_expand_every_until_before_the_stop() {
+    let plan = plan_with_events(3001); // stop = 30 s: events at 10 and 20, not at 30
+    let t: Vec<f64> = load::event_times(&plan).iter().map(|e| e.0).collect();
+    assert_eq!(t, vec![10.0, 20.0]);
+    assert_eq!(load::event_times(&plan)[0].1, "plant.shift_theta0 += 0.5");
 }
 
 fn metric_names() -> Vec<String> {
@@ -242,6 +306,12 @@ fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
         );
     }
     assert!(summary.figures.len() >= 6);
+    // The disturbance instants recorded in the MCAP's plan are drawn and labelled.
+    let svg = std::fs::read_to_string(d.join("figures/fig6_ideal.svg")).unwrap();
+    assert!(
+        svg.contains("event: plant.shift_theta0 += 0.5"),
+        "no event legend"
+    );
     // The experiments that were not in the directory are "not run", and the report says so.
     for name in [MONTE_CARLO, HGO_SCAN, CONSTANTS] {
         assert!(md.contains(&format!("| `{name}` | not run |")), "{name}");
