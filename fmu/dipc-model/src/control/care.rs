@@ -239,6 +239,7 @@ pub fn care_newton_kleinman(
         return Err(DesignError::NotStabilizing(k.into()));
     }
     let mut p = Matrix6::zeros();
+    let mut prev_dk = f64::INFINITY;
     for it in 1..=MAX_ITER {
         let ak = a - b * k.transpose();
         let c = q + k * k.transpose() * r;
@@ -248,9 +249,12 @@ pub fn care_newton_kleinman(
         let knew = p * b / r;
         let dk = (knew - k).norm();
         k = knew;
-        if dk <= 1e-13 * (1.0 + k.norm()) {
+        let scale = 1.0 + k.norm();
+        // Converged, or at the round-off floor (quadratic convergence has stopped improving).
+        if dk <= 1e-13 * scale || (dk <= 1e-9 * scale && dk >= prev_dk) {
             return finish(a, b, p, k, it);
         }
+        prev_dk = dk;
     }
     let _ = p;
     Err(DesignError::NoConvergence {

@@ -59,7 +59,7 @@ pub enum GainSource {
 /// Fuzzy part of the FLQR.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FuzzyConfig {
-    /// input scaling of e (paper: 3)
+    /// input scaling of e (paper: 3; default 0.2, see docs/controller.md)
     pub k_e: f64,
     /// input scaling of ec (paper: 0.3); derived when `auto_scale`
     pub k_ec: f64,
@@ -77,7 +77,7 @@ pub struct FuzzyConfig {
 impl Default for FuzzyConfig {
     fn default() -> Self {
         FuzzyConfig {
-            k_e: 3.0,
+            k_e: 0.2,
             k_ec: 0.3,
             k_u: 32.0,
             auto_scale: true,
@@ -160,8 +160,8 @@ impl Default for ControllerConfig {
             estimator: Estimator::None,
             ts: 1e-3,
             design: PlantParams::default(),
-            q: [10.0, 100.0, 100.0, 1.0, 1.0, 1.0],
-            r: 0.01,
+            q: [2.0, 1.0, 1.0, 0.5, 0.1, 0.1],
+            r: 1.0,
             gain_source: GainSource::Design,
             k_explicit: PAPER_K,
             fuzzy: FuzzyConfig::default(),

@@ -103,9 +103,9 @@ impl Flc {
             return 0.0;
         }
         let mut m: f64 = 0.0;
-        for k in 0..7 {
-            if strengths[k] > 0.0 {
-                m = m.max(strengths[k].min(self.tri(k, y)));
+        for (k, &s) in strengths.iter().enumerate() {
+            if s > 0.0 {
+                m = m.max(s.min(self.tri(k, y)));
             }
         }
         m

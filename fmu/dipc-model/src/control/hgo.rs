@@ -119,8 +119,8 @@ impl Hgo {
     /// Start at the measured positions with zero velocity estimates (no peaking from a wrong
     /// initial position estimate).
     pub fn reset(&mut self, y: &[f64; 3]) {
-        for i in 0..3 {
-            self.z[i] = Vector2::new(y[i], 0.0);
+        for (z, &yi) in self.z.iter_mut().zip(y) {
+            *z = Vector2::new(yi, 0.0);
         }
         self.y_prev = *y;
     }

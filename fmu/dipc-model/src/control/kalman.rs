@@ -60,6 +60,7 @@ pub fn dare_filter_doubling(
     let mut g = rinv; // B R⁻¹ Bᵀ with B = Cᵀ = I
     let mut h = *qd;
     let id = Matrix6::<f64>::identity();
+    let mut prev_dh = f64::INFINITY;
     for it in 1..=MAX_ITER {
         let w = id + g * h;
         let winv = w
@@ -75,10 +76,13 @@ pub fn dare_filter_doubling(
         if !dh.is_finite() {
             break;
         }
-        if dh <= 1e-14 * h.norm() {
+        let scale = h.norm();
+        // Converged, or at the round-off floor of the quadratically converging iteration.
+        if dh <= 1e-14 * scale || (dh <= 1e-10 * scale && dh >= prev_dh) {
             let _ = it;
             return Ok(h);
         }
+        prev_dh = dh;
     }
     Err(DesignError::NoConvergence {
         method: "Kalman DARE doubling",
@@ -132,7 +136,9 @@ impl KalmanFilter {
                 "Kalman measurement variances must be finite and > 0, got {r:?}"
             )));
         }
-        if qc.iter().any(|v| !v.is_finite()) || qc.symmetric_eigenvalues().min() < 0.0 {
+        if qc.iter().any(|v| !v.is_finite())
+            || qc.symmetric_eigenvalues().min() < -1e-12 * qc.abs().max()
+        {
             return Err(DesignError::InvalidParameter(
                 "Kalman process noise must be finite and positive semidefinite".into(),
             ));
@@ -150,7 +156,7 @@ impl KalmanFilter {
             .iter()
             .map(|c| c.norm())
             .fold(0.0, f64::max);
-        if !(rho < 1.0) {
+        if rho.is_nan() || rho >= 1.0 {
             return Err(DesignError::Numerical(format!(
                 "Kalman error dynamics not stable (spectral radius {rho})"
             )));

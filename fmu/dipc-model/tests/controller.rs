@@ -1,0 +1,290 @@
+//! The assembled controller: design errors, state round trip, report, limits, timing.
+
+use dipc_model::control::*;
+use dipc_model::plant::PlantParams;
+
+fn meas(y: [f64; 6]) -> Measurement {
+    Measurement { y, ref_theta0: 0.0 }
+}
+
+fn all_variants() -> Vec<ControllerConfig> {
+    let mut v = Vec::new();
+    for law in [Law::Lqr, Law::Flqr] {
+        for estimator in [
+            Estimator::None,
+            Estimator::Kalman,
+            Estimator::Hgo,
+            Estimator::HgoKalman,
+        ] {
+            v.push(ControllerConfig {
+                law,
+                estimator,
+                ..Default::default()
+            });
+        }
+    }
+    v
+}
+
+#[test]
+fn lqr_law_with_direct_measurement_is_minus_k_x() {
+    let mut c = Controller::new(&ControllerConfig::default()).unwrap();
+    let y = [0.1, 0.05, -0.02, 0.3, -0.4, 0.2];
+    let k = c.gain();
+    let out = c.initialize(&meas(y));
+    let kx: f64 = k.iter().zip(y).map(|(a, b)| a * b).sum();
+    assert!((out.u + kx).abs() < 1e-12);
+    assert_eq!(out.xhat, y);
+    let out2 = c.update(&Measurement { y, ref_theta0: 0.5 });
+    assert!(
+        (out2.u + kx - k[0] * 0.5).abs() < 1e-12,
+        "set point shifts θ0"
+    );
+}
+
+#[test]
+fn flqr_equals_lqr_to_first_order_along_the_axes_with_auto_scaling() {
+    // Auto scaling matches ∂u/∂e and ∂u/∂ec at the origin. The FLC is not additive near 0 (see
+    // the fuzzy tests: ≈ 1.5·max + 2.5·min when e and ec share a sign), so compare on states
+    // where only e (velocities 0) or only ec (positions 0) is non-zero, or where they have
+    // opposite signs (there the FLC is ≈ 1.5·(e + ec), i.e. linear).
+    let lqr = ControllerConfig::default();
+    let flqr = ControllerConfig {
+        law: Law::Flqr,
+        ..lqr
+    };
+    for y in [
+        [1e-6, -2e-6, 1.5e-6, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 3e-6, -1e-6, 2e-6],
+        [0.0, 0.0, 1e-6, 0.0, 0.0, -1e-6],
+    ] {
+        let ul = Controller::new(&lqr).unwrap().initialize(&meas(y)).u;
+        let uf = Controller::new(&flqr).unwrap().initialize(&meas(y)).u;
+        assert!(
+            (ul - uf).abs() < 1e-4 * ul.abs(),
+            "LQR {ul} vs FLQR {uf} at {y:?}"
+        );
+    }
+    // but not for large signals: beyond the universe (K_E·e > 1) the FLC saturates at 0.889·K_U
+    let y = [0.0, 0.0, 10.0, 0.0, 0.0, 40.0];
+    let ul = Controller::new(&lqr).unwrap().initialize(&meas(y)).u;
+    let uf = Controller::new(&flqr).unwrap().initialize(&meas(y)).u;
+    assert!((ul - uf).abs() > 0.5 * ul.abs());
+}
+
+#[test]
+fn paper_fuzzy_scalings_are_reachable() {
+    let cfg = ControllerConfig {
+        law: Law::Flqr,
+        gain_source: GainSource::Explicit,
+        fuzzy: FuzzyConfig {
+            k_e: 3.0,
+            k_ec: 0.3,
+            k_u: 32.0,
+            auto_scale: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let c = Controller::new(&cfg).unwrap();
+    assert_eq!(c.gain(), [3.16, -125.95, 145.03, 4.84, -1.08, 12.63]);
+    assert_eq!(c.fuzzy_scalings(), (3.0, 0.3, 32.0));
+}
+
+#[test]
+fn state_round_trip_reproduces_the_future_exactly() {
+    for cfg in all_variants() {
+        let mut c = Controller::new(&cfg).unwrap();
+        c.initialize(&meas([0.0, 0.3, 0.2, 0.0, 0.0, 0.0]));
+        for k in 0..50 {
+            let t = k as f64 * 1e-3;
+            c.update(&meas([0.01 * t, 0.3 - t, 0.2 - 0.5 * t, 0.01, -1.0, -0.5]));
+        }
+        let saved = c.state();
+        let next = |c: &mut Controller| {
+            (0..20)
+                .map(|k| c.update(&meas([0.02, 0.1 + 0.001 * k as f64, 0.0, 0.0, 0.1, 0.0])))
+                .collect::<Vec<_>>()
+        };
+        let first = next(&mut c);
+        // Diverge the state, then restore it: the same inputs must give the same outputs.
+        next(&mut c);
+        c.restore(&saved);
+        assert_eq!(c.state(), saved);
+        let second = next(&mut c);
+        assert_eq!(first, second, "{:?}/{:?}", cfg.law, cfg.estimator);
+    }
+}
+
+#[test]
+fn design_failures_name_their_cause() {
+    let bad = [
+        ControllerConfig {
+            ts: 0.0,
+            ..Default::default()
+        },
+        ControllerConfig {
+            r: 0.0,
+            ..Default::default()
+        },
+        ControllerConfig {
+            q: [1.0, -1.0, 1.0, 1.0, 1.0, 1.0],
+            ..Default::default()
+        },
+        ControllerConfig {
+            q: [0.0, 1.0, 1.0, 0.0, 1.0, 1.0],
+            ..Default::default()
+        },
+        ControllerConfig {
+            design: PlantParams {
+                m0: -1.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ControllerConfig {
+            gain_source: GainSource::Explicit,
+            k_explicit: [0.0; 6],
+            ..Default::default()
+        },
+        ControllerConfig {
+            estimator: Estimator::Hgo,
+            hgo: HgoConfig {
+                eps: 0.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ControllerConfig {
+            estimator: Estimator::Kalman,
+            kalman: KalmanConfig {
+                r: [0.0; 6],
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ControllerConfig {
+            law: Law::Flqr,
+            fuzzy: FuzzyConfig {
+                universe: -1.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        ControllerConfig {
+            force_limit: -1.0,
+            ..Default::default()
+        },
+    ];
+    for cfg in bad {
+        let err = Controller::new(&cfg).unwrap_err();
+        assert!(!err.to_string().is_empty());
+    }
+    assert!(matches!(
+        Controller::new(&ControllerConfig {
+            gain_source: GainSource::Explicit,
+            k_explicit: [0.0; 6],
+            ..Default::default()
+        }),
+        Err(DesignError::NotStabilizing(_))
+    ));
+}
+
+#[test]
+fn force_limit_saturates_and_zero_means_none() {
+    let y = [0.0, 0.4, 0.4, 0.0, 0.0, 0.0];
+    let free = Controller::new(&ControllerConfig::default())
+        .unwrap()
+        .initialize(&meas(y))
+        .u;
+    assert!(free.abs() > 5.0);
+    let lim = ControllerConfig {
+        force_limit: 5.0,
+        ..Default::default()
+    };
+    let u = Controller::new(&lim).unwrap().initialize(&meas(y)).u;
+    assert_eq!(u, 5.0 * free.signum());
+    let inf = ControllerConfig {
+        force_limit: f64::INFINITY,
+        ..Default::default()
+    };
+    assert_eq!(Controller::new(&inf).unwrap().initialize(&meas(y)).u, free);
+}
+
+#[test]
+fn hgo_estimator_ignores_measured_velocities() {
+    let cfg = ControllerConfig {
+        estimator: Estimator::Hgo,
+        ..Default::default()
+    };
+    let mut a = Controller::new(&cfg).unwrap();
+    let mut b = Controller::new(&cfg).unwrap();
+    a.initialize(&meas([0.0, 0.1, 0.1, 0.0, 0.0, 0.0]));
+    b.initialize(&meas([0.0, 0.1, 0.1, 9.0, 9.0, 9.0]));
+    let oa = a.update(&meas([0.0, 0.11, 0.1, 0.0, 0.0, 0.0]));
+    let ob = b.update(&meas([0.0, 0.11, 0.1, 5.0, -5.0, 5.0]));
+    assert_eq!(oa, ob);
+    assert!(
+        oa.xhat[4] > 0.0,
+        "velocity estimate follows the moving angle"
+    );
+}
+
+#[test]
+fn multi_sample_step_equals_repeated_samples_for_a_linear_ramp() {
+    // With measurements on a straight line, one update over m samples (interpolated HGO input,
+    // m−1 Kalman predictions + 1 correction) equals m single updates for the HGO alone.
+    let cfg = ControllerConfig {
+        estimator: Estimator::Hgo,
+        ..Default::default()
+    };
+    let mut a = Controller::new(&cfg).unwrap();
+    let mut b = Controller::new(&cfg).unwrap();
+    let y = |k: usize| {
+        meas([
+            0.001 * k as f64,
+            0.1 - 0.002 * k as f64,
+            0.05,
+            0.0,
+            0.0,
+            0.0,
+        ])
+    };
+    a.initialize(&y(0));
+    b.initialize(&y(0));
+    for k in 1..=4 {
+        a.update(&y(k));
+    }
+    let oa = a.last_output();
+    let ob = b.update_steps(&y(4), 4);
+    for i in 0..6 {
+        assert!((oa.xhat[i] - ob.xhat[i]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn report_serializes_with_the_gain_and_designed_matrices() {
+    let cfg = ControllerConfig {
+        law: Law::Flqr,
+        estimator: Estimator::HgoKalman,
+        ..Default::default()
+    };
+    let c = Controller::new(&cfg).unwrap();
+    let r = c.report();
+    assert_eq!(r.k, c.gain());
+    assert!(r.care_residual.unwrap() <= 1e-9 * 2.5);
+    assert!(r.kalman.is_some() && r.hgo.is_some() && r.fuzzy.is_some());
+    let json = serde_json::to_value(r).unwrap();
+    assert_eq!(json["k"].as_array().unwrap().len(), 6);
+    assert_eq!(json["p"].as_array().unwrap().len(), 6);
+    assert_eq!(json["kalman"]["gain"][5].as_array().unwrap().len(), 6);
+    assert_eq!(json["law"], "Flqr");
+    // u = −K x with K from the report
+    let k: Vec<f64> = json["k"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(k, c.gain().to_vec());
+}
