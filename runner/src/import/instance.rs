@@ -211,9 +211,24 @@ impl Fmu {
                 libloading::os::unix::RTLD_NOW | libloading::os::unix::RTLD_LOCAL,
             )
         }
-        .map_err(|e| ImportError::Load {
-            binary: binary.clone(),
-            message: e.to_string(),
+        .map_err(|e| {
+            let mut message = e.to_string();
+            let mut src = std::error::Error::source(&e);
+            while let Some(s) = src {
+                message.push_str(&format!(": {s}"));
+                src = s.source();
+            }
+            if message.contains("undefined symbol: Py") || message.contains("undefined symbol: _Py")
+            {
+                message.push_str(
+                    "; this FMU embeds Python (e.g. built by pythonfmu) and needs libpython \
+                     loaded first: run with LD_PRELOAD=<path of libpython3.X.so>",
+                );
+            }
+            ImportError::Load {
+                binary: binary.clone(),
+                message,
+            }
         })?;
         let library: libloading::Library = library.into();
         let capabilities = Capabilities::of(cs);
