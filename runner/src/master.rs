@@ -872,7 +872,7 @@ impl Prepared {
             s.values
                 .push(self.outs[s.slot.inst].get(s.slot.kind, s.slot.idx));
         }
-        if k % self.trace.decimation as u64 == 0 {
+        if k.is_multiple_of(self.trace.decimation as u64) {
             self.trace.logged_k.push(k);
             for (i, li) in self.trace.instances.iter_mut().enumerate() {
                 for &(kind, slot) in &self.log_slots[i] {

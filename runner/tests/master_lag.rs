@@ -51,7 +51,9 @@ fn oscillator(alg: Algorithm) -> Plan {
     p
 }
 
-/// The recurrence the master must realise, written independently of it.
+/// The recurrence the master must realise, written independently of it (`gain * y + offset`
+/// spelled out as the algorithm document does).
+#[allow(clippy::neg_multiply)]
 fn reference(gauss_seidel: bool, n: usize, h: f64) -> (Vec<f64>, Vec<f64>) {
     let (mut xa, mut xb) = (vec![1.0], vec![0.0]);
     for k in 0..n {

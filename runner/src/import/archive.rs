@@ -95,9 +95,9 @@ const S_IFLNK: u32 = 0o120000;
 const S_IFREG: u32 = 0o100000;
 const S_IFDIR: u32 = 0o040000;
 
-fn open_archive(
-    path: &Path,
-) -> Result<(Vec<u8>, zip::ZipArchive<std::io::Cursor<Vec<u8>>>), ImportError> {
+type MemZip = zip::ZipArchive<std::io::Cursor<Vec<u8>>>;
+
+fn open_archive(path: &Path) -> Result<(Vec<u8>, MemZip), ImportError> {
     let bytes = std::fs::read(path).map_err(|e| ImportError::Io {
         path: path.to_path_buf(),
         source: e,
@@ -120,7 +120,7 @@ pub fn read_model_description(path: &Path) -> Result<fmi2_md::ModelDescription, 
 
 fn read_description_text(
     path: &Path,
-    archive: &mut zip::ZipArchive<std::io::Cursor<Vec<u8>>>,
+    archive: &mut MemZip,
     limits: ExtractLimits,
 ) -> Result<String, ImportError> {
     let mut file =
