@@ -24,6 +24,9 @@ pub mod package;
 pub mod state;
 pub mod types;
 
+#[cfg(test)]
+mod tests;
+
 pub use model::{
     Capabilities, Causality, DefaultExperimentDef, Deps, EnumDef, Initial, Kind, LogCategoryDef,
     Model, ModelDef, UnitDef, Values, Var, Variability,

@@ -1,0 +1,592 @@
+//! Unit tests of the kit on a toy model that uses every value space, an enumeration, a tunable
+//! parameter and a direct-feedthrough output, driven through the same generic bodies the
+//! exported C symbols call.
+
+use crate::abi;
+use crate::describe::{guid, interface_hash, model_description, model_description_xml};
+use crate::model::*;
+use crate::types::fmi2Status::*;
+use crate::types::*;
+use std::ffi::{c_char, c_int, c_void, CStr};
+use std::sync::Mutex;
+
+#[derive(Debug, Clone, PartialEq)]
+struct Toy {
+    k: f64,
+    x: f64,
+}
+
+mod vr {
+    pub const K: u32 = 0;
+    pub const U: u32 = 1;
+    pub const X: u32 = 2;
+    pub const X0: u32 = 3;
+    pub const Y: u32 = 4;
+    pub const N: u32 = 0;
+    pub const MODE: u32 = 1;
+    pub const FLAG: u32 = 0;
+    pub const LABEL: u32 = 0;
+}
+
+static TOY_VARS: &[Var] = &[
+    Var::real("k", vr::K)
+        .parameter()
+        .start(2.0)
+        .range(0.0, 10.0)
+        .unit("1/s")
+        .describe("decay rate"),
+    Var::real("u", vr::U).input().start(0.0),
+    Var::real("x", vr::X)
+        .output()
+        .depends_on(&[])
+        .initially_depends_on(&["x0"]),
+    Var::real("x0", vr::X0).parameter().start(1.0),
+    Var::real("y", vr::Y).output().depends_on(&["u"]),
+    Var::integer("n", vr::N)
+        .parameter()
+        .start_int(3)
+        .range_int(1, 5),
+    Var::enumeration("mode", vr::MODE, "Mode")
+        .parameter()
+        .start_int(1),
+    Var::boolean("flag", vr::FLAG).tunable().start_bool(false),
+    Var::string("label", vr::LABEL).parameter().start_str("hi"),
+];
+
+static TOY: ModelDef = ModelDef {
+    model_name: "Toy",
+    model_identifier: "Toy",
+    description: "x' = u - k x",
+    author: "",
+    version: "1",
+    variables: TOY_VARS,
+    units: &[UnitDef::si("1/s", 0, 0, -1, 0)],
+    enumerations: &[EnumDef {
+        name: "Mode",
+        description: "speed",
+        items: &[("slow", 1, "slowly"), ("fast", 2, "")],
+    }],
+    log_categories: &[LogCategoryDef {
+        name: "logToy",
+        description: "toy messages",
+    }],
+    default_experiment: DefaultExperimentDef {
+        start_time: 0.0,
+        stop_time: 1.0,
+        step_size: 0.1,
+        tolerance: None,
+    },
+    capabilities: Capabilities {
+        can_handle_variable_communication_step_size: true,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+    },
+    documentation_html: "<p>toy</p>",
+};
+
+impl Model for Toy {
+    const DEFINITION: &'static ModelDef = &TOY;
+    fn initialize(v: &mut Values) -> Result<Self, String> {
+        let t = Toy {
+            k: v.real(vr::K),
+            x: v.real(vr::X0),
+        };
+        v.set_real(vr::X, t.x);
+        v.set_real(vr::Y, v.real(vr::U) + t.x);
+        Ok(t)
+    }
+    fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
+        let u = v.real(vr::U);
+        if u == 666.0 {
+            panic!("boom at u = {u}");
+        }
+        if u == 13.0 {
+            return Err("unlucky input".into());
+        }
+        self.x += h * (u - self.k * self.x);
+        v.set_real(vr::X, self.x);
+        v.set_real(vr::Y, u + self.x);
+        Ok(())
+    }
+    fn save_state(&self, out: &mut Vec<f64>) {
+        out.push(self.x);
+    }
+    fn restore_state(&mut self, s: &[f64]) -> Result<(), String> {
+        self.x = *s.first().ok_or("empty")?;
+        Ok(())
+    }
+}
+
+#[derive(Default)]
+struct Log(Mutex<Vec<(c_int, String, String)>>);
+
+impl Log {
+    fn has(&self, needle: &str) -> bool {
+        self.0.lock().unwrap().iter().any(|m| m.2.contains(needle))
+    }
+}
+
+/// Non-variadic stand-in for the importer's logger (same register layout on x86-64 SysV for
+/// the fixed arguments and the one "%s" argument).
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    _name: *const c_char,
+    status: c_int,
+    cat: *const c_char,
+    fmt: *const c_char,
+    msg: *const c_char,
+) {
+    let log = unsafe { &*(env as *const Log) };
+    let s = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
+    assert_eq!(s(fmt), "%s");
+    log.0.lock().unwrap().push((status, s(cat), s(msg)));
+}
+
+struct Toyi {
+    c: fmi2Component,
+    log: Box<Log>,
+    _cb: Box<fmi2CallbackFunctions>,
+}
+
+impl Toyi {
+    fn new() -> Toyi {
+        let log = Box::<Log>::default();
+        let cb = Box::new(fmi2CallbackFunctions {
+            // SAFETY: see `logger`.
+            logger: unsafe {
+                std::mem::transmute::<*const (), fmi2CallbackLogger>(logger as *const ())
+            },
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: &*log as *const Log as *mut c_void,
+        });
+        let g = std::ffi::CString::new(guid(&TOY)).unwrap();
+        let c = unsafe {
+            abi::instantiate::<Toy>(
+                c"toy".as_ptr(),
+                fmi2CoSimulation,
+                g.as_ptr(),
+                std::ptr::null(),
+                &*cb,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        Toyi { c, log, _cb: cb }
+    }
+    fn init(self) -> Self {
+        unsafe {
+            assert_eq!(abi::enter_initialization_mode::<Toy>(self.c), fmi2OK);
+            assert_eq!(abi::exit_initialization_mode::<Toy>(self.c), fmi2OK);
+        }
+        self
+    }
+    fn set(&self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        unsafe { abi::set_real::<Toy>(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+    fn get(&self, r: u32) -> f64 {
+        let mut x = f64::NAN;
+        assert_eq!(
+            unsafe { abi::get_real::<Toy>(self.c, &r, 1, &mut x) },
+            fmi2OK
+        );
+        x
+    }
+    fn seti(&self, r: u32, v: i32) -> fmi2Status {
+        unsafe { abi::set_integer::<Toy>(self.c, &r, 1, &v) }
+    }
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { abi::do_step::<Toy>(self.c, t, h, 0) }
+    }
+}
+
+impl Drop for Toyi {
+    fn drop(&mut self) {
+        unsafe { abi::free_instance::<Toy>(self.c) }
+    }
+}
+
+#[test]
+fn toy_definition_passes_the_checks() {
+    assert_eq!(TOY.check(), Ok(()));
+}
+
+#[test]
+fn guid_is_stable_formatted_and_follows_the_interface() {
+    let g = guid(&TOY);
+    assert_eq!(g, guid(&TOY));
+    assert_eq!(g.len(), 38);
+    assert!(g.starts_with('{') && g.ends_with('}'));
+    assert_eq!(g.matches('-').count(), 4);
+
+    let leak = |vars: Vec<Var>| -> &'static [Var] { Box::leak(vars.into_boxed_slice()) };
+    let mut vars = TOY_VARS.to_vec();
+    vars[0] = vars[0].describe("reworded");
+    let reworded = ModelDef {
+        variables: leak(vars),
+        ..TOY
+    };
+    assert_eq!(
+        guid(&reworded),
+        g,
+        "descriptions are not part of the interface"
+    );
+
+    let mut vars = TOY_VARS.to_vec();
+    vars[0] = vars[0].start(3.0);
+    let restarted = ModelDef {
+        variables: leak(vars),
+        ..TOY
+    };
+    assert_ne!(
+        guid(&restarted),
+        g,
+        "a start value is part of the interface"
+    );
+    let renamed = ModelDef {
+        model_identifier: "Toy2",
+        ..TOY
+    };
+    assert_ne!(interface_hash(&renamed), interface_hash(&TOY));
+}
+
+#[test]
+fn model_description_has_units_types_structure_and_flags() {
+    let xml = model_description_xml(&TOY).unwrap();
+    let md = fmi2_md::ModelDescription::from_xml(&xml).unwrap();
+    assert_eq!(md, model_description(&TOY).unwrap(), "XML round trip");
+    assert!(fmi2_md::rules::check(&md).is_empty());
+    assert_eq!(md.guid, guid(&TOY));
+    assert_eq!(md.variable_naming_convention.as_deref(), Some("flat"));
+    let unit = &md.unit_definitions.as_ref().unwrap().units[0];
+    assert_eq!(unit.name, "1/s");
+    assert_eq!(unit.base_unit.as_ref().unwrap().s, Some(-1));
+    assert_eq!(unit.base_unit.as_ref().unwrap().m, None);
+    let mode = md
+        .simple_type("Mode")
+        .unwrap()
+        .enumeration
+        .as_ref()
+        .unwrap();
+    assert_eq!(mode.items[1].name, "fast");
+    assert_eq!(mode.items[1].value, 2);
+    assert_eq!(
+        md.variable("mode")
+            .unwrap()
+            .enumeration
+            .as_ref()
+            .unwrap()
+            .declared_type,
+        "Mode"
+    );
+    // Outputs x (index 3, no feedthrough) and y (index 5, depends on u = index 2).
+    let outs = &md.model_structure.outputs.as_ref().unwrap().unknowns;
+    assert_eq!(
+        outs.iter()
+            .map(|u| (u.index, u.dependencies.clone()))
+            .collect::<Vec<_>>(),
+        vec![(3, Some(String::new())), (5, Some("2".into()))]
+    );
+    // InitialUnknowns: every calculated output, in index order; y depends on all (omitted).
+    let init = &md
+        .model_structure
+        .initial_unknowns
+        .as_ref()
+        .unwrap()
+        .unknowns;
+    assert_eq!(
+        init.iter()
+            .map(|u| (u.index, u.dependencies.clone()))
+            .collect::<Vec<_>>(),
+        vec![(3, Some("4".into())), (5, None)]
+    );
+    assert_eq!(
+        md.variable("u").unwrap().initial,
+        None,
+        "inputs carry no initial"
+    );
+    assert_eq!(md.variable("x").unwrap().real.as_ref().unwrap().start, None);
+    let cs = md.co_simulation.as_ref().unwrap();
+    assert_eq!(cs.model_identifier, "Toy");
+    assert_eq!(cs.can_get_and_set_fmu_state, Some(true));
+    assert_eq!(cs.provides_directional_derivative, Some(false));
+    assert_eq!(cs.can_interpolate_inputs, Some(false));
+    let cats: Vec<_> = md
+        .log_categories
+        .as_ref()
+        .unwrap()
+        .categories
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    assert!(cats.contains(&"logStatusError") && cats.contains(&"logToy"));
+    let doc = crate::describe::documentation_html(&TOY);
+    assert!(
+        doc.contains("<p>toy</p>")
+            && doc.contains("<code>label</code>")
+            && doc.contains("decay rate")
+    );
+}
+
+#[test]
+fn definition_check_names_every_broken_rule() {
+    let leak = |vars: Vec<Var>| -> &'static [Var] { Box::leak(vars.into_boxed_slice()) };
+    let bad = ModelDef {
+        variables: leak(vec![
+            Var::real("a", 0).output().start(1.0), // calculated with start
+            Var::real("b", 7).input(),             // no start; VR gap
+            Var::real("c", 1).parameter().start(0.0).unit("furlong"),
+            Var::real("d", 3).output().depends_on(&["a"]), // depends on an output
+            Var::enumeration("e", 0, "Nope").parameter().start_int(1),
+            Var::integer("f", 1)
+                .parameter()
+                .start_int(9)
+                .range_int(0, 5),
+            Var::integer("g", 2).input().start_int(0).discrete(),
+            Var::real("a", 4).parameter().start(0.0), // duplicate name
+        ]),
+        ..TOY
+    };
+    let p = bad.check().unwrap_err().join("\n");
+    for needle in [
+        "`a` has initial=\"calculated\"",
+        "`b` needs a start value",
+        "Real value references",
+        "furlong",
+        "dependency `a` must be an input",
+        "`Nope` is not defined",
+        "start 9 is out of range",
+        "`a` is used twice",
+    ] {
+        assert!(p.contains(needle), "missing {needle:?} in\n{p}");
+    }
+    assert!(
+        !p.contains("`g`"),
+        "a discrete Integer input is legal:\n{p}"
+    );
+}
+
+#[test]
+fn a_panic_in_the_model_becomes_fmi2_fatal() {
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[666.0]), fmi2OK);
+    assert_eq!(t.step(0.0, 0.1), fmi2Fatal);
+    assert!(t.log.has("boom at u = 666"));
+    assert_eq!(t.step(0.0, 0.1), fmi2Error, "only FreeInstance after fatal");
+    assert_eq!(unsafe { abi::reset::<Toy>(t.c) }, fmi2Error);
+}
+
+#[test]
+fn a_model_error_moves_to_the_error_state_until_reset() {
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[13.0]), fmi2OK);
+    assert_eq!(t.step(0.0, 0.1), fmi2Error);
+    assert!(t.log.has("unlucky input") && t.log.has("fmi2DoStep"));
+    assert_eq!(t.step(0.0, 0.1), fmi2Error);
+    assert_eq!(t.get(vr::X), 1.0, "getters still work in the error state");
+    assert_eq!(unsafe { abi::reset::<Toy>(t.c) }, fmi2OK);
+    let t = t.init();
+    assert_eq!(t.step(0.0, 0.1), fmi2OK);
+}
+
+#[test]
+fn a_refused_set_changes_nothing() {
+    let t = Toyi::new();
+    assert_eq!(t.set(&[vr::K, vr::U], &[3.0, f64::NAN]), fmi2Error);
+    assert_eq!(t.set(&[vr::K], &[11.0]), fmi2Error, "above max");
+    assert!(t.log.has("outside"));
+    let t = t.init();
+    assert_eq!(t.get(vr::K), 2.0);
+}
+
+#[test]
+fn integers_enumerations_booleans_and_strings_follow_their_rules() {
+    let t = Toyi::new();
+    assert_eq!(t.seti(vr::N, 6), fmi2Error);
+    assert_eq!(t.seti(vr::MODE, 3), fmi2Error);
+    assert!(t.log.has("not an item of enumeration `Mode`"));
+    assert_eq!(t.seti(vr::MODE, 2), fmi2OK);
+    let s = [c"hello".as_ptr()];
+    unsafe {
+        assert_eq!(
+            abi::set_string::<Toy>(t.c, &vr::LABEL, 1, s.as_ptr()),
+            fmi2OK
+        );
+        let null = [std::ptr::null::<c_char>()];
+        assert_eq!(
+            abi::set_string::<Toy>(t.c, &vr::LABEL, 1, null.as_ptr()),
+            fmi2Error
+        );
+    }
+    let t = t.init();
+    unsafe {
+        let mut out = [std::ptr::null::<c_char>()];
+        assert_eq!(
+            abi::get_string::<Toy>(t.c, &vr::LABEL, 1, out.as_mut_ptr()),
+            fmi2OK
+        );
+        assert_eq!(CStr::from_ptr(out[0]).to_str().unwrap(), "hello");
+        let mut m = 0;
+        assert_eq!(abi::get_integer::<Toy>(t.c, &vr::MODE, 1, &mut m), fmi2OK);
+        assert_eq!(m, 2);
+        // The tunable Boolean may change between steps; the fixed enumeration may not.
+        assert_eq!(abi::set_boolean::<Toy>(t.c, &vr::FLAG, 1, &1), fmi2OK);
+        let mut b = 0;
+        assert_eq!(abi::get_boolean::<Toy>(t.c, &vr::FLAG, 1, &mut b), fmi2OK);
+        assert_eq!(b, 1);
+        assert_eq!(t.seti(vr::MODE, 1), fmi2Error);
+        assert_eq!(
+            abi::set_string::<Toy>(t.c, &vr::LABEL, 1, [c"x".as_ptr()].as_ptr()),
+            fmi2Error
+        );
+    }
+}
+
+#[test]
+fn serialized_states_carry_magic_version_hash_and_checksum() {
+    let t = Toyi::new();
+    unsafe {
+        abi::set_string::<Toy>(t.c, &vr::LABEL, 1, [c"naïve".as_ptr()].as_ptr());
+    }
+    let t = t.init();
+    assert_eq!(t.set(&[vr::U], &[0.5]), fmi2OK);
+    assert_eq!(t.step(0.0, 0.1), fmi2OK);
+    let inst = unsafe { &*(t.c as *const crate::instance::Instance<Toy>) };
+    let snap = inst.snapshot();
+    let bytes = crate::state::encode(&snap, &inst.interface_hash);
+    assert_eq!(&bytes[..8], crate::state::MAGIC);
+    assert_eq!(
+        u32::from_le_bytes(bytes[8..12].try_into().unwrap()),
+        crate::state::FORMAT_VERSION
+    );
+    assert_eq!(bytes[12..44], interface_hash(&TOY));
+
+    let back = crate::state::decode::<Toy>(&bytes, &inst.interface_hash).unwrap();
+    assert_eq!(back.values, snap.values);
+    assert_eq!(back.model, snap.model);
+    assert_eq!(back.time.to_bits(), snap.time.to_bits());
+    assert_eq!(back.state, snap.state);
+    assert_eq!(
+        crate::state::encode(&back, &inst.interface_hash),
+        bytes,
+        "re-encoding is identical"
+    );
+
+    use crate::state::StateError as E;
+    let mut other = inst.interface_hash;
+    other[0] ^= 1;
+    assert_eq!(decode_err(&bytes, &other), E::OtherModel);
+    let mut flipped = bytes.clone();
+    let last = flipped.len() - 20;
+    flipped[last] ^= 0x01;
+    assert_eq!(decode_err(&flipped, &inst.interface_hash), E::Checksum);
+    assert!(matches!(
+        crate::state::decode::<Toy>(&bytes[..bytes.len() - 1], &inst.interface_hash),
+        Err(E::Length { .. })
+    ));
+    assert!(matches!(
+        crate::state::decode::<Toy>(&bytes[..10], &inst.interface_hash),
+        Err(E::TooShort(10))
+    ));
+}
+
+fn decode_err(bytes: &[u8], hash: &[u8; 32]) -> crate::state::StateError {
+    match crate::state::decode::<Toy>(bytes, hash) {
+        Err(e) => e,
+        Ok(_) => panic!("decoded"),
+    }
+}
+
+#[test]
+fn fmu_state_restores_time_state_and_values() {
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
+        assert_eq!(t.step(0.0, 0.1), fmi2OK);
+        assert_eq!(abi::terminate::<Toy>(t.c), fmi2OK);
+        let after = t.get(vr::X);
+        assert_eq!(abi::set_fmu_state::<Toy>(t.c, st), fmi2OK);
+        assert_eq!(t.step(0.0, 0.1), fmi2OK, "back in stepComplete at t = 0");
+        assert_eq!(t.get(vr::X).to_bits(), after.to_bits());
+        assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
+        assert!(st.is_null());
+        assert_eq!(abi::set_fmu_state::<Toy>(t.c, st), fmi2Error, "NULL state");
+    }
+}
+
+#[test]
+fn every_status_getter_checks_the_state() {
+    let t = Toyi::new();
+    let mut s = fmi2OK;
+    let mut r = 0.0;
+    unsafe {
+        assert_eq!(
+            abi::get_status::<Toy>(t.c, fmi2DoStepStatus, &mut s),
+            fmi2Error
+        );
+        let t = t.init();
+        assert_eq!(
+            abi::get_status::<Toy>(t.c, fmi2DoStepStatus, &mut s),
+            fmi2OK
+        );
+        assert_eq!(
+            abi::get_status::<Toy>(t.c, fmi2PendingStatus, &mut s),
+            fmi2Discard
+        );
+        t.step(0.0, 0.25);
+        assert_eq!(
+            abi::get_real_status::<Toy>(t.c, fmi2LastSuccessfulTime, &mut r),
+            fmi2OK
+        );
+        assert_eq!(r, 0.25);
+    }
+}
+
+#[cfg(feature = "package")]
+#[test]
+fn package_writes_the_three_archive_members() {
+    let dir = tempfile::tempdir().unwrap();
+    let so = dir.path().join("libtoy.so");
+    std::fs::write(&so, b"\x7fELF fake").unwrap();
+    let out = dir.path().join("sub").join("Toy.fmu");
+    let xml = model_description_xml(&TOY).unwrap();
+    crate::package::write_fmu(
+        &out,
+        &crate::package::FmuContents {
+            model_description_xml: &xml,
+            documentation_html: "<html></html>",
+            binary: &so,
+        },
+    )
+    .unwrap();
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(&out).unwrap()).unwrap();
+    let mut names: Vec<String> = (0..zip.len())
+        .map(|i| zip.by_index(i).unwrap().name().unwrap().to_string())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "binaries/linux64/Toy.so",
+            "documentation/index.html",
+            "modelDescription.xml"
+        ]
+    );
+    let mut s = String::new();
+    std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut s)
+        .unwrap();
+    assert_eq!(s, xml);
+    assert!(crate::package::write_fmu(
+        &out,
+        &crate::package::FmuContents {
+            model_description_xml: "<nope/>",
+            documentation_html: "",
+            binary: &so,
+        }
+    )
+    .is_err());
+}
