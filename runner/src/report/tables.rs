@@ -171,6 +171,27 @@ fn ours(exp: Option<&Experiment>, run: &str, metric: &str) -> Ours {
     r.metric(metric).map_or(Ours::Missing, Ours::Value)
 }
 
+/// The numeric value of a sweep label: key `name` or `<instance>.name` (the DSL labels sweep axes
+/// by the full variable reference), value a number with an optional unit suffix (`9`, `5ms`).
+pub fn sweep_label(r: &RunRecord, name: &str) -> Option<f64> {
+    let dotted = format!(".{name}");
+    let (_, v) = r
+        .labels
+        .iter()
+        .find(|(k, _)| *k == name || k.ends_with(&dotted))?;
+    let v = v.trim();
+    let end = v
+        .char_indices()
+        .find(|(i, c)| {
+            !(c.is_ascii_digit()
+                || *c == '.'
+                || ((*c == '-' || *c == '+') && (*i == 0 || v[..*i].ends_with(['e', 'E'])))
+                || ((*c == 'e' || *c == 'E') && *i > 0))
+        })
+        .map_or(v.len(), |(i, _)| i);
+    v[..end].parse().ok()
+}
+
 fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
@@ -849,9 +870,7 @@ impl Ctx {
         };
         let c = self.paper.constants.clone();
         let coord = |r: &RunRecord| -> Option<(f64, f64)> {
-            let a1 = r.labels.get("alpha1")?.parse::<f64>().ok()?;
-            let a2 = r.labels.get("alpha2")?.parse::<f64>().ok()?;
-            Some((a1, a2))
+            Some((sweep_label(r, "alpha1")?, sweep_label(r, "alpha2")?))
         };
         let points: Vec<((f64, f64), &RunRecord)> = e
             .runs
@@ -1224,6 +1243,28 @@ mod tests {
         assert_eq!(compare(f64::INFINITY, 3.0), Some(Cmp::Worse));
         assert_eq!(compare(3.0, f64::INFINITY), Some(Cmp::Better));
         assert_eq!(compare(f64::NAN, 3.0), None);
+    }
+
+    #[test]
+    fn sweep_labels_are_found_by_short_or_full_name_and_lose_their_unit() {
+        let mut r = RunRecord {
+            name: "x".into(),
+            labels: BTreeMap::new(),
+            status: "ok".into(),
+            error: None,
+            metrics: BTreeMap::new(),
+            metric_errors: BTreeMap::new(),
+            mcap: None,
+        };
+        r.labels.insert("ctrl.alpha1".into(), "9".into());
+        r.labels.insert("alpha2".into(), "6.5".into());
+        r.labels.insert("ctrl.Ts".into(), "5ms".into());
+        r.labels.insert("ctrl.eps".into(), "1e-2".into());
+        assert_eq!(sweep_label(&r, "alpha1"), Some(9.0));
+        assert_eq!(sweep_label(&r, "alpha2"), Some(6.5));
+        assert_eq!(sweep_label(&r, "Ts"), Some(5.0));
+        assert_eq!(sweep_label(&r, "eps"), Some(0.01));
+        assert_eq!(sweep_label(&r, "lpha1"), None);
     }
 
     #[test]

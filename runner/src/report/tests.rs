@@ -398,7 +398,8 @@ fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
     for a1 in 5..=12 {
         for a2 in 3..=8 {
             let name = format!("alpha1={a1},alpha2={a2}");
-            let labels = json!({"alpha1": a1.to_string(), "alpha2": a2.to_string()});
+            // Labelled as the DSL labels sweep axes: by the full variable reference.
+            let labels = json!({"ctrl.alpha1": a1.to_string(), "ctrl.alpha2": a2.to_string()});
             if a1 == 12 && a2 == 3 {
                 let mut r = run_json(&name, labels, None, json!({}));
                 r["status"] = json!("failed");
