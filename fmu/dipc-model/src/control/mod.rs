@@ -16,7 +16,7 @@ mod lyap;
 
 pub use controller::{
     ControlOutput, Controller, ControllerConfig, DesignReport, Estimator, FuzzyConfig, GainSource,
-    HgoConfig, KalmanConfig, Law, Measurement, STATE_LEN,
+    HgoConfig, KalmanConfig, Law, Measurement, PAPER_K, STATE_LEN,
 };
 
 /// Why a controller design was rejected.
