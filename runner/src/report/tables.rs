@@ -699,6 +699,7 @@ impl Ctx {
             p = t.proposed
         );
         let mut survive = (0usize, 0usize, 0usize); // (significant better, significant worse, undecided)
+        let mut claims = (0usize, 0usize); // (paper has the proposed lower, and we confirm it)
         let mut panels = Vec::new();
         for m in &metric_names {
             let mut cells = Vec::new();
@@ -773,6 +774,22 @@ impl Ctx {
             };
             let pb = t.value(&t.baseline, m);
             let pp = t.value(&t.proposed, m);
+            let paper_says = match (pp, pb) {
+                (Some(pp), Some(pb)) => compare(pp, pb),
+                _ => None,
+            };
+            let significant_better = verdict == format!("{} better", t.proposed);
+            if paper_says == Some(Cmp::Better) {
+                claims.0 += 1;
+                claims.1 += significant_better as usize;
+            }
+            let paper_word = match paper_says {
+                Some(Cmp::Better) => "; paper: lower",
+                Some(Cmp::Worse) => "; paper: higher",
+                Some(Cmp::Tie) => "; paper: tie",
+                None => "",
+            };
+            let verdict = format!("{verdict}{paper_word}");
             let _ = writeln!(
                 md,
                 "| `{m}` | {} | {} | {} | {} | {paired_text} | {lower}/{} | {overlap} | {verdict} |",
@@ -817,10 +834,13 @@ impl Ctx {
             md,
             "\n**Does \"{p} outperforms {b}\" survive noise?** Of {decided} metrics with a paired \
              interval, {p} is significantly lower in {}, significantly higher in {}, and not \
-             distinguishable from {b} in {}.\n",
+             distinguishable from {b} in {}. Of the {} metrics in which the paper's {p} is lower than \
+             its {b}, the paired interval confirms it in {}.\n",
             survive.0,
             survive.1,
             survive.2,
+            claims.0,
+            claims.1,
             p = t.proposed,
             b = t.baseline
         );

@@ -386,6 +386,12 @@ fn monte_carlo_intervals_and_paired_verdict_come_from_the_seeds() {
     assert!(r[8].contains("FLQG better"), "{r:?}");
     assert_eq!(r[6], "10/10");
     assert!(md.contains("FLQG is significantly lower in 12, significantly higher in 0"));
+    // Table 3 has FLQG lower in 10 of 12 cells (PO θ1 higher, PO θ2 tied); all 10 confirmed.
+    assert!(
+        md.contains("the paired interval confirms it in 10."),
+        "{md}"
+    );
+    assert!(r[8].ends_with("; paper: lower"), "{r:?}");
     assert_png(&d.join("figures/mc_intervals.png"));
     assert_svg(&d.join("figures/mc_intervals.svg"));
 }
