@@ -1,1 +1,678 @@
-fn main() {}
+//! `dipc-bench`: every measurement of issue 8 in one run, printed as one table with ratios against
+//! baselines measured in the same run (medians of repeated trials, ± half the range).
+//!
+//! `cargo run --release -p dipc-bench` (add `--quick` for a fast smoke run). Needs
+//! `target/fmu/{DipcPlant,FlqgController}.fmu` (`cargo xtask fmu`); sections whose FMU is missing
+//! say so and are skipped. Peak memory is measured in child processes of this binary
+//! (`--child-plan`), so each figure is that of one run or one sweep alone.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use dipc_bench::alloc::{self, CountingAlloc};
+use dipc_bench::direct::{self, InProcessLoop};
+use dipc_bench::exp::{self, ExecTiming};
+use dipc_bench::stats::{repeat, Summary};
+use dipc_bench::{fmpy, fmu_step, plans};
+use dipc_runner::import::Fmu;
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+#[derive(Parser)]
+#[command(
+    name = "dipc-bench",
+    about = "Benchmarks of the DIPC FMUs and the dipc runner"
+)]
+struct Args {
+    /// Short horizons and few trials (a smoke run of every section, not for the record).
+    #[arg(long)]
+    quick: bool,
+    /// Directory holding DipcPlant.fmu and FlqgController.fmu.
+    #[arg(long)]
+    fmu_dir: Option<PathBuf>,
+    /// Python interpreter with fmpy (default: .venv/bin/python, then /tmp/venvtest/bin/python).
+    #[arg(long)]
+    python: Option<PathBuf>,
+    /// Skip the fmpy comparison.
+    #[arg(long)]
+    no_fmpy: bool,
+    /// Where the MCAP files of timed runs are written (and deleted).
+    #[arg(long)]
+    scratch: Option<PathBuf>,
+    /// Also write the results as a Markdown table to this file.
+    #[arg(long)]
+    markdown: Option<PathBuf>,
+    /// Internal: execute this plan JSON once and print the peak RSS (memory section).
+    #[arg(long, hide = true)]
+    child_plan: Option<PathBuf>,
+    /// Internal: parallel runs for --child-plan.
+    #[arg(long, hide = true, default_value_t = 0)]
+    child_jobs: usize,
+}
+
+/// Trial counts and horizons.
+struct Budget {
+    step_n: usize,
+    step_trials: usize,
+    run_stop: f64,
+    run_trials: usize,
+    fmpy_stop: f64,
+    fmpy_trials: usize,
+    sweep_stop: f64,
+    sweep_trials: usize,
+    alloc_n: u64,
+}
+
+impl Budget {
+    fn new(quick: bool) -> Budget {
+        if quick {
+            Budget {
+                step_n: 5_000,
+                step_trials: 3,
+                run_stop: 20.0,
+                run_trials: 2,
+                fmpy_stop: 2.0,
+                fmpy_trials: 1,
+                sweep_stop: 1.0,
+                sweep_trials: 1,
+                alloc_n: 1_000,
+            }
+        } else {
+            Budget {
+                step_n: 20_000,
+                step_trials: 7,
+                run_stop: 120.0,
+                run_trials: 5,
+                fmpy_stop: 10.0,
+                fmpy_trials: 3,
+                sweep_stop: 20.0,
+                sweep_trials: 3,
+                alloc_n: 5_000,
+            }
+        }
+    }
+}
+
+const H: f64 = 1e-3;
+
+/// The printed report: lines of sections, and the targets with PASS/MISS.
+#[derive(Default)]
+struct Report {
+    lines: Vec<(String, String, String)>,
+    targets: Vec<(String, String, Option<bool>)>,
+}
+
+impl Report {
+    fn section(&mut self, title: &str) {
+        println!("\n== {title} ==");
+        self.lines
+            .push((format!("**{title}**"), String::new(), String::new()));
+    }
+    fn row(&mut self, what: &str, value: String, note: String) {
+        println!("  {what:<52} {value:>22}  {note}");
+        self.lines.push((what.to_string(), value, note));
+    }
+    fn skip(&mut self, what: &str, why: &str) {
+        self.row(what, "skipped".into(), why.to_string());
+    }
+    fn target(&mut self, what: &str, measured: String, pass: Option<bool>) {
+        self.targets.push((what.to_string(), measured, pass));
+    }
+    fn markdown(&self, header: &str) -> String {
+        let mut s = format!("{header}\n\n| measurement | value | note |\n|---|---:|---|\n");
+        for (a, b, c) in &self.lines {
+            s += &format!("| {a} | {b} | {c} |\n");
+        }
+        s += "\n| target | measured | result |\n|---|---:|---|\n";
+        for (a, b, p) in &self.targets {
+            s += &format!("| {a} | {b} | {} |\n", verdict(*p));
+        }
+        s
+    }
+}
+
+fn verdict(p: Option<bool>) -> &'static str {
+    match p {
+        Some(true) => "PASS",
+        Some(false) => "MISS",
+        None => "n/a",
+    }
+}
+
+fn pm(s: &Summary, unit: &str, digits: usize) -> String {
+    format!(
+        "{:.*} {unit} ± {:.0}%",
+        digits,
+        s.median,
+        s.spread_percent()
+    )
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("bench/ has a parent")
+        .to_path_buf()
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
+    let args = Args::parse();
+    let scratch = args.scratch.clone().unwrap_or_else(std::env::temp_dir);
+    if let Some(plan) = &args.child_plan {
+        return child(plan, args.child_jobs, &scratch);
+    }
+    let ws = workspace();
+    let fmu_dir = args
+        .fmu_dir
+        .clone()
+        .unwrap_or_else(|| ws.join("target/fmu"));
+    let plant_path = fmu_dir.join("DipcPlant.fmu");
+    let ctrl_path = fmu_dir.join("FlqgController.fmu");
+    let b = Budget::new(args.quick);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("model name"))
+                .map(|v| v.trim_start_matches([' ', '\t', ':']).to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let header = format!(
+        "dipc-bench{}: {cores} cores, {cpu}; medians of repeated trials ± half the range",
+        if args.quick { " --quick" } else { "" }
+    );
+    println!("{header}");
+    let mut r = Report::default();
+
+    let open = |p: &Path| -> Result<Fmu, String> {
+        if !p.is_file() {
+            return Err(format!("{} not found (run `cargo xtask fmu`)", p.display()));
+        }
+        Fmu::open(p).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    let plant = open(&plant_path);
+    let ctrl = open(&ctrl_path);
+
+    // ---- 1. doStep through the C ABI vs the Rust model ----
+    r.section("1. cost per step: FMU through the C ABI vs the Rust model called directly");
+    step_costs(&mut r, &b, &plant, &ctrl)?;
+
+    // ---- 2. paper_realistic: runner vs in-process loop vs fmpy ----
+    r.section("2. paper_realistic (FLQG, hgo_kalman, noisy positions, 1 ms, every output to MCAP)");
+    let both = plant.is_ok() && ctrl.is_ok();
+    let mut runner_rt = None;
+    if both {
+        runner_rt = closed_loop(&mut r, &b, &ws, &plant_path, &ctrl_path, &scratch, &args)?;
+    } else {
+        let why = ctrl
+            .as_ref()
+            .err()
+            .or(plant.as_ref().err())
+            .unwrap()
+            .clone();
+        r.skip("runner, in-process loop, fmpy", &why);
+        r.target("runner ≥ 1000× real time with logging", "-".into(), None);
+        r.target("runner ≤ 1.5× in-process loop time", "-".into(), None);
+        r.target("runner ≥ 20× faster than fmpy loop", "-".into(), None);
+    }
+    let _ = runner_rt;
+
+    // ---- 3. the HGO sweep, 1 core vs all ----
+    r.section("3. HGO sweep (8 × 6 grid of eps × alpha1), 1 core vs all cores");
+    let sweep_plan = if both {
+        Some(sweep(
+            &mut r,
+            &b,
+            &ws,
+            &plant_path,
+            &ctrl_path,
+            &scratch,
+            cores,
+        )?)
+    } else {
+        r.skip("sweep", "needs both FMUs");
+        r.target("sweep ≥ 1.8× faster on 2 cores", "-".into(), None);
+        None
+    };
+
+    // ---- 4. memory and allocations ----
+    r.section("4. peak memory (VmHWM of a child process) and allocations per step");
+    if both {
+        let run_plan =
+            plans::paper_realistic(&plant_path, &ctrl_path, b.run_stop, H, plans::LAW_FLQR);
+        memory(&mut r, &run_plan, sweep_plan.as_ref(), &scratch)?;
+        allocations(&mut r, &run_plan, b.alloc_n)?;
+    } else {
+        r.skip("memory and allocations", "needs both FMUs");
+        r.target("master loop allocations per step = 0", "-".into(), None);
+    }
+
+    println!("\n== targets ==");
+    for (what, measured, pass) in &r.targets {
+        println!("  {what:<52} {measured:>22}  {}", verdict(*pass));
+    }
+    if let Some(md) = &args.markdown {
+        std::fs::write(md, r.markdown(&header))
+            .with_context(|| format!("cannot write {}", md.display()))?;
+        println!("\n(markdown written to {})", md.display());
+    }
+    Ok(())
+}
+
+fn step_costs(
+    r: &mut Report,
+    b: &Budget,
+    plant: &Result<Fmu, String>,
+    ctrl: &Result<Fmu, String>,
+) -> Result<()> {
+    let forces = direct::force_sequence(b.step_n, H);
+    let substeps = match plant {
+        Ok(f) => fmu_step::plant_substeps(f, H).context("plant FMU substeps")?,
+        Err(_) => 2,
+    };
+    let plant_direct = repeat::<()>(1, b.step_trials, || {
+        Ok(direct::plant_steps(&forces, H, substeps))
+    })
+    .unwrap();
+    match plant {
+        Ok(f) => {
+            let fmu = repeat(1, b.step_trials, || {
+                fmu_step::plant_steps(f, &forces, H, &direct::HANGING_START)
+            })
+            .context("plant FMU steps")?;
+            r.row(
+                "DipcPlant: fmi2SetReal u + fmi2DoStep + fmi2GetReal ×6",
+                pm(&fmu, "ns", 0),
+                format!("{substeps} RK4 substeps"),
+            );
+            r.row(
+                "dipc_model::plant::integrate (same substeps)",
+                pm(&plant_direct, "ns", 0),
+                String::new(),
+            );
+            r.row(
+                "  ratio FMU / direct",
+                format!("{:.2}×", fmu.median / plant_direct.median),
+                "FFI + get/set + the FMU's energy output".into(),
+            );
+        }
+        Err(why) => {
+            r.skip("DipcPlant through the C ABI", why);
+            r.row(
+                "dipc_model::plant::integrate",
+                pm(&plant_direct, "ns", 0),
+                String::new(),
+            );
+        }
+    }
+    let meas = direct::measurement_sequence(b.step_n, H);
+    for (name, law) in [("FLQR", plans::LAW_FLQR), ("LQR", plans::LAW_LQR)] {
+        let cfg = direct::controller_config(direct::law_of(law), H);
+        let d = repeat(1, b.step_trials, || direct::controller_steps(&cfg, &meas))
+            .map_err(|e| anyhow::anyhow!("controller design: {e}"))?;
+        match ctrl {
+            Ok(f) => {
+                let fmu = repeat(1, b.step_trials, || {
+                    fmu_step::controller_steps(f, &meas, H, law, plans::ESTIMATOR_HGO_KALMAN)
+                })
+                .context("controller FMU steps")?;
+                r.row(
+                    &format!("FlqgController {name}+hgo_kalman: set y ×3 + doStep + get u"),
+                    pm(&fmu, "ns", 0),
+                    String::new(),
+                );
+                r.row(
+                    &format!("dipc_model Controller::update ({name}+hgo_kalman)"),
+                    pm(&d, "ns", 0),
+                    String::new(),
+                );
+                r.row(
+                    "  ratio FMU / direct",
+                    format!("{:.2}×", fmu.median / d.median),
+                    String::new(),
+                );
+            }
+            Err(why) => {
+                r.skip(&format!("FlqgController {name} through the C ABI"), why);
+                r.row(
+                    &format!("dipc_model Controller::update ({name}+hgo_kalman)"),
+                    pm(&d, "ns", 0),
+                    String::new(),
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn rt_summary(timings: &[ExecTiming]) -> Summary {
+    Summary::of(
+        &timings
+            .iter()
+            .map(|t| t.realtime_factor())
+            .collect::<Vec<_>>(),
+    )
+    .expect("at least one timing")
+}
+
+fn time_plan(
+    plan: &dipc_plan::Plan,
+    jobs: usize,
+    trials: usize,
+    scratch: &Path,
+) -> Result<Vec<ExecTiming>> {
+    let mut v = Vec::new();
+    for _ in 0..trials {
+        let t = exp::time_execute(plan, jobs, scratch)?;
+        if let Some((run, why)) = t.failed.first() {
+            bail!("run `{run}` of `{}` did not complete: {why}", plan.name);
+        }
+        v.push(t);
+    }
+    Ok(v)
+}
+
+fn closed_loop(
+    r: &mut Report,
+    b: &Budget,
+    ws: &Path,
+    plant_path: &Path,
+    ctrl_path: &Path,
+    scratch: &Path,
+    args: &Args,
+) -> Result<Option<f64>> {
+    let plan = plans::paper_realistic(plant_path, ctrl_path, b.run_stop, H, plans::LAW_FLQR);
+    // Warm-up (page cache of the FMUs, first dlopen), then the timed trials.
+    exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, scratch)?;
+    let runner = time_plan(&plan, 1, b.run_trials, scratch)?;
+    let rt = rt_summary(&runner);
+    r.row(
+        &format!(
+            "runner (dipc_runner::exec, {} s, MCAP) [sim s / wall s]",
+            b.run_stop
+        ),
+        pm(&rt, "×RT", 0),
+        format!(
+            "{:.1} MB MCAP, load + run + metrics + write",
+            runner[0].mcap_bytes as f64 / 1e6
+        ),
+    );
+
+    let example = ws.join("examples/paper_realistic.dipc");
+    let mut headline = rt;
+    if example.is_file() {
+        let fmu_dir = plant_path.parent().unwrap_or(Path::new("."));
+        match plans::compile_example(&example, &[fmu_dir]) {
+            Ok(p) => {
+                let one = plans::with_stop(plans::single_run(p, "FLQG"), b.run_stop);
+                let name = one.runs[0].name.clone();
+                let t = time_plan(&one, 1, b.run_trials, scratch)?;
+                let s = rt_summary(&t);
+                r.row(
+                    &format!("examples/paper_realistic.dipc run `{name}`"),
+                    pm(&s, "×RT", 0),
+                    "the lead's script, one run".into(),
+                );
+                headline = s;
+            }
+            Err(e) => r.skip("examples/paper_realistic.dipc", &e.to_string()),
+        }
+    } else {
+        r.row(
+            "examples/paper_realistic.dipc",
+            "absent".into(),
+            "the equivalent plan above is used".into(),
+        );
+    }
+
+    let substeps = fmu_step::plant_substeps(&Fmu::open(plant_path)?, H)?;
+    let law = direct::law_of(plans::LAW_FLQR);
+    let inproc = repeat(1, b.run_trials, || -> Result<f64> {
+        let mut l = InProcessLoop::new(law, b.run_stop, H, substeps)
+            .map_err(|e| anyhow::anyhow!("controller design: {e}"))?;
+        let t0 = std::time::Instant::now();
+        let out = l.run();
+        let wall = t0.elapsed().as_secs_f64();
+        std::hint::black_box(out);
+        Ok(out.steps as f64 * H / wall)
+    })?;
+    r.row(
+        "in-process Rust loop (no FFI, no logging)",
+        pm(&inproc, "×RT", 0),
+        String::new(),
+    );
+    let time_ratio = inproc.median / rt.median;
+    r.row(
+        "  runner time / in-process time",
+        format!("{time_ratio:.2}×"),
+        String::new(),
+    );
+
+    let mut vs_fmpy = None;
+    if args.no_fmpy {
+        r.skip("fmpy loop", "--no-fmpy");
+    } else {
+        let script = ws.join("bench/fmpy_loop.py");
+        let res = fmpy::find_python(ws, args.python.as_deref()).and_then(|py| {
+            fmpy::run(
+                &py,
+                &script,
+                plant_path,
+                ctrl_path,
+                b.fmpy_stop,
+                H,
+                b.fmpy_trials,
+                plans::LAW_FLQR,
+                plans::ESTIMATOR_HGO_KALMAN,
+            )
+        });
+        match res {
+            Ok(f) => {
+                let s = Summary::of(
+                    &f.wall_s
+                        .iter()
+                        .map(|w| f.steps as f64 * H / w)
+                        .collect::<Vec<_>>(),
+                )
+                .expect("fmpy trials");
+                r.row(
+                    &format!(
+                        "fmpy {} FMU2Slave loop ({} s, no logging)",
+                        f.fmpy_version, b.fmpy_stop
+                    ),
+                    pm(&s, "×RT", 1),
+                    format!("Python {}", f.python_version),
+                );
+                let ratio = rt.median / s.median;
+                r.row(
+                    "  runner speed / fmpy speed",
+                    format!("{ratio:.1}×"),
+                    String::new(),
+                );
+                vs_fmpy = Some(ratio);
+            }
+            Err(e) => r.skip("fmpy loop", &e.to_string()),
+        }
+    }
+    r.target(
+        "runner ≥ 1000× real time with logging",
+        format!("{:.0}×", headline.median),
+        Some(headline.median >= 1000.0),
+    );
+    r.target(
+        "runner ≤ 1.5× in-process loop time",
+        format!("{time_ratio:.2}×"),
+        Some(time_ratio <= 1.5),
+    );
+    r.target(
+        "runner ≥ 20× faster than fmpy loop",
+        vs_fmpy.map_or("-".into(), |v| format!("{v:.1}×")),
+        vs_fmpy.map(|v| v >= 20.0),
+    );
+    Ok(Some(rt.median))
+}
+
+fn sweep(
+    r: &mut Report,
+    b: &Budget,
+    ws: &Path,
+    plant_path: &Path,
+    ctrl_path: &Path,
+    scratch: &Path,
+    cores: usize,
+) -> Result<dipc_plan::Plan> {
+    let example = ws.join("examples/hgo_scan.dipc");
+    let mut plan = plans::hgo_sweep(plant_path, ctrl_path, b.sweep_stop, H);
+    let mut source = "the equivalent plan in bench/src/plans.rs".to_string();
+    if example.is_file() {
+        let fmu_dir = plant_path.parent().unwrap_or(Path::new("."));
+        match plans::compile_example(&example, &[fmu_dir]) {
+            Ok(p) => {
+                plan = plans::with_stop(p, b.sweep_stop);
+                source = "examples/hgo_scan.dipc".into();
+            }
+            Err(e) => r.skip("examples/hgo_scan.dipc", &e.to_string()),
+        }
+    }
+    let runs = plan.runs.len();
+    let one = time_plan(&plan, 1, b.sweep_trials, scratch)?;
+    let all = time_plan(&plan, 0, b.sweep_trials, scratch)?;
+    let wall = |t: &[ExecTiming]| {
+        Summary::of(&t.iter().map(|x| x.wall_s).collect::<Vec<_>>()).expect("trials")
+    };
+    let (w1, wn) = (wall(&one), wall(&all));
+    r.row(
+        &format!("{runs} runs × {} s, jobs = 1 [wall]", b.sweep_stop),
+        pm(&w1, "s", 2),
+        source,
+    );
+    r.row(
+        &format!(
+            "{runs} runs × {} s, jobs = {cores} (all cores) [wall]",
+            b.sweep_stop
+        ),
+        pm(&wn, "s", 2),
+        String::new(),
+    );
+    let speedup = w1.median / wn.median;
+    r.row("  speed-up", format!("{speedup:.2}×"), String::new());
+    r.target(
+        &format!("sweep ≥ 1.8× faster on 2 cores ({cores} here)"),
+        format!("{speedup:.2}×"),
+        (cores >= 2).then_some(speedup >= 1.8),
+    );
+    Ok(plan)
+}
+
+/// Execute one plan in this process (child side of the memory section).
+fn child(plan_path: &Path, jobs: usize, scratch: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(plan_path)?;
+    let plan = dipc_plan::Plan::from_json(&text)?;
+    let t = exp::time_execute(&plan, jobs, scratch)?;
+    let hwm = exp::peak_rss_kib().context("no VmHWM in /proc/self/status")?;
+    println!(
+        "VMHWM_KIB={hwm} STEPS={} FAILED={}",
+        t.steps,
+        t.failed.len()
+    );
+    Ok(())
+}
+
+fn child_peak(plan: &dipc_plan::Plan, jobs: usize, scratch: &Path) -> Result<u64> {
+    let file = tempfile::Builder::new()
+        .suffix(".json")
+        .tempfile_in(scratch)?;
+    std::fs::write(file.path(), plan.to_json())?;
+    let out = Command::new(std::env::current_exe()?)
+        .arg("--child-plan")
+        .arg(file.path())
+        .args(["--child-jobs", &jobs.to_string()])
+        .arg("--scratch")
+        .arg(scratch)
+        .output()?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        bail!("child failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    stdout
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix("VMHWM_KIB="))
+        .and_then(|v| v.parse().ok())
+        .with_context(|| format!("child printed no VMHWM_KIB: {stdout}"))
+}
+
+fn memory(
+    r: &mut Report,
+    run_plan: &dipc_plan::Plan,
+    sweep_plan: Option<&dipc_plan::Plan>,
+    scratch: &Path,
+) -> Result<()> {
+    let kib = child_peak(run_plan, 1, scratch)?;
+    r.row(
+        &format!(
+            "peak RSS, one paper_realistic run ({} s)",
+            run_plan.simulation.stop
+        ),
+        format!("{:.1} MiB", kib as f64 / 1024.0),
+        "whole process: binary, 2 FMUs, trace, MCAP writer".into(),
+    );
+    if let Some(sp) = sweep_plan {
+        let kib = child_peak(sp, 0, scratch)?;
+        r.row(
+            &format!(
+                "peak RSS, the sweep ({} runs × {} s, all cores)",
+                sp.runs.len(),
+                sp.simulation.stop - sp.simulation.start
+            ),
+            format!("{:.1} MiB", kib as f64 / 1024.0),
+            String::new(),
+        );
+    }
+    Ok(())
+}
+
+fn allocations(r: &mut Report, plan: &dipc_plan::Plan, n: u64) -> Result<()> {
+    let (a1, s1) = exp::master_allocations(plan, n)?;
+    let (a2, s2) = exp::master_allocations(plan, 2 * n)?;
+    if (s1, s2) != (n, 2 * n) {
+        bail!(
+            "allocation runs completed {s1} and {s2} steps, expected {n} and {}",
+            2 * n
+        );
+    }
+    let per = alloc::per_step(a1, a2, n);
+    r.row(
+        "master::simulate allocations per step, (a(2N) − a(N)) / N",
+        format!("{per:.4}"),
+        format!("a({n}) = {a1}, a({}) = {a2}; Rust side only", 2 * n),
+    );
+    let law = direct::law_of(plans::LAW_FLQR);
+    let in1 = alloc::count(|| InProcessLoop::new(law, n as f64 * H, H, 2).map(|mut l| l.run())).0;
+    let in2 =
+        alloc::count(|| InProcessLoop::new(law, 2.0 * n as f64 * H, H, 2).map(|mut l| l.run())).0;
+    r.row(
+        "in-process loop allocations per step",
+        format!("{:.4}", alloc::per_step(in1, in2, n)),
+        "plant integrate + Controller::update".into(),
+    );
+    r.target(
+        "master loop allocations per step = 0",
+        format!("{per:.4}"),
+        Some(per == 0.0),
+    );
+    Ok(())
+}

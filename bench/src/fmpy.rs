@@ -1,0 +1,165 @@
+//! The fmpy baseline: runs `bench/fmpy_loop.py` (fmpy's `FMU2Slave` in a Python loop) with the
+//! project's Python and reads the per-trial wall times it prints as JSON.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Why the fmpy baseline did not produce numbers (the bench reports it and goes on).
+#[derive(Debug, thiserror::Error)]
+pub enum FmpyError {
+    #[error("no Python with fmpy found (looked for {0}); pass --python")]
+    NoPython(String),
+    #[error("fmpy skipped: {0}")]
+    Skipped(String),
+    #[error("cannot run {python}: {source}")]
+    Spawn {
+        python: String,
+        source: std::io::Error,
+    },
+    #[error("fmpy_loop.py failed ({status}): {stderr}")]
+    Failed { status: String, stderr: String },
+    #[error("fmpy_loop.py printed something that is not its JSON report: {0}")]
+    BadOutput(String),
+}
+
+/// What fmpy reported.
+#[derive(Debug, Clone)]
+pub struct FmpyTiming {
+    pub python: PathBuf,
+    pub fmpy_version: String,
+    pub python_version: String,
+    /// Wall seconds of the step loop, one per trial.
+    pub wall_s: Vec<f64>,
+    pub steps: u64,
+}
+
+/// `explicit`, else `<workspace>/.venv/bin/python`, else `/tmp/venvtest/bin/python`.
+pub fn find_python(workspace: &Path, explicit: Option<&Path>) -> Result<PathBuf, FmpyError> {
+    if let Some(p) = explicit {
+        return Ok(p.to_path_buf());
+    }
+    let candidates = [
+        workspace.join(".venv/bin/python"),
+        PathBuf::from("/tmp/venvtest/bin/python"),
+    ];
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .ok_or_else(|| {
+            FmpyError::NoPython(
+                candidates
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            )
+        })
+}
+
+/// Parse the script's JSON report.
+pub fn parse_report(python: &Path, stdout: &str) -> Result<FmpyTiming, FmpyError> {
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('{'));
+    let v: serde_json::Value = line
+        .and_then(|l| serde_json::from_str(l).ok())
+        .ok_or_else(|| FmpyError::BadOutput(stdout.chars().take(300).collect()))?;
+    if let Some(why) = v.get("skipped").and_then(|s| s.as_str()) {
+        return Err(FmpyError::Skipped(why.to_string()));
+    }
+    let bad = || FmpyError::BadOutput(v.to_string().chars().take(300).collect());
+    let trials = v.get("trials").and_then(|t| t.as_array()).ok_or_else(bad)?;
+    let wall_s = trials
+        .iter()
+        .map(|t| t.get("wall_s").and_then(|w| w.as_f64()))
+        .collect::<Option<Vec<f64>>>()
+        .filter(|w| !w.is_empty())
+        .ok_or_else(bad)?;
+    let steps = trials[0]
+        .get("steps")
+        .and_then(|s| s.as_u64())
+        .ok_or_else(bad)?;
+    let text = |k: &str| v.get(k).and_then(|s| s.as_str()).unwrap_or("?").to_string();
+    Ok(FmpyTiming {
+        python: python.to_path_buf(),
+        fmpy_version: text("fmpy_version"),
+        python_version: text("python"),
+        wall_s,
+        steps,
+    })
+}
+
+/// Run the fmpy loop `trials` times over `stop` seconds.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    python: &Path,
+    script: &Path,
+    plant: &Path,
+    ctrl: &Path,
+    stop: f64,
+    step: f64,
+    trials: usize,
+    law: i32,
+    estimator: i32,
+) -> Result<FmpyTiming, FmpyError> {
+    let out = Command::new(python)
+        .arg(script)
+        .args(["--plant", &plant.display().to_string()])
+        .args(["--ctrl", &ctrl.display().to_string()])
+        .args(["--stop", &stop.to_string(), "--step", &step.to_string()])
+        .args(["--trials", &trials.to_string()])
+        .args([
+            "--law",
+            &law.to_string(),
+            "--estimator",
+            &estimator.to_string(),
+        ])
+        .output()
+        .map_err(|e| FmpyError::Spawn {
+            python: python.display().to_string(),
+            source: e,
+        })?;
+    if !out.status.success() {
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
+        return Err(FmpyError::Failed {
+            status: out.status.to_string(),
+            stderr: tail.into_iter().rev().collect::<Vec<_>>().join("\n"),
+        });
+    }
+    parse_report(python, &String::from_utf8_lossy(&out.stdout))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_report_with_trials_is_parsed() {
+        let s = "noise\n{\"fmpy_version\": \"0.3.20\", \"python\": \"3.12.1\", \"trials\": \
+                 [{\"wall_s\": 1.5, \"steps\": 10000}, {\"wall_s\": 1.25, \"steps\": 10000}]}\n";
+        let r = parse_report(Path::new("py"), s).unwrap();
+        assert_eq!(r.wall_s, vec![1.5, 1.25]);
+        assert_eq!(r.steps, 10_000);
+        assert_eq!(r.fmpy_version, "0.3.20");
+    }
+
+    #[test]
+    fn a_skip_report_is_a_skip_not_numbers() {
+        let e = parse_report(Path::new("py"), "{\"skipped\": \"no fmpy\"}").unwrap_err();
+        assert!(
+            matches!(e, FmpyError::Skipped(ref m) if m == "no fmpy"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn output_without_json_is_rejected() {
+        assert!(matches!(
+            parse_report(Path::new("py"), "Traceback ...").unwrap_err(),
+            FmpyError::BadOutput(_)
+        ));
+    }
+}

@@ -1,0 +1,17 @@
+//! `dipc-bench`: the performance measurements of issue 8, as a library the `dipc-bench` binary
+//! drives (`cargo run --release -p dipc-bench`, one command, one table, ratios from one run).
+//!
+//! [`fmu_step`] times `fmi2DoStep` of each packaged FMU through the C ABI (runner importer) and
+//! [`direct`] the same model calls in plain Rust, plus the closed loop as an in-process loop;
+//! [`exp`] times whole plans through `dipc_runner::exec` (MCAP included) and counts the master's
+//! allocations with the counting allocator of [`alloc`]; [`fmpy`] runs the Python/fmpy loop
+//! (`bench/fmpy_loop.py`); [`plans`] defines the experiments; [`stats`] reduces repeated trials to
+//! a median and a spread. Nothing here asserts on time: the binary prints PASS/MISS against targets.
+
+pub mod alloc;
+pub mod direct;
+pub mod exp;
+pub mod fmpy;
+pub mod fmu_step;
+pub mod plans;
+pub mod stats;
