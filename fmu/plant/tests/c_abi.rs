@@ -841,3 +841,33 @@ fn unsupported_functions_return_errors() {
         assert_eq!((a.fmi2SetBoolean)(i.c, &0, 1, &1), ERROR);
     }
 }
+
+/// Run 2 s from 30°/30° with the given `max_step`; the final state.
+fn final_state_with_max_step(max_step: f64) -> [f64; 6] {
+    let i = Inst::new("conv");
+    assert_eq!(i.set("max_step", max_step), OK);
+    assert_eq!(i.set("theta1_start", DEG30), OK);
+    assert_eq!(i.set("theta2_start", DEG30), OK);
+    unsafe {
+        (api().fmi2EnterInitializationMode)(i.c);
+        (api().fmi2ExitInitializationMode)(i.c);
+    }
+    i.run(0.0, H, 2000);
+    i.states()
+}
+
+#[test]
+fn default_integration_error_is_negligible_at_1_ms() {
+    let default = final_state_with_max_step(5e-4);
+    let fine = final_state_with_max_step(1e-5);
+    let coarse = final_state_with_max_step(1e-3);
+    let err = |a: [f64; 6]| (0..6).map(|k| (a[k] - fine[k]).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "max state error vs 100 RK4/ms: default {:e}, 1 RK4/ms {:e}",
+        err(default),
+        err(coarse)
+    );
+    assert!(err(default) < 1e-8, "default error {}", err(default));
+    // RK4 is fourth order: halving the step cuts the error by about 16.
+    assert!(err(coarse) > 8.0 * err(default));
+}
