@@ -242,9 +242,17 @@ static ENUMS: &[EnumDef] = &[
         description: "Where the state used by the law comes from",
         items: &[
             ("none", 1, "measurements used directly"),
-            ("kalman", 2, "steady-state Kalman filter on all six measurements"),
+            (
+                "kalman",
+                2,
+                "steady-state Kalman filter on all six measurements",
+            ),
             ("hgo", 3, "high-gain observer on the three positions"),
-            ("hgo_kalman", 4, "HGO outputs filtered by the Kalman filter (Fig. 5)"),
+            (
+                "hgo_kalman",
+                4,
+                "HGO outputs filtered by the Kalman filter (Fig. 5)",
+            ),
         ],
     },
 ];
@@ -384,7 +392,8 @@ impl Model for FlqgController {
 
     fn initialize(v: &mut Values) -> Result<Self, String> {
         let cfg = config_from(v)?;
-        let mut ctl = Controller::new(&cfg).map_err(|e| format!("controller design failed: {e}"))?;
+        let mut ctl =
+            Controller::new(&cfg).map_err(|e| format!("controller design failed: {e}"))?;
         for (i, k) in ctl.gain().iter().enumerate() {
             v.set_real(vr::K_USED + i as u32, *k);
         }

@@ -1,0 +1,461 @@
+//! The FlqgController binary through its C ABI, as an FMI importer sees it: dlopen the `cdylib`
+//! cargo built next to this test (or `$FLQG_CONTROLLER_SO`), read the modelDescription.xml out
+//! of it, and check the call sequence, the design at initialization, the timing rules, the FMU
+//! state and a closed loop against the in-process plant.
+
+use fmi2_md::ModelDescription;
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::sync::{Mutex, OnceLock};
+
+type Comp = *mut c_void;
+type Status = c_int;
+const OK: Status = 0;
+const ERROR: Status = 3;
+
+#[repr(C)]
+struct Callbacks {
+    logger: *const c_void,
+    allocate: *const c_void,
+    free: *const c_void,
+    step_finished: *const c_void,
+    env: *mut c_void,
+}
+
+#[derive(Default)]
+struct Log(Mutex<Vec<String>>);
+
+impl Log {
+    fn text(&self) -> String {
+        self.0.lock().unwrap().join("\n")
+    }
+}
+
+unsafe fn cstr(p: *const c_char) -> String {
+    if p.is_null() {
+        "<NULL>".into()
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+/// FMI's logger is variadic; the kit always calls it with "%s" and one string argument, which a
+/// non-variadic function receives identically on x86-64 System V.
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    _instance: *const c_char,
+    _status: Status,
+    _category: *const c_char,
+    _format: *const c_char,
+    arg: *const c_char,
+) {
+    let log = unsafe { &*(env as *const Log) };
+    log.0.lock().unwrap().push(unsafe { cstr(arg) });
+}
+
+macro_rules! api {
+    ($($name:ident : $ty:ty),* $(,)?) => {
+        #[allow(non_snake_case)]
+        struct Api { $($name: $ty,)* xml: String }
+        fn load() -> Api {
+            let path = so_path();
+            let lib = Box::leak(Box::new(
+                unsafe { libloading::Library::new(&path) }
+                    .unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display())),
+            ));
+            let text: libloading::Symbol<unsafe extern "C" fn(*mut c_char, usize) -> usize> =
+                unsafe { lib.get(b"fmi2export_model_description_xml\0") }.unwrap();
+            let n = unsafe { text(std::ptr::null_mut(), 0) };
+            let mut buf = vec![0u8; n];
+            unsafe { text(buf.as_mut_ptr() as *mut c_char, n) };
+            buf.pop();
+            Api {
+                $($name: *unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) }
+                    .unwrap_or_else(|e| panic!("missing symbol {}: {e}", stringify!($name))),)*
+                xml: String::from_utf8(buf).unwrap(),
+            }
+        }
+    };
+}
+
+api! {
+    fmi2Instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp,
+    fmi2FreeInstance: unsafe extern "C" fn(Comp),
+    fmi2SetupExperiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> Status,
+    fmi2EnterInitializationMode: unsafe extern "C" fn(Comp) -> Status,
+    fmi2ExitInitializationMode: unsafe extern "C" fn(Comp) -> Status,
+    fmi2Terminate: unsafe extern "C" fn(Comp) -> Status,
+    fmi2GetReal: unsafe extern "C" fn(Comp, *const u32, usize, *mut f64) -> Status,
+    fmi2SetReal: unsafe extern "C" fn(Comp, *const u32, usize, *const f64) -> Status,
+    fmi2SetInteger: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status,
+    fmi2SetBoolean: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status,
+    fmi2GetFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status,
+    fmi2SetFMUstate: unsafe extern "C" fn(Comp, *mut c_void) -> Status,
+    fmi2FreeFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status,
+    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> Status,
+    fmi2SerializeFMUstate: unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> Status,
+    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> Status,
+    fmi2DoStep: unsafe extern "C" fn(Comp, f64, f64, c_int) -> Status,
+}
+
+fn so_path() -> std::path::PathBuf {
+    if let Ok(p) = std::env::var("FLQG_CONTROLLER_SO") {
+        return p.into();
+    }
+    let exe = std::env::current_exe().unwrap();
+    let fresh = exe.parent().unwrap().join("libflqg_controller.so");
+    assert!(fresh.exists(), "{} not built", fresh.display());
+    fresh
+}
+
+fn api() -> &'static Api {
+    static API: OnceLock<Api> = OnceLock::new();
+    API.get_or_init(load)
+}
+
+fn md() -> &'static ModelDescription {
+    static MD: OnceLock<ModelDescription> = OnceLock::new();
+    MD.get_or_init(|| ModelDescription::from_xml(&api().xml).unwrap())
+}
+
+fn vr(name: &str) -> u32 {
+    md().variable(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .value_reference
+}
+
+const Y: [&str; 6] = [
+    "y_theta0",
+    "y_theta1",
+    "y_theta2",
+    "y_dtheta0",
+    "y_dtheta1",
+    "y_dtheta2",
+];
+const XHAT: [&str; 6] = [
+    "xhat_theta0",
+    "xhat_theta1",
+    "xhat_theta2",
+    "xhat_dtheta0",
+    "xhat_dtheta1",
+    "xhat_dtheta2",
+];
+const H: f64 = 1e-3;
+
+struct Inst {
+    c: Comp,
+    log: Box<Log>,
+    _cb: Box<Callbacks>,
+    _name: CString,
+}
+
+impl Inst {
+    fn new(name: &str) -> Inst {
+        let log = Box::<Log>::default();
+        let cb = Box::new(Callbacks {
+            logger: logger as *const c_void,
+            allocate: std::ptr::null(),
+            free: std::ptr::null(),
+            step_finished: std::ptr::null(),
+            env: &*log as *const Log as *mut c_void,
+        });
+        let cname = CString::new(name).unwrap();
+        let guid = CString::new(md().guid.clone()).unwrap();
+        let c = unsafe {
+            (api().fmi2Instantiate)(cname.as_ptr(), 1, guid.as_ptr(), c"".as_ptr(), &*cb, 0, 0)
+        };
+        assert!(!c.is_null(), "instantiate failed: {}", log.text());
+        Inst {
+            c,
+            log,
+            _cb: cb,
+            _name: cname,
+        }
+    }
+    fn set(&self, name: &str, v: f64) -> Status {
+        unsafe { (api().fmi2SetReal)(self.c, &vr(name), 1, &v) }
+    }
+    fn set_int(&self, name: &str, v: c_int) -> Status {
+        unsafe { (api().fmi2SetInteger)(self.c, &vr(name), 1, &v) }
+    }
+    fn set_bool(&self, name: &str, v: bool) -> Status {
+        let b = v as c_int;
+        unsafe { (api().fmi2SetBoolean)(self.c, &vr(name), 1, &b) }
+    }
+    fn get(&self, name: &str) -> f64 {
+        let mut v = f64::NAN;
+        let s = unsafe { (api().fmi2GetReal)(self.c, &vr(name), 1, &mut v) };
+        assert_eq!(s, OK, "get {name}: {}", self.log.text());
+        v
+    }
+    fn set_y(&self, y: &[f64; 6]) {
+        for (n, v) in Y.iter().zip(y) {
+            assert_eq!(self.set(n, *v), OK);
+        }
+    }
+    fn enter(&self) {
+        unsafe {
+            assert_eq!((api().fmi2SetupExperiment)(self.c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!((api().fmi2EnterInitializationMode)(self.c), OK);
+        }
+    }
+    fn exit(&self) -> Status {
+        unsafe { (api().fmi2ExitInitializationMode)(self.c) }
+    }
+    fn step(&self, t: f64, h: f64) -> Status {
+        unsafe { (api().fmi2DoStep)(self.c, t, h, 1) }
+    }
+    fn outputs(&self) -> Vec<u64> {
+        std::iter::once("u")
+            .chain(XHAT)
+            .chain(["fuzzy_e", "fuzzy_ec"])
+            .map(|n| self.get(n).to_bits())
+            .collect()
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        unsafe { (api().fmi2FreeInstance)(self.c) };
+    }
+}
+
+#[test]
+fn embedded_description_is_the_contract() {
+    use fmi2_md::Causality as C;
+    let md = md();
+    assert_eq!(md.cs_identifier(), Some("FlqgController"));
+    for n in Y.iter().chain(["ref_theta0"].iter()) {
+        assert_eq!(md.variable(n).unwrap().causality(), C::Input, "{n}");
+    }
+    for n in XHAT.iter().chain(["u", "fuzzy_e", "fuzzy_ec"].iter()) {
+        assert_eq!(md.variable(n).unwrap().causality(), C::Output, "{n}");
+    }
+    for n in [
+        "law",
+        "estimator",
+        "Ts",
+        "Q1",
+        "Q6",
+        "R",
+        "K1",
+        "K6",
+        "K_E",
+        "K_EC",
+        "K_U",
+        "alpha1",
+        "alpha2",
+        "eps",
+        "design_m0",
+        "design_g",
+        "force_limit",
+        "use_explicit_gain",
+    ] {
+        assert_eq!(md.variable(n).unwrap().causality(), C::Parameter, "{n}");
+    }
+    for n in ["K_used1", "K_used6", "K_U_used"] {
+        assert_eq!(
+            md.variable(n).unwrap().causality(),
+            C::CalculatedParameter,
+            "{n}"
+        );
+    }
+    assert_eq!(md.variable("u").unwrap().unit(md), Some("N"));
+    assert!(api().xml.contains("name=\"ControlLaw\"") && api().xml.contains("name=\"hgo_kalman\""));
+}
+
+#[test]
+fn step_before_initialization_is_an_error() {
+    let i = Inst::new("early");
+    assert_eq!(i.step(0.0, H), ERROR);
+}
+
+#[test]
+fn initialization_designs_the_gain_and_computes_u_at_t0() {
+    let i = Inst::new("init");
+    i.enter();
+    let y = [0.05, 0.1, -0.05, 0.2, -0.3, 0.1];
+    i.set_y(&y);
+    assert_eq!(i.exit(), OK, "{}", i.log.text());
+    let k: Vec<f64> = (1..=6).map(|j| i.get(&format!("K_used{j}"))).collect();
+    // The gain is the library's LQR design from the default Q, R ...
+    let lib = dipc_model::control::Controller::new(&Default::default()).unwrap();
+    assert_eq!(k, lib.gain().to_vec());
+    // ... and u(t0) = −K y with the measurements set during initialization.
+    let kx: f64 = k.iter().zip(y).map(|(a, b)| a * b).sum();
+    assert!((i.get("u") + kx).abs() < 1e-12);
+    assert_eq!(i.get("xhat_theta1"), 0.1);
+}
+
+#[test]
+fn explicit_gain_is_used_and_reported() {
+    let i = Inst::new("explicit");
+    i.enter();
+    assert_eq!(i.set_bool("use_explicit_gain", true), OK);
+    assert_eq!(i.set("K1", 4.0), OK);
+    assert_eq!(i.exit(), OK, "{}", i.log.text());
+    let k: Vec<f64> = (1..=6).map(|j| i.get(&format!("K_used{j}"))).collect();
+    assert_eq!(k, vec![4.0, -125.95, 145.03, 4.84, -1.08, 12.63]);
+}
+
+#[test]
+fn design_failure_is_an_error_with_the_reason_logged() {
+    let i = Inst::new("bad-r");
+    i.enter();
+    assert_eq!(i.set("R", 0.0), OK);
+    assert_eq!(i.exit(), ERROR);
+    assert!(
+        i.log.text().contains("R must be finite and > 0"),
+        "{}",
+        i.log.text()
+    );
+
+    let j = Inst::new("unweighted-cart");
+    j.enter();
+    assert_eq!(j.set("Q1", 0.0), OK);
+    assert_eq!(j.set("Q4", 0.0), OK);
+    assert_eq!(j.exit(), ERROR);
+    assert!(j.log.text().contains("imaginary axis"), "{}", j.log.text());
+}
+
+#[test]
+fn step_must_be_a_multiple_of_ts() {
+    let i = Inst::new("ts");
+    i.enter();
+    assert_eq!(i.set("Ts", 2e-3), OK);
+    assert_eq!(i.exit(), OK);
+    assert_eq!(i.step(0.0, 4e-3), OK);
+    assert_eq!(i.step(4e-3, 3e-3), ERROR);
+    assert!(
+        i.log
+            .text()
+            .contains("not a positive integer multiple of Ts"),
+        "{}",
+        i.log.text()
+    );
+}
+
+#[test]
+fn non_finite_inputs_are_refused() {
+    let i = Inst::new("nan");
+    i.enter();
+    assert_eq!(i.exit(), OK);
+    assert_ne!(i.set("y_theta1", f64::NAN), OK);
+    assert_eq!(i.step(0.0, H), OK);
+    assert!(i.get("u").is_finite());
+}
+
+fn flqg(name: &str) -> Inst {
+    let i = Inst::new(name);
+    i.enter();
+    assert_eq!(i.set_int("law", 2), OK);
+    assert_eq!(i.set_int("estimator", 4), OK);
+    i.set_y(&[0.0, 0.3, 0.2, 0.0, 0.0, 0.0]);
+    assert_eq!(i.exit(), OK, "{}", i.log.text());
+    i
+}
+
+fn drive(i: &Inst, t0: f64, n: usize) -> Vec<Vec<u64>> {
+    (0..n)
+        .map(|k| {
+            let t = t0 + k as f64 * H;
+            i.set_y(&[0.01 * t, 0.3 - t, 0.2 - 0.5 * t, 0.0, 0.0, 0.0]);
+            assert_eq!(i.step(t, H), OK);
+            i.outputs()
+        })
+        .collect()
+}
+
+#[test]
+fn fmu_state_round_trip_reproduces_outputs_bit_for_bit() {
+    let a = api();
+    let i = flqg("state");
+    drive(&i, 0.0, 100);
+    unsafe {
+        let mut st: *mut c_void = std::ptr::null_mut();
+        assert_eq!((a.fmi2GetFMUstate)(i.c, &mut st), OK);
+        let first = drive(&i, 0.1, 200);
+        assert_eq!((a.fmi2SetFMUstate)(i.c, st), OK);
+        assert_eq!(drive(&i, 0.1, 200), first);
+        (a.fmi2FreeFMUstate)(i.c, &mut st);
+    }
+}
+
+#[test]
+fn serialized_state_restores_into_another_instance() {
+    let a = api();
+    let src = flqg("src");
+    drive(&src, 0.0, 100);
+    let bytes = unsafe {
+        let mut st: *mut c_void = std::ptr::null_mut();
+        assert_eq!((a.fmi2GetFMUstate)(src.c, &mut st), OK);
+        let mut n = 0;
+        assert_eq!((a.fmi2SerializedFMUstateSize)(src.c, st, &mut n), OK);
+        let mut b = vec![0u8; n];
+        assert_eq!(
+            (a.fmi2SerializeFMUstate)(src.c, st, b.as_mut_ptr() as *mut c_char, n),
+            OK
+        );
+        (a.fmi2FreeFMUstate)(src.c, &mut st);
+        b
+    };
+    let expected = drive(&src, 0.1, 100);
+    let dst = Inst::new("dst");
+    unsafe {
+        let mut st: *mut c_void = std::ptr::null_mut();
+        assert_eq!(
+            (a.fmi2DeSerializeFMUstate)(
+                dst.c,
+                bytes.as_ptr() as *const c_char,
+                bytes.len(),
+                &mut st
+            ),
+            OK,
+            "{}",
+            dst.log.text()
+        );
+        assert_eq!((a.fmi2SetFMUstate)(dst.c, st), OK, "{}", dst.log.text());
+        (a.fmi2FreeFMUstate)(dst.c, &mut st);
+    }
+    assert_eq!(drive(&dst, 0.1, 100), expected);
+}
+
+#[test]
+fn closed_loop_with_the_plant_recovers_from_30_degrees() {
+    // Gauss–Seidel as in the runner: plant step, set the controller's inputs to the plant's new
+    // outputs, controller step; u from the controller is held over the next plant step.
+    use dipc_model::plant::{integrate, PlantParams};
+    let p = PlantParams::default();
+    let b = p.lumped();
+    for (law, est) in [(1, 1), (2, 1), (1, 4), (2, 4)] {
+        let i = Inst::new("loop");
+        i.enter();
+        assert_eq!(i.set_int("law", law), OK);
+        assert_eq!(i.set_int("estimator", est), OK);
+        let a0 = std::f64::consts::PI / 6.0;
+        let mut x = nalgebra::Vector6::new(0.0, a0, a0, 0.0, 0.0, 0.0);
+        i.set_y(&x.into());
+        assert_eq!(i.exit(), OK);
+        let mut u = i.get("u");
+        let mut worst_tail: f64 = 0.0;
+        for k in 0..10_000 {
+            x = integrate(&b, p.g, &x, u, H, 2);
+            i.set_y(&x.into());
+            assert_eq!(i.step(k as f64 * H, H), OK);
+            u = i.get("u");
+            if k >= 9_000 {
+                worst_tail = worst_tail.max(x[1].abs()).max(x[2].abs());
+            }
+        }
+        assert!(
+            worst_tail < 1e-2,
+            "law {law} estimator {est}: |θ| = {worst_tail} in the last second"
+        );
+    }
+}
+
+#[test]
+fn terminate_after_steps_is_ok() {
+    let i = flqg("term");
+    drive(&i, 0.0, 3);
+    assert_eq!(unsafe { (api().fmi2Terminate)(i.c) }, OK);
+}
