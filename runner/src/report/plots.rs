@@ -503,6 +503,157 @@ impl Figure for Heatmap {
     }
 }
 
+/// A surface `z = values[iy][ix]` over the (x, y) grid seen in perspective (the paper's Fig. 3
+/// view), cells coloured by value and painted back to front.
+#[derive(Debug, Clone)]
+pub struct Surface3d {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub z_label: String,
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub values: Vec<Vec<f64>>,
+    pub palette: Palette,
+    /// Colour range symmetric around 0.
+    pub symmetric: bool,
+}
+
+impl Figure for Surface3d {
+    fn size(&self) -> (u32, u32) {
+        (900, 800)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let area = root.titled(&self.title, bold(22.0)).map_err(de)?;
+        let (x0, x1) = (self.xs[0], self.xs[self.xs.len() - 1]);
+        let (y0, y1) = (self.ys[0], self.ys[self.ys.len() - 1]);
+        let (mut vlo, mut vhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in self.values.iter().flatten().filter(|v| v.is_finite()) {
+            vlo = vlo.min(*v);
+            vhi = vhi.max(*v);
+        }
+        if !vlo.is_finite() || vhi <= vlo {
+            (vlo, vhi) = (-1.0, 1.0);
+        }
+        if self.symmetric {
+            let m = vlo.abs().max(vhi.abs());
+            (vlo, vhi) = (-m, m);
+        }
+        // plotters' 3D y axis is the vertical one: (x, value, y).
+        let mut chart = ChartBuilder::on(&area)
+            .margin(30)
+            .build_cartesian_3d(x0..x1, vlo..vhi, y0..y1)
+            .map_err(de)?;
+        chart.with_projection(|mut p| {
+            p.yaw = -0.8;
+            p.pitch = 0.45;
+            p.scale = 0.8;
+            p.into_matrix()
+        });
+        chart
+            .configure_axes()
+            .label_style(font(14.0))
+            .bold_grid_style(GRID_BOLD)
+            .light_grid_style(GRID_LIGHT)
+            .max_light_lines(1)
+            .x_formatter(&|v| tick_label(*v))
+            .y_formatter(&|v| tick_label(*v))
+            .z_formatter(&|v| tick_label(*v))
+            .draw()
+            .map_err(de)?;
+        let mut cells = Vec::new();
+        for iy in 0..self.ys.len().saturating_sub(1) {
+            for ix in 0..self.xs.len().saturating_sub(1) {
+                let v = |dx: usize, dy: usize| self.values[iy + dy][ix + dx];
+                let c = [v(0, 0), v(1, 0), v(1, 1), v(0, 1)];
+                if c.iter().any(|v| !v.is_finite()) {
+                    continue;
+                }
+                let mean = c.iter().sum::<f64>() / 4.0;
+                let (xa, xb, ya, yb) = (self.xs[ix], self.xs[ix + 1], self.ys[iy], self.ys[iy + 1]);
+                let centre = (0.5 * (xa + xb), mean, 0.5 * (ya + yb));
+                let depth = chart
+                    .as_coord_spec()
+                    .projected_depth(&centre.0, &centre.1, &centre.2);
+                let pts = vec![
+                    (xa, c[0], ya),
+                    (xb, c[1], ya),
+                    (xb, c[2], yb),
+                    (xa, c[3], yb),
+                ];
+                cells.push((depth, pts, self.palette.color(mean, vlo, vhi)));
+            }
+        }
+        // Painter's algorithm: farthest first.
+        cells.sort_by_key(|c| std::cmp::Reverse(c.0));
+        for (_, pts, color) in cells {
+            let mut outline = pts.clone();
+            outline.push(pts[0]);
+            chart
+                .draw_series(std::iter::once(Polygon::new(pts, color.filled())))
+                .map_err(de)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    outline,
+                    BLACK.mix(0.25).stroke_width(1),
+                )))
+                .map_err(de)?;
+        }
+        // plotters' 3D axes have no titles: place each beside the floor edge nearer the viewer
+        // (lower on the screen), and the value's title above the left-most vertical edge.
+        let (dx, dy, dv) = (x1 - x0, y1 - y0, vhi - vlo);
+        let px = |p: (f64, f64, f64)| chart.as_coord_spec().translate(&p);
+        let lower = |a: (f64, f64, f64), b: (f64, f64, f64)| if px(a).1 >= px(b).1 { a } else { b };
+        let xm = 0.5 * (x0 + x1);
+        let ym = 0.5 * (y0 + y1);
+        let x_at = lower((xm, vlo, y0 - 0.25 * dy), (xm, vlo, y1 + 0.25 * dy));
+        let y_at = lower((x0 - 0.25 * dx, vlo, ym), (x1 + 0.25 * dx, vlo, ym));
+        let corners = [(x0, y0), (x0, y1), (x1, y0), (x1, y1)];
+        let left = corners
+            .iter()
+            .min_by_key(|(x, y)| px((*x, vhi, *y)).0)
+            .copied()
+            .unwrap_or((x0, y0));
+        let z_at = (left.0, vhi + 0.12 * dv, left.1);
+        let labels = [
+            (self.x_label.as_str(), x_at),
+            (self.y_label.as_str(), y_at),
+            (self.z_label.as_str(), z_at),
+        ];
+        chart
+            .draw_series(labels.into_iter().map(|(text, at)| {
+                Text::new(
+                    text.to_string(),
+                    at,
+                    font(17.0).pos(Pos::new(HPos::Center, VPos::Center)),
+                )
+            }))
+            .map_err(de)?;
+        Ok(())
+    }
+}
+
+/// Two figures side by side (Fig. 3: the 3D view and the heat map).
+#[derive(Debug, Clone)]
+pub struct SideBySide<A, B> {
+    pub left: A,
+    pub right: B,
+}
+
+impl<A: Figure, B: Figure> Figure for SideBySide<A, B> {
+    fn size(&self) -> (u32, u32) {
+        let (a, b) = (self.left.size(), self.right.size());
+        (a.0 + b.0, a.1.max(b.1))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let (l, r) = root.split_horizontally(self.left.size().0);
+        self.left.draw(&l)?;
+        self.right.draw(&r)
+    }
+}
+
 /// One quantity of [`IntervalPanels`]: per group a mean with a 95 % interval, and the paper's value.
 #[derive(Debug, Clone)]
 pub struct IntervalPanel {

@@ -1191,9 +1191,23 @@ impl Ctx {
             .filter(|k| *k != 0)
             .map(|k| k as f64 * u / 4.0)
             .collect();
-        let fig = Heatmap {
-            title: "Fig. 3 (reproduction): FLC surface, Table 1 rules, centroid defuzzification"
-                .into(),
+        let coarse: Vec<usize> = (0..n).step_by(4).collect();
+        let surface = plots::Surface3d {
+            title: "Fig. 3 (reproduction): FLC control surface".into(),
+            x_label: "E".into(),
+            y_label: "EC".into(),
+            z_label: "FLC output".into(),
+            xs: coarse.iter().map(|&i| axis[i]).collect(),
+            ys: coarse.iter().map(|&i| axis[i]).collect(),
+            values: coarse
+                .iter()
+                .map(|&iy| coarse.iter().map(|&ix| grid[iy][ix]).collect())
+                .collect(),
+            palette: Palette::Diverging,
+            symmetric: true,
+        };
+        let map = Heatmap {
+            title: "Top view with iso-output contours".into(),
             x_label: "E = K_E·e (normalized)".into(),
             y_label: "EC = K_EC·ec (normalized)".into(),
             colorbar_label: "FLC output (normalized)".into(),
@@ -1205,6 +1219,10 @@ impl Ctx {
             highlight: None,
             symmetric: true,
             contours: levels,
+        };
+        let fig = plots::SideBySide {
+            left: surface,
+            right: map,
         };
         let status = match self.save(&fig, "fig3_fuzzy_surface") {
             Some(link) => {
