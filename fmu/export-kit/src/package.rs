@@ -8,16 +8,10 @@ use std::path::Path;
 pub enum PackageError {
     #[error("modelDescription.xml is unusable: {0}")]
     Description(String),
-    #[error("cannot read the binary {path}: {source}")]
-    Binary {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("cannot write {path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    #[error("cannot read the binary {path}: {err}")]
+    Binary { path: String, err: std::io::Error },
+    #[error("cannot write {path}: {err}")]
+    Io { path: String, err: std::io::Error },
     #[error("zip: {0}")]
     Zip(#[from] zip::result::ZipError),
 }
@@ -45,19 +39,20 @@ pub fn write_fmu(out: &Path, contents: &FmuContents<'_>) -> Result<(), PackageEr
         .cs_identifier()
         .ok_or_else(|| PackageError::Description("no CoSimulation element".into()))?
         .to_string();
-    let so = std::fs::read(contents.binary).map_err(|source| PackageError::Binary {
+    let so = std::fs::read(contents.binary).map_err(|err| PackageError::Binary {
         path: contents.binary.display().to_string(),
-        source,
+        err,
     })?;
-    let io = |source| PackageError::Io {
+    let io = |err| PackageError::Io {
         path: out.display().to_string(),
-        source,
+        err,
     };
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
-    // Write to a temporary name first so a half-written archive never carries the final name.
-    let tmp = out.with_extension("fmu.partial");
+    // Write to a temporary name first so a half-written archive never carries the final name;
+    // the process id keeps concurrent packagers (several engineers, CI jobs) apart.
+    let tmp = out.with_extension(format!("fmu.{}.partial", std::process::id()));
     let file = std::fs::File::create(&tmp).map_err(io)?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
