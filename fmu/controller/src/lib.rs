@@ -6,11 +6,13 @@
 //! parameters to a `dipc_model::control::ControllerConfig`, and the step, which calls the plain-
 //! Rust controller. All design work happens at ExitInitializationMode; the step only runs the
 //! allocation-free per-sample update. The last line hands the model to the `fmi2-export` kit,
-//! which generates every FMI function of the `cdylib`; `cargo xtask fmu` packages it as
+//! which generates every FMI function of the `cdylib` (feature `fmi-exports`, on by default;
+//! turn it off to link this rlib next to another model's); `cargo xtask fmu` packages it as
 //! `target/fmu/FlqgController.fmu`.
 
 pub mod model;
 
 pub use model::{definition, FlqgController};
 
+#[cfg(feature = "fmi-exports")]
 fmi2_export::export_fmu!(model::FlqgController);
