@@ -108,7 +108,7 @@ const fn defaults() -> ControllerConfig {
     }
 }
 
-/// The design default for the time-default of the FMU's `DefaultExperiment`.
+/// The FMU parameter defaults as a configuration (equal to `ControllerConfig::default()`, tested).
 pub fn default_config() -> ControllerConfig {
     D
 }
