@@ -196,6 +196,47 @@ fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
+/// "stays upright" / "falls" for one run, from its logged states.
+fn upright_line(label: &str, tr: &load::Trajectory) -> String {
+    let limit = std::f64::consts::FRAC_PI_2;
+    let mut peak = 0.0f64;
+    let mut fell_at: Option<f64> = None;
+    for name in ["theta1", "theta2"] {
+        let Some(y) = tr.column(name) else { continue };
+        if let Some(i) = y.iter().position(|v| !(v.abs() < limit)) {
+            let t = tr.t[i];
+            fell_at = Some(fell_at.map_or(t, |f: f64| f.min(t)));
+        }
+        peak = y
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold(peak, |p, v| p.max(v.abs()));
+    }
+    let last = |name: &str| {
+        tr.column(name)
+            .and_then(|y| y.last().copied())
+            .map_or("—".to_string(), fmt)
+    };
+    let finals = format!(
+        "final θ0 = {} m, θ1 = {} rad, θ2 = {} rad at t = {} s",
+        last("theta0"),
+        last("theta1"),
+        last("theta2"),
+        tr.t.last().map_or("—".to_string(), |t| fmt(*t))
+    );
+    match fell_at {
+        Some(t) => format!(
+            "- {label}: **falls** — a link passes ±π/2 at t = {} s (largest |θ1|, |θ2| = {} rad; {finals}).",
+            fmt(t),
+            fmt(peak)
+        ),
+        None => format!(
+            "- {label}: **stays upright** (largest |θ1|, |θ2| = {} rad; {finals}).",
+            fmt(peak)
+        ),
+    }
+}
+
 /// The report under construction.
 pub struct Ctx {
     pub out_dir: PathBuf,
@@ -553,6 +594,7 @@ impl Ctx {
             })
             .collect();
         let mut any = false;
+        let mut upright = Vec::new();
         let mut markers: Vec<(f64, String)> = Vec::new();
         for (c, color) in ctrls.iter().zip([plots::BASELINE, plots::PROPOSED]) {
             let Some(run) = e.run(c) else { continue };
@@ -575,6 +617,13 @@ impl Ctx {
             } else {
                 format!("{c} ({})", run.status)
             };
+            if let Some(tr) = content
+                .instances
+                .values()
+                .find(|tr| tr.column("theta1").is_some())
+            {
+                upright.push(upright_line(&label, tr));
+            }
             for (i, (var, _)) in rows.iter().enumerate() {
                 // The plant's states come from the instance that logs theta0; the force from the
                 // controller (`ctrl`) when it logs `u`, else from whichever instance does.
@@ -624,7 +673,13 @@ impl Ctx {
                 "events".into()
             },
         };
-        Ok(self.save(&fig, stem))
+        Ok(self.save(&fig, stem).map(|link| {
+            format!(
+                "{link}**Does it stay upright?** (from the logged trajectory: both links within \
+                 ±π/2 rad for the whole run)\n\n{}\n",
+                upright.join("\n")
+            )
+        }))
     }
 
     fn monte_carlo(&mut self, md: &mut String) {
@@ -1303,6 +1358,32 @@ mod tests {
         assert_eq!(sweep_label(&r, "Ts"), Some(5.0));
         assert_eq!(sweep_label(&r, "eps"), Some(0.01));
         assert_eq!(sweep_label(&r, "lpha1"), None);
+    }
+
+    #[test]
+    fn a_link_passing_half_pi_is_reported_as_falling_at_that_time() {
+        let mut tr = load::Trajectory {
+            t: vec![0.0, 1.0, 2.0, 3.0],
+            columns: BTreeMap::new(),
+        };
+        tr.columns.insert("theta0".into(), vec![0.0, 0.1, 0.2, 0.3]);
+        tr.columns.insert("theta1".into(), vec![0.5, 1.0, 1.2, 3.0]);
+        tr.columns.insert("theta2".into(), vec![0.5, 1.6, 0.0, 0.0]);
+        let line = upright_line("LQR", &tr);
+        assert!(
+            line.starts_with("- LQR: **falls** — a link passes ±π/2 at t = 1 s"),
+            "{line}"
+        );
+        assert!(line.contains("largest |θ1|, |θ2| = 3 rad"), "{line}");
+        tr.columns.insert("theta1".into(), vec![0.5, 0.2, 0.1, 0.0]);
+        tr.columns
+            .insert("theta2".into(), vec![0.5, 0.2, 0.1, 0.01]);
+        let line = upright_line("LQR", &tr);
+        assert!(line.starts_with("- LQR: **stays upright**"), "{line}");
+        assert!(
+            line.contains("final θ0 = 0.3 m, θ1 = 0 rad, θ2 = 0.01 rad at t = 3 s"),
+            "{line}"
+        );
     }
 
     #[test]

@@ -306,6 +306,15 @@ fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
         );
     }
     assert!(summary.figures.len() >= 6);
+    // The synthetic runs decay from 0.52 rad: both stay upright, and the report says so.
+    assert!(
+        md.contains("- LQR: **stays upright** (largest |θ1|, |θ2| = 0.52 rad;"),
+        "{md}"
+    );
+    assert!(
+        md.contains("- FLQR: **stays upright** (largest |θ1|, |θ2| = 0.416 rad;"),
+        "{md}"
+    );
     // The disturbance instants recorded in the MCAP's plan are drawn and labelled.
     let svg = std::fs::read_to_string(d.join("figures/fig6_ideal.svg")).unwrap();
     assert!(
