@@ -203,7 +203,8 @@ fn upright_line(label: &str, tr: &load::Trajectory) -> String {
     let mut fell_at: Option<f64> = None;
     for name in ["theta1", "theta2"] {
         let Some(y) = tr.column(name) else { continue };
-        if let Some(i) = y.iter().position(|v| !(v.abs() < limit)) {
+        // NaN (a diverged run) counts as fallen.
+        if let Some(i) = y.iter().position(|v| v.abs() >= limit || v.is_nan()) {
             let t = tr.t[i];
             fell_at = Some(fell_at.map_or(t, |f: f64| f.min(t)));
         }
