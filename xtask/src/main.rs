@@ -1,11 +1,16 @@
 //! `cargo xtask <command>`: project automation that would otherwise be shell scripts.
 //!
 //! Each subcommand lives in its own module with an `Args` struct and a `run` function; `main`
-//! only parses and dispatches. Planned: `test`, `demo`, `bench` (added by their owners).
+//! only parses and dispatches: `fmu` packages the FMUs, `test` runs every check CI runs, `demo`
+//! runs the paper's experiments and writes the report, `bench` runs the benchmarks.
 
 use clap::{Parser, Subcommand};
 
+mod bench;
+mod cmd;
+mod demo;
 mod fmu;
+mod test;
 
 #[derive(Parser)]
 #[command(
@@ -21,10 +26,19 @@ struct Cli {
 enum Command {
     /// Build the FMU cdylibs and package them as target/fmu/<modelIdentifier>.fmu
     Fmu(fmu::Args),
+    /// Run every check CI runs: fmt, clippy, Rust tests, `dipc check` on examples, the fmpy suite
+    Test(test::Args),
+    /// Build everything, run the paper's experiments into out/ and write out/report.md
+    Demo(demo::Args),
+    /// Run the benchmarks (release) and print ratios against baselines measured in the same run
+    Bench(bench::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Fmu(args) => fmu::run(args),
+        Command::Test(args) => test::run_all(args),
+        Command::Demo(args) => demo::run_demo(args),
+        Command::Bench(args) => bench::run_bench(args),
     }
 }

@@ -1,0 +1,29 @@
+//! `cargo xtask bench`: build the FMUs and run the `dipc-bench` binary in release; it measures
+//! every number and its baseline in the same run (see docs/performance.md).
+
+use crate::cmd::{self, cargo, run};
+use anyhow::Result;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Arguments passed to the bench binary
+    #[arg(last = true)]
+    bench_args: Vec<String>,
+}
+
+pub fn run_bench(args: Args) -> Result<()> {
+    cmd::build_tools()?;
+    run(
+        "dipc-bench (release)",
+        cargo()
+            .args([
+                "run",
+                "--release",
+                "--quiet",
+                "--package",
+                "dipc-bench",
+                "--",
+            ])
+            .args(&args.bench_args),
+    )
+}

@@ -1,0 +1,61 @@
+//! `cargo xtask test`: every check CI runs, in order of cost — formatting, lints, the FMUs, the Rust
+//! tests, `dipc check` over every example, then the fmpy validation suite (tests/run_python.sh).
+
+use crate::cmd::{self, cargo, run};
+use anyhow::Result;
+use std::process::Command;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Skip the Python (fmpy) suite
+    #[arg(long)]
+    no_python: bool,
+    /// Extra arguments passed to pytest (e.g. `-k plant -x`)
+    #[arg(last = true)]
+    pytest_args: Vec<String>,
+}
+
+pub fn run_all(args: Args) -> Result<()> {
+    run(
+        "cargo fmt --check",
+        cargo().args(["fmt", "--all", "--", "--check"]),
+    )?;
+    run(
+        "cargo clippy -D warnings",
+        cargo().args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ]),
+    )?;
+    // The runner's and the plant's integration tests load the packaged FMUs: build them first.
+    cmd::build_tools()?;
+    // Release profile: shares the artifacts just built for the FMUs and dipc.
+    run(
+        "cargo test --workspace (release)",
+        cargo().args(["test", "--workspace", "--release"]),
+    )?;
+    let dipc = cmd::dipc_bin();
+    let scripts = cmd::example_scripts()?;
+    for script in &scripts {
+        run(
+            &format!("dipc check {}", script.display()),
+            Command::new(&dipc).arg("check").arg(script),
+        )?;
+    }
+    eprintln!("\n== xtask: {} example scripts check", scripts.len());
+    if !args.no_python {
+        run(
+            "fmpy validation suite (tests/run_python.sh)",
+            Command::new("bash")
+                .arg("tests/run_python.sh")
+                .args(&args.pytest_args)
+                .env("DIPC_BIN", &dipc),
+        )?;
+    }
+    eprintln!("\n== xtask test: all checks passed");
+    Ok(())
+}
