@@ -33,17 +33,26 @@ impl ExecTiming {
 }
 
 /// Execute `plan` with `jobs` parallel runs (0 = one per core), MCAP files into a fresh temporary
-/// directory under `scratch` (deleted afterwards), and time it.
-pub fn time_execute(plan: &Plan, jobs: usize, scratch: &Path) -> Result<ExecTiming, ExecError> {
-    let dir = tempfile::Builder::new()
-        .prefix("dipc-bench-")
-        .tempdir_in(scratch)
-        .map_err(|e| ExecError::OutDir {
-            path: scratch.to_path_buf(),
-            source: e,
-        })?;
+/// directory under `scratch` (deleted afterwards; `None` writes no MCAP), and time it.
+pub fn time_execute(
+    plan: &Plan,
+    jobs: usize,
+    scratch: Option<&Path>,
+) -> Result<ExecTiming, ExecError> {
+    let dir = match scratch {
+        Some(s) => Some(
+            tempfile::Builder::new()
+                .prefix("dipc-bench-")
+                .tempdir_in(s)
+                .map_err(|e| ExecError::OutDir {
+                    path: s.to_path_buf(),
+                    source: e,
+                })?,
+        ),
+        None => None,
+    };
     let opts = ExecOptions {
-        out_dir: Some(dir.path().to_path_buf()),
+        out_dir: dir.as_ref().map(|d| d.path().to_path_buf()),
         jobs,
         keep_traces: false,
         instantiate: Default::default(),
@@ -84,6 +93,16 @@ pub fn time_execute(plan: &Plan, jobs: usize, scratch: &Path) -> Result<ExecTimi
         failed,
         mcap_bytes,
     })
+}
+
+/// Wall seconds of [`load_fmus`] (unzip, hash, parse, dlopen of every FMU of the plan), the
+/// fixed cost each `execute` pays before its runs.
+pub fn time_load(plan: &Plan) -> Result<f64, ExecError> {
+    let t0 = Instant::now();
+    let fmus = load_fmus(plan)?;
+    let dt = t0.elapsed().as_secs_f64();
+    drop(fmus);
+    Ok(dt)
 }
 
 /// Allocations on this thread made by the master for the first run of `plan` over `steps`

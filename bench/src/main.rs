@@ -48,6 +48,13 @@ struct Args {
     /// Internal: execute this plan JSON once and print the peak RSS (memory section).
     #[arg(long, hide = true)]
     child_plan: Option<PathBuf>,
+    /// Internal: --child-plan writes no MCAP (for profiling the master alone).
+    #[arg(long, hide = true)]
+    child_no_mcap: bool,
+    /// Write the paper_realistic plan the bench times (JSON) to this file and exit (for
+    /// profiling: `perf record dipc-bench --child-plan FILE`).
+    #[arg(long)]
+    dump_plan: Option<PathBuf>,
     /// Internal: parallel runs for --child-plan.
     #[arg(long, hide = true, default_value_t = 0)]
     child_jobs: usize,
@@ -116,7 +123,9 @@ impl Report {
         self.lines.push((what.to_string(), value, note));
     }
     fn skip(&mut self, what: &str, why: &str) {
-        self.row(what, "skipped".into(), why.to_string());
+        // One line: diagnostics span several.
+        let first = why.lines().find(|l| !l.trim().is_empty()).unwrap_or(why);
+        self.row(what, "skipped".into(), first.trim().to_string());
     }
     fn target(&mut self, what: &str, measured: String, pass: Option<bool>) {
         self.targets.push((what.to_string(), measured, pass));
@@ -172,7 +181,8 @@ fn real_main() -> Result<()> {
     let args = Args::parse();
     let scratch = args.scratch.clone().unwrap_or_else(std::env::temp_dir);
     if let Some(plan) = &args.child_plan {
-        return child(plan, args.child_jobs, &scratch);
+        let out = (!args.child_no_mcap).then_some(scratch.as_path());
+        return child(plan, args.child_jobs, out);
     }
     let ws = workspace();
     let fmu_dir = args
@@ -182,6 +192,11 @@ fn real_main() -> Result<()> {
     let plant_path = fmu_dir.join("DipcPlant.fmu");
     let ctrl_path = fmu_dir.join("FlqgController.fmu");
     let b = Budget::new(args.quick);
+    if let Some(path) = &args.dump_plan {
+        let plan = plans::paper_realistic(&plant_path, &ctrl_path, b.run_stop, H, plans::LAW_FLQR);
+        std::fs::write(path, plan.to_json())?;
+        return Ok(());
+    }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -373,7 +388,7 @@ fn time_plan(
     plan: &dipc_plan::Plan,
     jobs: usize,
     trials: usize,
-    scratch: &Path,
+    scratch: Option<&Path>,
 ) -> Result<Vec<ExecTiming>> {
     let mut v = Vec::new();
     for _ in 0..trials {
@@ -397,8 +412,8 @@ fn closed_loop(
 ) -> Result<Option<f64>> {
     let plan = plans::paper_realistic(plant_path, ctrl_path, b.run_stop, H, plans::LAW_FLQR);
     // Warm-up (page cache of the FMUs, first dlopen), then the timed trials.
-    exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, scratch)?;
-    let runner = time_plan(&plan, 1, b.run_trials, scratch)?;
+    exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, Some(scratch))?;
+    let runner = time_plan(&plan, 1, b.run_trials, Some(scratch))?;
     let rt = rt_summary(&runner);
     r.row(
         &format!(
@@ -412,6 +427,27 @@ fn closed_loop(
         ),
     );
 
+    // Where the runner's time goes: the same plan without MCAP, and the FMU loading alone.
+    let bare = rt_summary(&time_plan(&plan, 1, b.run_trials, None)?);
+    r.row(
+        "  same, no MCAP written",
+        pm(&bare, "×RT", 0),
+        format!(
+            "MCAP costs {:.2} µs per step",
+            1e6 * H * (1.0 / rt.median - 1.0 / bare.median)
+        ),
+    );
+    let load_ms = repeat(0, b.run_trials, || exp::time_load(&plan).map(|s| s * 1e3))?;
+    r.row(
+        "  loading both FMUs (unzip, sha256, dlopen) per execute",
+        pm(&load_ms, "ms", 0),
+        format!(
+            "= {:.2} µs per step over {} s",
+            1e3 * load_ms.median / (b.run_stop / H),
+            b.run_stop
+        ),
+    );
+
     let example = ws.join("examples/paper_realistic.dipc");
     let mut headline = rt;
     if example.is_file() {
@@ -420,7 +456,7 @@ fn closed_loop(
             Ok(p) => {
                 let one = plans::with_stop(plans::single_run(p, "FLQG"), b.run_stop);
                 let name = one.runs[0].name.clone();
-                let t = time_plan(&one, 1, b.run_trials, scratch)?;
+                let t = time_plan(&one, 1, b.run_trials, Some(scratch))?;
                 let s = rt_summary(&t);
                 r.row(
                     &format!("examples/paper_realistic.dipc run `{name}`"),
@@ -549,8 +585,8 @@ fn sweep(
         }
     }
     let runs = plan.runs.len();
-    let one = time_plan(&plan, 1, b.sweep_trials, scratch)?;
-    let all = time_plan(&plan, 0, b.sweep_trials, scratch)?;
+    let one = time_plan(&plan, 1, b.sweep_trials, Some(scratch))?;
+    let all = time_plan(&plan, 0, b.sweep_trials, Some(scratch))?;
     let wall = |t: &[ExecTiming]| {
         Summary::of(&t.iter().map(|x| x.wall_s).collect::<Vec<_>>()).expect("trials")
     };
@@ -579,7 +615,7 @@ fn sweep(
 }
 
 /// Execute one plan in this process (child side of the memory section).
-fn child(plan_path: &Path, jobs: usize, scratch: &Path) -> Result<()> {
+fn child(plan_path: &Path, jobs: usize, scratch: Option<&Path>) -> Result<()> {
     let text = std::fs::read_to_string(plan_path)?;
     let plan = dipc_plan::Plan::from_json(&text)?;
     let t = exp::time_execute(&plan, jobs, scratch)?;
