@@ -4,9 +4,14 @@ and its ERRATA, not from our Rust code."""
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+import scipy.linalg
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.simulation import apply_start_values
 from scipy.integrate import solve_ivp
 
 import reference_dipc as ref_model
@@ -64,3 +69,179 @@ def test_plant_fmu_matches_scipy_on_the_paper_equations(plant_fmu, params):
     err = np.max(np.abs(ours - traj), axis=0)
     assert np.all(err < 1e-8), dict(zip(STATES, err))
     assert np.max(np.abs(traj[:, 1])) > 0.1  # the pendulum moved
+
+
+# --- the controller FMU's design and per-sample math ----------------------------------------
+
+CTRL_IN = [f"y_{s}" for s in STATES]
+DESIGN = ["m0", "m1", "m2", "L1", "L2", "J1", "J2", "g"]
+
+
+def controller_design(fmu, start_values: dict) -> dict[str, float]:
+    """Every Real variable of the controller after ExitInitializationMode (calculated parameters
+    included), read through fmpy's FMU2Slave."""
+    md = read_model_description(str(fmu))
+    unzip = extract(str(fmu))
+    try:
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="design")
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        left = apply_start_values(slave, md, dict(start_values))
+        assert not left, f"could not set {left}"
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        reals = [v for v in md.modelVariables if v.type == "Real"]
+        values = slave.getReal([v.valueReference for v in reals])
+        slave.terminate()
+        slave.freeInstance()
+    finally:
+        shutil.rmtree(unzip, ignore_errors=True)
+    return {v.name: x for v, x in zip(reals, values)}
+
+
+def design_model(values: dict) -> ref_model.Params:
+    return ref_model.Params(**{k: values[f"design_{k}"] for k in DESIGN})
+
+
+@pytest.mark.parametrize("start", [
+    {},
+    {"Q1": 5.0, "Q2": 20.0, "Q3": 3.0, "Q4": 1.0, "Q5": 0.5, "Q6": 0.02, "R": 0.3,
+     "design_m0": 1.0, "design_L2": 0.3, "design_g": 9.81},
+], ids=["defaults", "changed"])
+def test_lqr_gain_matches_scipy_care(controller_fmu, start):
+    v = controller_design(controller_fmu, start)
+    A, B = ref_model.linearize(design_model(v))
+    Q = np.diag([v[f"Q{i}"] for i in range(1, 7)])
+    R = np.array([[v["R"]]])
+    K = ref_model.lqr(A, B, Q, R).ravel()
+    got = np.array([v[f"K_used{i}"] for i in range(1, 7)])
+    np.testing.assert_allclose(got, K, rtol=1e-8, atol=0)
+    if start:  # the design really used the parameters: the gain moved away from the default's
+        v0 = controller_design(controller_fmu, {})
+        assert np.max(np.abs(got / [v0[f"K_used{i}"] for i in range(1, 7)] - 1)) > 1e-2
+
+
+def test_explicit_gain_is_used_as_given(controller_fmu):
+    k = [3.16, -125.95, 145.03, 4.84, -1.08, 12.63]
+    v = controller_design(controller_fmu, {"use_explicit_gain": True})
+    np.testing.assert_array_equal([v[f"K_used{i}"] for i in range(1, 7)], k)
+
+
+def sine_measurements(n: int, h: float, amp: float = 1.0) -> tuple[np.ndarray, dict]:
+    t = np.arange(n + 1) * h
+    cols = {}
+    for i, name in enumerate(CTRL_IN):
+        a = amp * (0.3 if i < 3 else 1.2)
+        cols[name] = a * np.sin(2 * np.pi * (0.4 + 0.37 * i) * t + 0.3 * i)
+    cols["ref_theta0"] = np.where(t >= 0.5, 0.2, 0.0)
+    return t, cols
+
+
+def run_controller(fmu, start: dict, t, cols) -> dict:
+    out = ["u", "fuzzy_e", "fuzzy_ec"] + [f"xhat_{s}" for s in STATES]
+    res = simulate_fmu(str(fmu), start_time=0.0, stop_time=float(t[-1]),
+                       output_interval=float(t[1] - t[0]), input=piecewise_input(t, cols),
+                       start_values=start, output=out)
+    return {k: np.asarray(res[k]) for k in out}
+
+
+def test_lqr_law_is_minus_k_times_the_set_point_error(controller_fmu):
+    t, cols = sine_measurements(500, 1e-3)
+    v = controller_design(controller_fmu, {})
+    K = np.array([v[f"K_used{i}"] for i in range(1, 7)])
+    res = run_controller(controller_fmu, {"law": 1, "estimator": 1}, t, cols)
+    # u at point k is computed in the step from t_{k-1} from the inputs set before it
+    y = np.stack([cols[c] for c in CTRL_IN], axis=1)
+    err = y.copy()
+    err[:, 0] -= cols["ref_theta0"]
+    want = -err @ K
+    np.testing.assert_allclose(res["u"][1:], want[:-1], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(res["u"][0], want[0], rtol=1e-12, atol=1e-12)
+
+
+def zoh(A, B, Ts):
+    M = np.zeros((7, 7))
+    M[:6, :6], M[:6, 6:] = A, B
+    E = scipy.linalg.expm(M * Ts)
+    return E[:6, :6], E[:6, 6:]
+
+
+def van_loan(A, Qc, Ts):
+    n = A.shape[0]
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n], M[:n, n:], M[n:, n:] = -A, Qc, A.T
+    E = scipy.linalg.expm(M * Ts)
+    Ad = E[n:, n:].T
+    return Ad @ E[:n, n:]
+
+
+@pytest.mark.parametrize("start", [{}, {"kf_q_force": 4.0, "kf_r2": 1e-4, "kf_q_state5": 1.0,
+                                        "Ts": 0.002}], ids=["defaults", "changed"])
+def test_kalman_filter_matches_a_scipy_dare_design(controller_fmu, start):
+    """estimator = kalman, law = LQR: the FMU's x̂ follows the current-estimate filter whose gain
+    is L = P (P + Rd)^-1, P from scipy's DARE on the ZOH / Van Loan discretization."""
+    v = controller_design(controller_fmu, start)
+    Ts = v["Ts"]
+    A, B = ref_model.linearize(design_model(v))
+    Ad, Bd = zoh(A, B, Ts)
+    Qc = v["kf_q_force"] * (B @ B.T) + np.diag([v[f"kf_q_state{i}"] for i in range(1, 7)])
+    Qd = van_loan(A, Qc, Ts)
+    Rd = np.diag([v[f"kf_r{i}"] for i in range(1, 7)])
+    P = scipy.linalg.solve_discrete_are(Ad.T, np.eye(6), Qd, Rd)
+    L = P @ np.linalg.inv(P + Rd)
+
+    t, cols = sine_measurements(400, Ts)
+    res = run_controller(controller_fmu, {"law": 1, "estimator": 2} | start, t, cols)
+    y = np.stack([cols[c] for c in CTRL_IN], axis=1)
+    xhat = np.stack([res[f"xhat_{s}"] for s in STATES], axis=1)
+    u = res["u"]
+    pred = xhat[:-1] @ Ad.T + np.outer(u[:-1], Bd[:, 0])  # from the FMU's own x̂_k-1, u_k-1
+    want = pred + (y[:-1] - pred) @ L.T
+    np.testing.assert_allclose(xhat[1:], want, rtol=0, atol=1e-9)
+    assert np.max(np.abs(xhat[:, 3:] - y[:, 3:])) > 1e-3  # the filter did filter
+
+
+def test_flqr_command_matches_scikit_fuzzy(controller_fmu):
+    """law = FLQR with the paper's scalings: fuzzy_e/ec follow Eq. (14) and
+    u = -K_U · FLC(K_E e, K_EC ec) with FLC = scikit-fuzzy's Mamdani/centroid, over a trajectory
+    that sweeps the whole universe (including saturation)."""
+    from fuzzy_ref import SkfuzzyFlc
+
+    start = {"law": 2, "estimator": 1, "fuzzy_auto_scale": False, "K_E": 3.0, "K_EC": 0.3,
+             "K_U": 32.0}
+    v = controller_design(controller_fmu, start)
+    K = np.array([v[f"K_used{i}"] for i in range(1, 7)])
+    assert (v["K_E_used"], v["K_EC_used"], v["K_U_used"]) == (3.0, 0.3, 32.0)
+    t, cols = sine_measurements(600, 1e-3, amp=1.5)
+    res = run_controller(controller_fmu, start, t, cols)
+    y = np.stack([cols[c] for c in CTRL_IN], axis=1)
+    err = y.copy()
+    err[:, 0] -= cols["ref_theta0"]
+    e = (err[:, :3] @ K[:3]) / K[2]
+    ec = (err[:, 3:] @ K[3:]) / K[5]
+    np.testing.assert_allclose(res["fuzzy_e"][1:], e[:-1], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(res["fuzzy_ec"][1:], ec[:-1], rtol=1e-12, atol=1e-12)
+    flc = SkfuzzyFlc(universe=v["fuzzy_universe"], width=v["fuzzy_width"])
+    ks = np.arange(1, len(t), 4)
+    ref_surface = np.array([flc(3.0 * e[k - 1], 0.3 * ec[k - 1]) for k in ks])
+    got = -res["u"][ks] / 32.0
+    assert np.max(np.abs(got - ref_surface)) <= 1e-6, np.max(np.abs(got - ref_surface))
+    # the trajectory covered the universe: saturated and small inputs both occurred
+    assert np.max(np.abs(3.0 * e)) > 1.0 and np.min(np.abs(3.0 * e)) < 0.1
+
+
+def test_fuzzy_auto_scaling_follows_the_documented_rule(controller_fmu):
+    """K_EC = K_E·K6/K3 and K_U = K3/(g0·K_E), g0 the FLC's slope at the origin (scikit-fuzzy)."""
+    from fuzzy_ref import SkfuzzyFlc
+
+    v = controller_design(controller_fmu, {"law": 2, "K_E": 0.5})
+    K = [v[f"K_used{i}"] for i in range(1, 7)]
+    flc = SkfuzzyFlc()
+    # the slope is FLC(d, 0)/d = g0 - c·d + O(d²): one Richardson step removes the O(d) term
+    d = 0.002
+    g0 = 2 * flc(d / 2, 0.0) / (d / 2) - flc(d, 0.0) / d
+    assert g0 == pytest.approx(1.5, rel=1e-4)  # docs/controller.md: g0 = 1.5
+    assert v["K_E_used"] == 0.5
+    assert v["K_EC_used"] == pytest.approx(0.5 * K[5] / K[2], rel=1e-12)
+    assert v["K_U_used"] == pytest.approx(K[2] / (g0 * 0.5), rel=1e-4)
