@@ -245,3 +245,38 @@ def test_fuzzy_auto_scaling_follows_the_documented_rule(controller_fmu):
     assert v["K_E_used"] == 0.5
     assert v["K_EC_used"] == pytest.approx(0.5 * K[5] / K[2], rel=1e-12)
     assert v["K_U_used"] == pytest.approx(K[2] / (g0 * 0.5), rel=1e-4)
+
+
+@pytest.mark.parametrize("start", [{}, {"alpha1": 5.0, "alpha2": 3.0, "eps": 0.02, "Ts": 0.002}],
+                         ids=["paper", "changed"])
+def test_hgo_matches_its_exact_first_order_hold_discretization(controller_fmu, start):
+    """estimator = hgo: per position ż1 = z2 + (α2/ε)(y − z1), ż2 = (α1/ε²)(y − z1) with y linear
+    between the previous and the current sample (docs/controller.md), integrated exactly with
+    scipy's expm of the system augmented by [y, ẏ]; it starts at the measured positions, at rest."""
+    v = controller_design(controller_fmu, start)
+    a1, a2, eps, Ts = v["alpha1"], v["alpha2"], v["eps"], v["Ts"]
+    M = np.zeros((4, 4))
+    M[0, :3] = [-a2 / eps, 1.0, a2 / eps]
+    M[1, :3] = [-a1 / eps**2, 0.0, a1 / eps**2]
+    M[2, 3] = 1.0
+    E = scipy.linalg.expm(M * Ts)
+
+    t, cols = sine_measurements(300, Ts)
+    res = run_controller(controller_fmu, {"law": 1, "estimator": 3} | start, t, cols)
+    for i, s in enumerate(STATES[:3]):
+        y = cols[f"y_{s}"]
+        z = np.array([y[0], 0.0])
+        got = np.stack([res[f"xhat_{s}"], res[f"xhat_d{s}"]], axis=1)
+        np.testing.assert_allclose(got[0], z, atol=1e-15)
+        want = [z]
+        for k in range(len(t) - 1):
+            y_prev, y_new = y[max(k - 1, 0)], y[k]
+            aug = E @ np.array([z[0], z[1], y_prev, (y_new - y_prev) / Ts])
+            z = aug[:2]
+            want.append(z)
+        np.testing.assert_allclose(got, np.array(want), rtol=0, atol=1e-9,
+                                   err_msg=f"HGO on {s}")
+    # it is a real observer: after the transient the velocity estimate follows the sine's rate
+    # (amplitude 1.45 rad/s) up to the documented lag α2·ε·ÿ/α1 and two samples of delay
+    true_rate = np.gradient(cols["y_theta1"], Ts)
+    assert np.max(np.abs(res["xhat_dtheta1"][100:] - true_rate[100:])) < 0.2
