@@ -445,6 +445,47 @@ impl Ctx {
             Self::failed_runs(md, &runs);
         }
 
+        // The trajectory figure first: whether a run fell over qualifies every verdict.
+        let mut figure_md = format!(
+            "**{fig}** — states and force, {} vs {} (ours):\n\n",
+            t.baseline, t.proposed
+        );
+        let mut fallen = Vec::new();
+        match exp {
+            None => figure_md.push_str("not run.\n\n"),
+            Some(e) => {
+                let fig_title = format!(
+                    "{fig} (reproduction): {} case, {} vs {}",
+                    t.case, t.baseline, t.proposed
+                );
+                match self.trajectory_figure(e, &ctrls, &fig_title, stem) {
+                    Ok(Some((text, f))) => {
+                        figure_md.push_str(&text);
+                        fallen = f;
+                    }
+                    Ok(None) => figure_md
+                        .push_str("no trajectory available (runs or MCAP files missing).\n\n"),
+                    Err(msg) => {
+                        gaps.push(msg.clone());
+                        let _ = writeln!(figure_md, "not drawn: {}\n", md_escape(&msg));
+                    }
+                }
+            }
+        }
+        if !fallen.is_empty() {
+            let _ = writeln!(
+                md,
+                "\n> **Caution:** {} fell over (a link passed ±π/2, see {fig} below). The indices \
+                 of a run that fell describe a diverged trajectory, so comparing them with the \
+                 paper, or with each other, says nothing about stabilization performance.\n",
+                fallen
+                    .iter()
+                    .map(|c| format!("`{c}`"))
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            );
+        }
+
         // Verdicts: one per index, over the three joints.
         let _ = writeln!(
             md,
@@ -538,31 +579,7 @@ impl Ctx {
             }
         }
 
-        // The trajectory figure.
-        let _ = writeln!(
-            md,
-            "**{fig}** — states and force, {} vs {} (ours):\n",
-            t.baseline, t.proposed
-        );
-        match exp {
-            None => md.push_str("not run.\n\n"),
-            Some(e) => {
-                let fig_title = format!(
-                    "{fig} (reproduction): {} case, {} vs {}",
-                    t.case, t.baseline, t.proposed
-                );
-                match self.trajectory_figure(e, &ctrls, &fig_title, stem) {
-                    Ok(Some(link)) => md.push_str(&link),
-                    Ok(None) => {
-                        md.push_str("no trajectory available (runs or MCAP files missing).\n\n")
-                    }
-                    Err(msg) => {
-                        gaps.push(msg.clone());
-                        let _ = writeln!(md, "not drawn: {}\n", md_escape(&msg));
-                    }
-                }
-            }
-        }
+        md.push_str(&figure_md);
         let status = if exp.is_none() {
             SectionStatus::NotRun
         } else if gaps.is_empty() {
@@ -579,7 +596,7 @@ impl Ctx {
         ctrls: &[String; 2],
         title: &str,
         stem: &str,
-    ) -> Result<Option<String>, String> {
+    ) -> Result<Option<(String, Vec<String>)>, String> {
         let rows: [(&str, &str); 4] = [
             ("theta0", "θ0 cart position (m)"),
             ("theta1", "θ1 first link (rad)"),
@@ -596,6 +613,7 @@ impl Ctx {
             .collect();
         let mut any = false;
         let mut upright = Vec::new();
+        let mut fallen = Vec::new();
         let mut markers: Vec<(f64, String)> = Vec::new();
         for (c, color) in ctrls.iter().zip([plots::BASELINE, plots::PROPOSED]) {
             let Some(run) = e.run(c) else { continue };
@@ -623,7 +641,11 @@ impl Ctx {
                 .values()
                 .find(|tr| tr.column("theta1").is_some())
             {
-                upright.push(upright_line(&label, tr));
+                let line = upright_line(&label, tr);
+                if line.contains("**falls**") {
+                    fallen.push(c.clone());
+                }
+                upright.push(line);
             }
             for (i, (var, _)) in rows.iter().enumerate() {
                 // The plant's states come from the instance that logs theta0; the force from the
@@ -674,13 +696,15 @@ impl Ctx {
                 "events".into()
             },
         };
-        Ok(self.save(&fig, stem).map(|link| {
-            format!(
-                "{link}**Does it stay upright?** (from the logged trajectory: both links within \
-                 ±π/2 rad for the whole run)\n\n{}\n",
-                upright.join("\n")
-            )
-        }))
+        let text = format!(
+            "**Does it stay upright?** (from the logged trajectory: both links within ±π/2 rad \
+             for the whole run)\n\n{}\n\n",
+            upright.join("\n")
+        );
+        Ok(Some((
+            format!("{}{text}", self.save(&fig, stem).unwrap_or_default()),
+            fallen,
+        )))
     }
 
     fn monte_carlo(&mut self, md: &mut String) {

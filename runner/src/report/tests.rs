@@ -241,7 +241,8 @@ fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
         ],
     );
     // The realistic case: FLQG failed.
-    write_mcap(&d.join("paper_realistic-LQG.mcap"), "LQG", 1.0, 500);
+    // θ1(0) = 4 · 0.52 rad > π/2: this LQG run "falls".
+    write_mcap(&d.join("paper_realistic-LQG.mcap"), "LQG", 4.0, 500);
     let mut failed = run_json("FLQG", json!({}), None, json!({}));
     failed["status"] = json!("failed");
     failed["error"] = json!("fmi2DoStep returned fmi2Error at t = 3.2 s");
@@ -315,6 +316,13 @@ fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
         md.contains("- FLQR: **stays upright** (largest |θ1|, |θ2| = 0.416 rad;"),
         "{md}"
     );
+    assert!(
+        md.contains("- LQG: **falls** — a link passes ±π/2 at t = 0 s"),
+        "{md}"
+    );
+    let cautions: Vec<&str> = md.lines().filter(|l| l.contains("**Caution:**")).collect();
+    assert_eq!(cautions.len(), 1, "only Table 3 has a fallen run");
+    assert!(cautions[0].contains("`LQG` fell over"), "{}", cautions[0]);
     // The disturbance instants recorded in the MCAP's plan are drawn and labelled.
     let svg = std::fs::read_to_string(d.join("figures/fig6_ideal.svg")).unwrap();
     assert!(
