@@ -762,6 +762,30 @@ impl Ctx {
             p = t.proposed,
             b = t.baseline
         );
+        // Whether runs fell over, from their overshoot: PO of a link ≥ π/2 means it passed
+        // the horizontal (the MCAPs of a Monte Carlo are not read).
+        let fell = |r: &RunRecord| {
+            ["po_theta1", "po_theta2"]
+                .iter()
+                .filter_map(|m| r.metric(m))
+                .any(|v| v >= std::f64::consts::FRAC_PI_2)
+        };
+        if e.runs.iter().any(|r| r.metric("po_theta1").is_some()) {
+            let counts: Vec<String> = groups
+                .iter()
+                .map(|g| {
+                    let ok: Vec<&RunRecord> = runs_of(g).into_iter().filter(|r| r.ok()).collect();
+                    let k = ok.iter().filter(|r| fell(r)).count();
+                    format!("{g} {k} of {}", ok.len())
+                })
+                .collect();
+            let _ = writeln!(
+                md,
+                "Runs that fell over (PO of θ1 or θ2 ≥ π/2 rad): {}. Means over fallen runs \
+                 describe diverged trajectories.\n",
+                counts.join(", ")
+            );
+        }
         let metric_names: Vec<String> = if e.metric_names.is_empty() {
             let s: BTreeSet<String> = e
                 .runs

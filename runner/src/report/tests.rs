@@ -403,6 +403,8 @@ fn monte_carlo_intervals_and_paired_verdict_come_from_the_seeds() {
     assert!(r[8].contains("FLQG better"), "{r:?}");
     assert_eq!(r[6], "10/10");
     assert!(md.contains("FLQG is significantly lower in 12, significantly higher in 0"));
+    // Synthetic PO values are 4–5.5 "rad": every run counts as fallen.
+    assert!(md.contains("(PO of θ1 or θ2 ≥ π/2 rad): LQG 10 of 10, FLQG 10 of 10."));
     // Table 3 has FLQG lower in 10 of 12 cells (PO θ1 higher, PO θ2 tied); all 10 confirmed.
     assert!(
         md.contains("the paired interval confirms it in 10."),
