@@ -1046,7 +1046,25 @@ impl Ctx {
         } else {
             e.metric_names.clone()
         };
-        for (mi, m) in metric_names.iter().enumerate() {
+        let fell = points
+            .iter()
+            .filter(|(_, r)| {
+                ["po_theta1", "po_theta2"]
+                    .iter()
+                    .filter_map(|m| r.metric(m))
+                    .any(|v| v >= std::f64::consts::FRAC_PI_2)
+            })
+            .count();
+        if points.iter().any(|(_, r)| r.metric("po_theta1").is_some()) {
+            let _ = writeln!(
+                md,
+                "Points whose run fell over (PO of θ1 or θ2 ≥ π/2 rad): {fell} of {}.\n",
+                points.len()
+            );
+        }
+        // Heat maps for the first four metrics that have at least one finite value.
+        let mut maps_drawn = 0;
+        for m in metric_names.iter() {
             let value_at = |x: f64, y: f64| -> Option<Option<f64>> {
                 let (_, r) = points.iter().find(|(c, _)| c.0 == x && c.1 == y)?;
                 Some(r.metric(m))
@@ -1109,7 +1127,9 @@ impl Ctx {
                 }
                 md.push_str("\n\n");
             }
-            if mi < 4 && !xs.is_empty() && !ys.is_empty() {
+            let drawable = grid.iter().flatten().flatten().any(|v| v.is_finite());
+            if maps_drawn < 4 && drawable && !xs.is_empty() && !ys.is_empty() {
+                maps_drawn += 1;
                 let fig = Heatmap {
                     title: format!("HGO scan: {m} over (α1, α2), ε = {}", fmt(c.eps)),
                     x_label: "α1 (–)".into(),

@@ -432,11 +432,16 @@ fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
                 runs.push(r);
             } else {
                 let v = 0.05 + 0.001 * ((a1 - 9) * (a1 - 9) + (a2 - 5) * (a2 - 5)) as f64;
-                runs.push(run_json(&name, labels, None, json!({"rmse_theta1": v})));
+                runs.push(run_json(
+                    &name,
+                    labels,
+                    None,
+                    json!({"ts_theta1": "inf", "rmse_theta1": v}),
+                ));
             }
         }
     }
-    let v = json!({"plan": HGO_SCAN, "metrics": ["rmse_theta1"], "runs": runs});
+    let v = json!({"plan": HGO_SCAN, "metrics": ["ts_theta1", "rmse_theta1"], "runs": runs});
     std::fs::write(d.join("scan.json"), v.to_string()).unwrap();
     let summary = generate(d).unwrap();
     let md = std::fs::read_to_string(&summary.report).unwrap();
@@ -446,8 +451,12 @@ fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
     let r = row(&md, "**3**", "0.07");
     assert_eq!(r[8], "failed");
     assert!(md.contains("Lowest: 0.05 at α1 = 9, α2 = 5."), "{md}");
+    assert!(!md.contains("fell over"), "no PO metrics, no fall count");
     // Four points tie at 0.051; the rank counts only strictly lower values.
     assert!(md.contains("gives 0.051 (rank 2 of 47)"), "{md}");
+    // A metric that is ∞ everywhere gets its table but no (all-grey) heat map.
+    assert!(md.contains("### `ts_theta1` over (α1, α2)"));
+    assert!(!d.join("figures/hgo_scan_ts_theta1.png").exists());
     assert_png(&d.join("figures/hgo_scan_rmse_theta1.png"));
     assert_svg(&d.join("figures/hgo_scan_rmse_theta1.svg"));
 }
