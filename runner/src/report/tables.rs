@@ -66,6 +66,15 @@ pub fn fmt(v: f64) -> String {
     }
 }
 
+/// A number transcribed from the paper, exactly as typed (shortest round-trip form: `125.95`).
+pub fn paper_fmt(v: f64) -> String {
+    if v.is_nan() {
+        "—".into()
+    } else {
+        v.to_string()
+    }
+}
+
 /// Outcome of "is `proposed` lower than `baseline`".
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cmp {
@@ -429,7 +438,7 @@ impl Ctx {
                         _ => "—".into(),
                     };
                     let u = unit(kind, ju);
-                    let p_text = p.map_or("—".into(), |p| format!("{} {u}", fmt(p)));
+                    let p_text = p.map_or("—".into(), |p| format!("{} {u}", paper_fmt(p)));
                     let o_text = match &o {
                         Ours::Value(v) if v.is_finite() => format!("{} {u}", fmt(*v)),
                         other => other.text(),
@@ -515,9 +524,9 @@ impl Ctx {
                 oc.push(o);
                 detail.push(format!(
                     "{sym}: paper {} {} {}, ours {} {} {}",
-                    fmt(pp),
+                    paper_fmt(pp),
                     cmp_symbol(p),
-                    fmt(pb),
+                    paper_fmt(pb),
                     fmt(op),
                     cmp_symbol(o),
                     fmt(ob)
@@ -899,8 +908,8 @@ impl Ctx {
                 "| `{m}` | {} | {} | {} | {} | {paired_text} | {lower}/{} | {overlap} | {verdict} |",
                 cells[0],
                 cells[1],
-                pb.map_or("—".into(), fmt),
-                pp.map_or("—".into(), fmt),
+                pb.map_or("—".into(), paper_fmt),
+                pp.map_or("—".into(), paper_fmt),
                 diffs.len()
             );
             if pb.is_some() || panels.len() < 12 {
@@ -1028,13 +1037,13 @@ impl Ctx {
             points.len(),
             xs.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(", "),
             ys.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(", "),
-            fmt(c.alpha1_scan[0]),
-            fmt(c.alpha1_scan[1]),
-            fmt(c.alpha2_scan[0]),
-            fmt(c.alpha2_scan[1]),
-            fmt(c.alpha1),
-            fmt(c.alpha2),
-            fmt(c.eps)
+            paper_fmt(c.alpha1_scan[0]),
+            paper_fmt(c.alpha1_scan[1]),
+            paper_fmt(c.alpha2_scan[0]),
+            paper_fmt(c.alpha2_scan[1]),
+            paper_fmt(c.alpha1),
+            paper_fmt(c.alpha2),
+            paper_fmt(c.eps)
         );
         let metric_names: Vec<String> = if e.metric_names.is_empty() {
             let s: BTreeSet<String> = e
@@ -1131,7 +1140,7 @@ impl Ctx {
             if maps_drawn < 4 && drawable && !xs.is_empty() && !ys.is_empty() {
                 maps_drawn += 1;
                 let fig = Heatmap {
-                    title: format!("HGO scan: {m} over (α1, α2), ε = {}", fmt(c.eps)),
+                    title: format!("HGO scan: {m} over (α1, α2)"),
                     x_label: "α1 (–)".into(),
                     y_label: "α2 (–)".into(),
                     colorbar_label: m.clone(),
@@ -1220,14 +1229,15 @@ impl Ctx {
         let title = "The paper's printed constants".to_string();
         let _ = writeln!(md, "## {title}\n");
         let c = &self.paper.constants;
-        let _ = writeln!(
+        let _ =
+            writeln!(
             md,
             "Printed in the paper (from `{PAPER_NUMBERS_PATH}`): K = [{}], K_E = {}, K_EC = {}, \
              K_U = {}.\n",
-            c.k.iter().map(|v| fmt(*v)).collect::<Vec<_>>().join(", "),
-            fmt(c.k_e),
-            fmt(c.k_ec),
-            fmt(c.k_u)
+            c.k.iter().map(|v| paper_fmt(*v)).collect::<Vec<_>>().join(", "),
+            paper_fmt(c.k_e),
+            paper_fmt(c.k_ec),
+            paper_fmt(c.k_u)
         );
         let Some(e) = self.experiments.get(CONSTANTS).cloned() else {
             let _ = writeln!(
@@ -1293,9 +1303,9 @@ impl Ctx {
                 fmt(ke),
                 fmt(kec),
                 fmt(ku),
-                fmt(self.paper.constants.k_e),
-                fmt(self.paper.constants.k_ec),
-                fmt(self.paper.constants.k_u)
+                paper_fmt(self.paper.constants.k_e),
+                paper_fmt(self.paper.constants.k_ec),
+                paper_fmt(self.paper.constants.k_u)
             )
         });
         let _ = writeln!(
@@ -1394,6 +1404,13 @@ mod tests {
         assert_eq!(fmt(f64::INFINITY), "∞");
         assert_eq!(fmt(f64::NAN), "—");
         assert_eq!(fmt(2.5e-6), "2.500e-6");
+    }
+
+    #[test]
+    fn paper_numbers_are_printed_as_transcribed() {
+        assert_eq!(paper_fmt(-125.95), "-125.95");
+        assert_eq!(paper_fmt(0.0035), "0.0035");
+        assert_eq!(paper_fmt(4.0), "4");
     }
 
     #[test]

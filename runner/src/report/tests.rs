@@ -357,6 +357,10 @@ fn empty_directory_gives_a_report_of_not_run_sections() {
     let r = row(&md, "LQR", "Ts");
     assert_eq!((r[2], r[3]), ("not run", "5.39 s"));
     assert!(summary.experiments.is_empty());
+    // The printed gain appears digit for digit as transcribed (no rounding of -125.95).
+    let k = paper::load().unwrap().constants.k;
+    let k_text: Vec<String> = k.iter().map(|v| v.to_string()).collect();
+    assert!(md.contains(&format!("K = [{}]", k_text.join(", "))), "{md}");
     let not_run = summary
         .sections
         .iter()
