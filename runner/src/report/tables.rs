@@ -205,6 +205,16 @@ fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
+/// Whether a completed run fell over, judged from its overshoot metrics: PO of θ1 or θ2 at or
+/// beyond π/2 rad means a link passed the horizontal. `None` without those metrics.
+pub fn fell_over(r: &RunRecord) -> Option<bool> {
+    let po: Vec<f64> = ["po_theta1", "po_theta2"]
+        .iter()
+        .filter_map(|m| r.metric(m))
+        .collect();
+    (!po.is_empty()).then(|| po.iter().any(|v| *v >= std::f64::consts::FRAC_PI_2))
+}
+
 /// "stays upright" / "falls" for one run, from its logged states.
 fn upright_line(label: &str, tr: &load::Trajectory) -> String {
     let limit = std::f64::consts::FRAC_PI_2;
@@ -771,20 +781,13 @@ impl Ctx {
             p = t.proposed,
             b = t.baseline
         );
-        // Whether runs fell over, from their overshoot: PO of a link ≥ π/2 means it passed
-        // the horizontal (the MCAPs of a Monte Carlo are not read).
-        let fell = |r: &RunRecord| {
-            ["po_theta1", "po_theta2"]
-                .iter()
-                .filter_map(|m| r.metric(m))
-                .any(|v| v >= std::f64::consts::FRAC_PI_2)
-        };
-        if e.runs.iter().any(|r| r.metric("po_theta1").is_some()) {
+        // Whether runs fell over, from their overshoot (the MCAPs of a Monte Carlo are not read).
+        if e.runs.iter().any(|r| fell_over(r).is_some()) {
             let counts: Vec<String> = groups
                 .iter()
                 .map(|g| {
                     let ok: Vec<&RunRecord> = runs_of(g).into_iter().filter(|r| r.ok()).collect();
-                    let k = ok.iter().filter(|r| fell(r)).count();
+                    let k = ok.iter().filter(|r| fell_over(r) == Some(true)).count();
                     format!("{g} {k} of {}", ok.len())
                 })
                 .collect();
@@ -1057,14 +1060,9 @@ impl Ctx {
         };
         let fell = points
             .iter()
-            .filter(|(_, r)| {
-                ["po_theta1", "po_theta2"]
-                    .iter()
-                    .filter_map(|m| r.metric(m))
-                    .any(|v| v >= std::f64::consts::FRAC_PI_2)
-            })
+            .filter(|(_, r)| fell_over(r) == Some(true))
             .count();
-        if points.iter().any(|(_, r)| r.metric("po_theta1").is_some()) {
+        if points.iter().any(|(_, r)| fell_over(r).is_some()) {
             let _ = writeln!(
                 md,
                 "Points whose run fell over (PO of θ1 or θ2 ≥ π/2 rad): {fell} of {}.\n",
@@ -1201,15 +1199,33 @@ impl Ctx {
         } else {
             e.metric_names.clone()
         };
+        let judge = e.runs.iter().any(|r| fell_over(r).is_some());
         md.push_str("| run | status |");
+        if judge {
+            md.push_str(" upright? |");
+        }
         for m in &names {
             let _ = write!(md, " `{m}` |");
         }
         md.push_str("\n|---|---|");
+        if judge {
+            md.push_str("---|");
+        }
         md.push_str(&"---:|".repeat(names.len()));
         md.push('\n');
         for r in &e.runs {
             let _ = write!(md, "| `{}` | {} |", r.name, r.status);
+            if judge {
+                let _ = write!(
+                    md,
+                    " {} |",
+                    match fell_over(r) {
+                        Some(true) => "falls (PO ≥ π/2)",
+                        Some(false) => "yes",
+                        None => "—",
+                    }
+                );
+            }
             for m in &names {
                 let cell = if r.ok() {
                     r.metric(m).map_or("—".into(), fmt)

@@ -464,3 +464,36 @@ fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
     assert_png(&d.join("figures/hgo_scan_rmse_theta1.png"));
     assert_svg(&d.join("figures/hgo_scan_rmse_theta1.svg"));
 }
+
+#[test]
+fn printed_constants_runs_are_listed_with_status_and_fall_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut failed = run_json("FLQR_printed", json!({}), None, json!({}));
+    failed["status"] = json!("failed");
+    failed["error"] = json!("NaN in plant.theta1 at t = 2.5 s");
+    let v = json!({"plan": CONSTANTS, "metrics": ["po_theta1", "rmse_theta1"], "runs": [
+        run_json("LQR_designed", json!({}), None, json!({"po_theta1": 0.6, "rmse_theta1": 0.05})),
+        run_json("LQR_printed", json!({}), None, json!({"po_theta1": 3000.0, "rmse_theta1": 900.0})),
+        failed,
+    ]});
+    std::fs::write(d.join("c.metrics.json"), v.to_string()).unwrap();
+    let summary = generate(d).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    assert_eq!(
+        row(&md, "`LQR_designed`", "ok"),
+        ["`LQR_designed`", "ok", "yes", "0.6", "0.05"]
+    );
+    assert_eq!(
+        row(&md, "`LQR_printed`", "ok"),
+        ["`LQR_printed`", "ok", "falls (PO ≥ π/2)", "3000", "900"]
+    );
+    assert_eq!(
+        row(&md, "`FLQR_printed`", "failed"),
+        ["`FLQR_printed`", "failed", "—", "failed", "failed"]
+    );
+    assert!(md.contains("NaN in plant.theta1 at t = 2.5 s"));
+    assert!(summary.sections.iter().any(
+        |(t, s)| t.starts_with("The paper's printed") && matches!(s, SectionStatus::Partial(_))
+    ));
+}
