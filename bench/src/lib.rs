@@ -9,6 +9,7 @@
 //! a median and a spread. Nothing here asserts on time: the binary prints PASS/MISS against targets.
 
 pub mod alloc;
+pub mod codec;
 pub mod direct;
 pub mod exp;
 pub mod fmpy;

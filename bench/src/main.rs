@@ -71,6 +71,7 @@ struct Budget {
     sweep_stop: f64,
     sweep_trials: usize,
     alloc_n: u64,
+    codec_trials: usize,
 }
 
 impl Budget {
@@ -86,6 +87,7 @@ impl Budget {
                 sweep_stop: 1.0,
                 sweep_trials: 1,
                 alloc_n: 1_000,
+                codec_trials: 1,
             }
         } else {
             Budget {
@@ -98,6 +100,7 @@ impl Budget {
                 sweep_stop: 20.0,
                 sweep_trials: 3,
                 alloc_n: 5_000,
+                codec_trials: 3,
             }
         }
     }
@@ -447,6 +450,36 @@ fn closed_loop(
             b.run_stop
         ),
     );
+
+    // The same number of runner-shaped JSON messages through each MCAP compression setting.
+    let points = (b.run_stop / H).round() as u64;
+    let mut base = f64::NAN;
+    for codec in dipc_bench::codec::Codec::ALL {
+        let dir = tempfile::tempdir_in(scratch)?;
+        let file = dir.path().join("codec.mcap");
+        let mut bytes = 0;
+        let s = repeat(0, b.codec_trials, || {
+            dipc_bench::codec::write_run(codec, &file, points, H).map(|(w, n)| {
+                bytes = n;
+                1e6 * w / points as f64
+            })
+        })?;
+        let note = if codec == dipc_bench::codec::Codec::FormatOnly {
+            base = s.median;
+            String::new()
+        } else {
+            format!(
+                "{:.1} MB; {:.2} µs/step above formatting",
+                bytes as f64 / 1e6,
+                s.median - base
+            )
+        };
+        r.row(
+            &format!("  MCAP alone: {}", codec.label()),
+            pm(&s, "µs/step", 2),
+            note,
+        );
+    }
 
     let example = ws.join("examples/paper_realistic.dipc");
     let mut headline = rt;
