@@ -283,8 +283,109 @@ pub fn event_times(plan: &dipc_plan::Plan) -> Vec<(f64, String)> {
     out
 }
 
-/// Reads the `/fmu/<instance>` channels of an MCAP file, keeping only `wanted` variables
-/// (missing values become NaN so all columns stay aligned with `t`).
+/// At most this many variables are picked out of each message.
+pub const MAX_WANTED: usize = 16;
+
+/// Streams one JSON message object, keeping `t` (slot 0) and the wanted keys (slots 1..) as
+/// numbers and skipping everything else without building a `Value` (a 120 s run at 1 ms has
+/// 120 001 messages per instance).
+struct Pick<'a> {
+    wanted: &'a [&'a str],
+    values: &'a mut [f64; MAX_WANTED + 1],
+    present: &'a mut [bool; MAX_WANTED + 1],
+}
+
+/// The slot of a key: `Some(0)` for `t`, `Some(i + 1)` for `wanted[i]`, `None` to skip.
+struct Slot<'a>(&'a [&'a str]);
+
+/// A JSON number, or `null`/`"nan"`/`"inf"` (as the runner writes non-finite values) → f64.
+struct Num;
+
+impl<'de> serde::de::DeserializeSeed<'de> for Pick<'_> {
+    type Value = ();
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Pick<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON object")
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        while let Some(slot) = map.next_key_seed(Slot(self.wanted))? {
+            match slot {
+                Some(i) => {
+                    self.values[i] = map.next_value_seed(Num)?;
+                    self.present[i] = true;
+                }
+                None => {
+                    map.next_value::<serde::de::IgnoredAny>()?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Slot<'_> {
+    type Value = Option<usize>;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Option<usize>, D::Error> {
+        d.deserialize_str(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Slot<'_> {
+    type Value = Option<usize>;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a key")
+    }
+    fn visit_str<E: serde::de::Error>(self, k: &str) -> Result<Option<usize>, E> {
+        if k == "t" {
+            return Ok(Some(0));
+        }
+        Ok(self.0.iter().position(|w| *w == k).map(|i| i + 1))
+    }
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Num {
+    type Value = f64;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<f64, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Num {
+    type Value = f64;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a number")
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<f64, E> {
+        Ok(v)
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<f64, E> {
+        Ok(v as f64)
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<f64, E> {
+        Ok(if v { 1.0 } else { 0.0 })
+    }
+    fn visit_unit<E>(self) -> Result<f64, E> {
+        Ok(f64::NAN)
+    }
+    fn visit_none<E>(self) -> Result<f64, E> {
+        Ok(f64::NAN)
+    }
+    fn visit_str<E>(self, v: &str) -> Result<f64, E> {
+        Ok(number(&Value::String(v.to_string())))
+    }
+}
+
+/// Reads the `/fmu/<instance>` channels of an MCAP file, keeping only `wanted` variables (at most
+/// [`MAX_WANTED`]; missing values become NaN so all columns stay aligned with `t`).
 pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapContent> {
     let bytes = std::fs::read(path)
         .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
@@ -308,22 +409,31 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
         if instance.contains('/') || msg.channel.message_encoding != "json" {
             continue;
         }
-        let Ok(Value::Object(obj)) = serde_json::from_slice::<Value>(&msg.data) else {
-            continue;
+        let mut values = [f64::NAN; MAX_WANTED + 1];
+        let mut present = [false; MAX_WANTED + 1];
+        let pick = Pick {
+            wanted: &wanted[..wanted.len().min(MAX_WANTED)],
+            values: &mut values,
+            present: &mut present,
         };
-        let Some(t) = obj.get("t").map(number).filter(|t| t.is_finite()) else {
+        let mut de = serde_json::Deserializer::from_slice(&msg.data);
+        if serde::de::DeserializeSeed::deserialize(pick, &mut de).is_err() {
             continue;
-        };
+        }
+        let t = values[0];
+        if !(present[0] && t.is_finite()) {
+            continue;
+        }
         let traj = out.instances.entry(instance.to_string()).or_default();
         let n = traj.t.len();
         traj.t.push(t);
-        for &w in wanted {
-            if let Some(v) = obj.get(w) {
+        for (i, &w) in wanted.iter().take(MAX_WANTED).enumerate() {
+            if present[i + 1] {
                 let col = traj
                     .columns
                     .entry(w.to_string())
                     .or_insert_with(|| vec![f64::NAN; n]);
-                col.push(number(v));
+                col.push(values[i + 1]);
             }
         }
         for col in traj.columns.values_mut() {
@@ -366,6 +476,53 @@ mod tests {
         assert_eq!(flqr.metric("ts_theta0"), None);
         assert_eq!(flqr.error.as_deref(), Some("fmi2DoStep: Discard"));
         assert_eq!(flqr.metric_errors["ts_theta0"], "empty");
+    }
+
+    #[test]
+    fn trajectories_keep_wanted_columns_aligned_with_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.mcap");
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(
+            std::fs::File::create(&path).unwrap(),
+        ))
+        .unwrap();
+        let ch = w
+            .add_channel(0, "/fmu/plant", "json", &BTreeMap::new())
+            .unwrap();
+        let other = w
+            .add_channel(0, "/stimulus/plant/u", "json", &BTreeMap::new())
+            .unwrap();
+        let msgs: [(u16, &str); 5] = [
+            (
+                ch,
+                r#"{"t": 0, "theta1": 0.5, "extra": {"nested": [1, 2]}, "u": 1}"#,
+            ),
+            (other, r#"{"t": 0, "value": 9}"#),
+            (ch, r#"{"theta1": null, "t": 0.5, "u": "inf"}"#),
+            (ch, r#"{"t": 1.0, "u": -2.5e-3}"#),
+            (ch, r#"{"no_time": 1}"#),
+        ];
+        for (seq, (c, text)) in msgs.iter().enumerate() {
+            let header = mcap::records::MessageHeader {
+                channel_id: *c,
+                sequence: seq as u32,
+                log_time: seq as u64,
+                publish_time: seq as u64,
+            };
+            w.write_to_known_channel(&header, text.as_bytes()).unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        let c = read_trajectories(&path, &["theta1", "u", "theta2"]).unwrap();
+        assert!(c.problem.is_none());
+        assert_eq!(c.instances.keys().collect::<Vec<_>>(), ["plant"]);
+        let p = &c.instances["plant"];
+        assert_eq!(p.t, [0.0, 0.5, 1.0]);
+        let th1 = p.column("theta1").unwrap();
+        assert_eq!(th1[0], 0.5);
+        assert!(th1[1].is_nan() && th1[2].is_nan());
+        assert_eq!(p.column("u").unwrap(), [1.0, f64::INFINITY, -2.5e-3]);
+        assert!(p.column("theta2").is_none());
     }
 
     #[test]
