@@ -722,7 +722,26 @@ impl Figure for IntervalPanels {
             for (i, g) in p.groups.iter().enumerate() {
                 let key = SegmentValue::CenterOf(i as u32);
                 let (mean, lo, hi) = (g.2, g.3, g.4);
+                if let Some(Some(pv)) = p.paper.get(i) {
+                    chart
+                        .draw_series(std::iter::once(Cross::new(
+                            (key.clone(), *pv),
+                            8,
+                            BLACK.stroke_width(3),
+                        )))
+                        .map_err(de)?;
+                }
                 if !mean.is_finite() {
+                    // Every seed failed or never settled (∞): say so instead of an empty slot.
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            "no finite value",
+                            (key.clone(), 0.5 * (y0 + y1)),
+                            font(14.0)
+                                .color(&g.1)
+                                .pos(Pos::new(HPos::Center, VPos::Center)),
+                        )))
+                        .map_err(de)?;
                     continue;
                 }
                 if lo.is_finite() && hi.is_finite() {
@@ -738,21 +757,8 @@ impl Figure for IntervalPanels {
                         .map_err(de)?;
                 }
                 chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (key.clone(), mean),
-                        6,
-                        g.1.filled(),
-                    )))
+                    .draw_series(std::iter::once(Circle::new((key, mean), 6, g.1.filled())))
                     .map_err(de)?;
-                if let Some(Some(pv)) = p.paper.get(i) {
-                    chart
-                        .draw_series(std::iter::once(Cross::new(
-                            (key, *pv),
-                            8,
-                            BLACK.stroke_width(3),
-                        )))
-                        .map_err(de)?;
-                }
             }
         }
         // One legend for the whole figure.
