@@ -139,6 +139,11 @@ def paper_examples():
     return sorted((ROOT / "examples").glob("paper_*.dipc"))
 
 
+def top_examples():
+    """The paper's experiments and the other top-level scripts (e.g. the HGO scan)."""
+    return sorted((ROOT / "examples").glob("*.dipc"))
+
+
 def feature_examples():
     return sorted((ROOT / "examples" / "features").glob("*.dipc"))
 
@@ -158,7 +163,7 @@ def example_stop(plan: dict) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("example", paper_examples() + feature_examples(),
+@pytest.mark.parametrize("example", top_examples() + feature_examples(),
                          ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_example_matches_python_master(example, dipc, tmp_path):
     plan = dipc.plan(example)

@@ -115,8 +115,10 @@ def test_metrics_of_a_closed_loop_run_match_numpy(plant_fmu, controller_fmu, dip
 @pytest.mark.parametrize("example", sorted((ROOT / "examples").glob("paper_*.dipc")),
                          ids=lambda p: p.stem)
 def test_paper_example_metrics_match_numpy(example, dipc, tmp_path):
-    """The paper's full-length runs (120 s), logged at full rate, metrics recomputed in numpy."""
+    """The paper's full-length runs (120 s), logged at full rate, metrics recomputed in numpy
+    (the first two runs of each experiment: a full-rate 120 s MCAP takes ~20 s to parse)."""
     plan = copy.deepcopy(dipc.plan(example))
+    plan["runs"] = plan["runs"][:2]
     plan["logging"]["decimation"] = 1
     logged = plan["logging"].get("variables", [])
     if logged:
