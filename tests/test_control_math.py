@@ -280,3 +280,32 @@ def test_hgo_matches_its_exact_first_order_hold_discretization(controller_fmu, s
     # (amplitude 1.45 rad/s) up to the documented lag α2·ε·ÿ/α1 and two samples of delay
     true_rate = np.gradient(cols["y_theta1"], Ts)
     assert np.max(np.abs(res["xhat_dtheta1"][100:] - true_rate[100:])) < 0.2
+
+
+@pytest.mark.parametrize("universe,width", [(1.0, 1.0), (2.0, 1.5)])
+def test_fuzzy_surface_on_a_grid_matches_scikit_fuzzy(controller_fmu, universe, width):
+    """Fig. 3 as data, through the FMU: with K = K_used, estimator = none, K_E = K_EC = K_U = 1 and
+    only y_theta2 and y_dtheta2 non-zero, Eq. (14) gives e = y_theta2, ec = y_dtheta2, so each
+    communication step evaluates u = -FLC(e, ec) at one grid point (the law is memoryless)."""
+    from fuzzy_ref import SkfuzzyFlc
+
+    start = {"law": 2, "estimator": 1, "fuzzy_auto_scale": False, "K_E": 1.0, "K_EC": 1.0,
+             "K_U": 1.0, "fuzzy_universe": universe, "fuzzy_width": width}
+    grid = np.linspace(-1.2 * universe, 1.2 * universe, 15)  # beyond ±U: saturation
+    E, EC = np.meshgrid(grid, grid)
+    pts = np.stack([E.ravel(), EC.ravel()], axis=1)
+    n = len(pts)
+    t = np.arange(n + 1) * 1e-3
+    cols = {c: np.zeros(n + 1) for c in CTRL_IN + ["ref_theta0"]}
+    cols["y_theta2"][:n], cols["y_dtheta2"][:n] = pts[:, 0], pts[:, 1]
+    cols["y_theta2"][n], cols["y_dtheta2"][n] = pts[-1]
+    res = run_controller(controller_fmu, start, t, cols)
+    np.testing.assert_allclose(res["fuzzy_e"][1:], pts[:, 0], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(res["fuzzy_ec"][1:], pts[:, 1], rtol=0, atol=1e-14)
+    flc = SkfuzzyFlc(universe=universe, width=width)
+    want = np.array([flc(e, ec) for e, ec in pts])
+    got = -res["u"][1:]
+    worst = np.max(np.abs(got - want))
+    assert worst <= 1e-6 * universe, f"surface differs by {worst}"
+    # a real surface: odd, saturating at ±(8/9)U in the corners for width 1
+    assert np.max(np.abs(want)) > 0.5 * universe
