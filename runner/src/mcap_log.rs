@@ -128,6 +128,11 @@ pub fn write_mcap(
     })?;
     let opts = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
+        // Level 1 on the calling thread: several times faster than the default level with extra
+        // threads and, for these JSON messages, a smaller file; sweeps parallelize across runs,
+        // so compressor threads would only compete with them (docs/performance.md).
+        .compression_level(1)
+        .compression_threads(0)
         .profile("")
         .library(format!("dipc {}", env!("CARGO_PKG_VERSION")));
     let mut w = opts.create(BufWriter::new(file))?;

@@ -92,25 +92,55 @@ impl PlantParams {
 
 /// The mass matrix D(q) (symmetric positive definite).
 pub fn mass_matrix(b: &Lumped, x: &Vector6<f64>) -> Matrix3<f64> {
-    let (c1, c2, c12) = (x[1].cos(), x[2].cos(), (x[1] - x[2]).cos());
+    mass_matrix_trig(b, &Trig::of(x))
+}
+
+/// sin/cos of θ1, θ2 and θ1 − θ2, computed once per evaluation (two `sin_cos` calls and the
+/// angle-difference identities instead of six trigonometric calls: the hot path of the plant).
+struct Trig {
+    s1: f64,
+    c1: f64,
+    s2: f64,
+    c2: f64,
+    s12: f64,
+    c12: f64,
+}
+
+impl Trig {
+    fn of(x: &Vector6<f64>) -> Trig {
+        let (s1, c1) = x[1].sin_cos();
+        let (s2, c2) = x[2].sin_cos();
+        Trig {
+            s1,
+            c1,
+            s2,
+            c2,
+            s12: s1 * c2 - c1 * s2,
+            c12: c1 * c2 + s1 * s2,
+        }
+    }
+}
+
+fn mass_matrix_trig(b: &Lumped, t: &Trig) -> Matrix3<f64> {
     Matrix3::new(
         b.b1,
-        b.b2 * c1,
-        b.b3 * c2,
-        b.b2 * c1,
+        b.b2 * t.c1,
+        b.b3 * t.c2,
+        b.b2 * t.c1,
         b.b4,
-        b.b5 * c12,
-        b.b3 * c2,
-        b.b5 * c12,
+        b.b5 * t.c12,
+        b.b3 * t.c2,
+        b.b5 * t.c12,
         b.b6,
     )
 }
 
 /// State derivative ẋ = f(x, F) with F the total horizontal force on the cart (N).
 pub fn derivatives(b: &Lumped, g: f64, x: &Vector6<f64>, force: f64) -> Vector6<f64> {
-    let (s1, s2, s12) = (x[1].sin(), x[2].sin(), (x[1] - x[2]).sin());
+    let t = Trig::of(x);
+    let (s1, s2, s12) = (t.s1, t.s2, t.s12);
     let (w1, w2) = (x[4], x[5]);
-    let d = mass_matrix(b, x);
+    let d = mass_matrix_trig(b, &t);
     // C(q, q̇) q̇ with the corrected signs: row 2 has +b5 s12 θ̇2², row 3 has −b5 s12 θ̇1².
     let c_qdot = Vector3::new(
         -b.b2 * s1 * w1 * w1 - b.b3 * s2 * w2 * w2,

@@ -59,8 +59,9 @@ const ALL_PARAMETERS: &[&str] = &[
 
 /// Default minimum number of RK4 sub-steps per communication step.
 pub const DEFAULT_SUBSTEPS: i32 = 1;
-/// Default longest internal RK4 step (s): at a 1 ms communication step that is 2 sub-steps.
-pub const DEFAULT_MAX_STEP: f64 = 5e-4;
+/// Default longest internal RK4 step (s): one RK4 step per 1 ms communication step. Its error from
+/// θ1 = θ2 = 30° over 2 s is ~1e-9 against 100 steps per ms (test `default_integration_error_is_negligible_at_1_ms`).
+pub const DEFAULT_MAX_STEP: f64 = 1e-3;
 
 const P: PlantParams = PlantParams {
     m0: 0.8,

@@ -858,16 +858,17 @@ fn final_state_with_max_step(max_step: f64) -> [f64; 6] {
 
 #[test]
 fn default_integration_error_is_negligible_at_1_ms() {
-    let default = final_state_with_max_step(5e-4);
+    let default = final_state_with_max_step(1e-3);
     let fine = final_state_with_max_step(1e-5);
-    let coarse = final_state_with_max_step(1e-3);
+    let half = final_state_with_max_step(5e-4);
     let err = |a: [f64; 6]| (0..6).map(|k| (a[k] - fine[k]).abs()).fold(0.0, f64::max);
     eprintln!(
-        "max state error vs 100 RK4/ms: default {:e}, 1 RK4/ms {:e}",
+        "max state error vs 100 RK4/ms: default (1 RK4/ms) {:e}, 2 RK4/ms {:e}",
         err(default),
-        err(coarse)
+        err(half)
     );
     assert!(err(default) < 1e-8, "default error {}", err(default));
-    // RK4 is fourth order: halving the step cuts the error by about 16.
-    assert!(err(coarse) > 8.0 * err(default));
+    // RK4 is fourth order: halving the step cuts the error by about 16, so the comparison
+    // with the fine run really measures the integration error.
+    assert!(err(default) > 8.0 * err(half));
 }
