@@ -10,7 +10,6 @@ import copy
 import json
 import math
 
-import numpy as np
 import pytest
 from mcap_log import read_run
 

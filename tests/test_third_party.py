@@ -11,7 +11,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 from fmpy import simulate_fmu
 from mcap_log import read_run
 
