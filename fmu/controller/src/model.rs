@@ -4,7 +4,8 @@
 //! inputs to the measurements at the END of the step, t + h. `doStep(t, h)` then runs the
 //! controller update for time t + h and writes `u`, the command to hold over [t + h, t + 2h).
 //! At ExitInitializationMode the controller is designed and computes u(t0) from the inputs set
-//! during initialization. h must be a positive integer multiple m of Ts: the estimators advance
+//! during initialization. h must be a positive integer multiple m of Ts, m ≤ 1e6 (otherwise
+//! `fmi2DoStep` refuses the step and the instance stays usable): the estimators advance
 //! m samples (HGO along the straight line between the previous and the new measurement, Kalman
 //! m − 1 predictions and one correction) and the law runs once.
 
@@ -356,6 +357,9 @@ pub fn config_from(v: &Values) -> Result<ControllerConfig, String> {
     })
 }
 
+/// The most samples one communication step may span (bounds the work of one `fmi2DoStep`).
+pub const MAX_SAMPLES_PER_STEP: u32 = 1_000_000;
+
 /// The run-time state of one controller instance.
 #[derive(Debug, Clone)]
 pub struct FlqgController {
@@ -385,6 +389,27 @@ impl FlqgController {
     pub fn controller(&self) -> &Controller {
         &self.ctl
     }
+
+    /// The number of samples m in a communication step of length `h`: `h` must be m·Ts with
+    /// 1 ≤ m ≤ [`MAX_SAMPLES_PER_STEP`] (relative tolerance 1e-9).
+    pub fn samples_for(&self, h: f64) -> Result<u32, String> {
+        let ratio = h / self.ts;
+        let m = ratio.round();
+        if !(m >= 1.0 && (ratio - m).abs() <= 1e-9 * m) {
+            return Err(format!(
+                "communicationStepSize {h} is not a positive integer multiple of Ts = {}",
+                self.ts
+            ));
+        }
+        if m > MAX_SAMPLES_PER_STEP as f64 {
+            return Err(format!(
+                "communicationStepSize {h} spans {m:e} samples of Ts = {}, more than the \
+                 {MAX_SAMPLES_PER_STEP} one doStep may compute",
+                self.ts
+            ));
+        }
+        Ok(m as u32)
+    }
 }
 
 impl Model for FlqgController {
@@ -409,16 +434,14 @@ impl Model for FlqgController {
         Ok(m)
     }
 
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        self.samples_for(h).map(|_| ())
+    }
+
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
-        let ratio = h / self.ts;
-        let m = ratio.round();
-        if !(m >= 1.0 && (ratio - m).abs() <= 1e-9 * m.max(1.0) && m <= u32::MAX as f64) {
-            return Err(format!(
-                "communicationStepSize {h} is not a positive integer multiple of Ts = {}",
-                self.ts
-            ));
-        }
-        self.ctl.update_steps(&measurement(v), m as u32);
+        // The kit calls `check_step` first; this only guards direct users of the rlib.
+        let m = self.samples_for(h)?;
+        self.ctl.update_steps(&measurement(v), m);
         self.write_outputs(v);
         Ok(())
     }

@@ -324,14 +324,39 @@ fn step_must_be_a_multiple_of_ts() {
     assert_eq!(i.set("Ts", 2e-3), OK);
     assert_eq!(i.exit(), OK);
     assert_eq!(i.step(0.0, 4e-3), OK);
+    let u_before = i.get("u");
     assert_eq!(i.step(4e-3, 3e-3), ERROR);
     assert!(
         i.log
             .text()
-            .contains("not a positive integer multiple of Ts"),
+            .contains("instance `ts`: fmi2DoStep: communicationStepSize 0.003 refused")
+            && i.log
+                .text()
+                .contains("not a positive integer multiple of Ts"),
         "{}",
         i.log.text()
     );
+    // The refusal changed nothing: outputs unchanged, time still 4 ms, the instance usable.
+    assert_eq!(i.get("u").to_bits(), u_before.to_bits());
+    assert_eq!(i.step(4e-3, 2e-3), OK, "{}", i.log.text());
+    assert_eq!(i.step(6e-3, 6e-3), OK);
+}
+
+#[test]
+fn a_step_of_more_than_a_million_samples_is_refused() {
+    let i = Inst::new("long");
+    i.enter();
+    assert_eq!(i.set("Ts", 1e-6), OK);
+    assert_eq!(i.exit(), OK);
+    assert_eq!(i.step(0.0, 2.0), ERROR);
+    assert!(
+        i.log.text().contains("more than the 1000000"),
+        "{}",
+        i.log.text()
+    );
+    // Exactly the limit is accepted, and the instance was not harmed by the refusal.
+    assert_eq!(i.step(0.0, 1.0), OK, "{}", i.log.text());
+    assert_eq!(i.step(1.0, 1e-6), OK);
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! Errors caused by the *arguments* of a call (unknown value reference, NaN input, a fixed
 //! parameter after initialization, a wrong communication point, an illegal call sequence) return
 //! `fmi2Error` and leave the instance as it was, so that an importer can report and continue
-//! tearing down. Errors of the *model* (initialization refused, a step failed) move the instance
+//! tearing down; so does a step size the model refuses in [`Model::check_step`]. Errors of the *model* (initialization refused, a step failed) move the instance
 //! to the `error` state, from which only getters, `fmi2Reset` and `fmi2FreeInstance` lead on.
 
 use crate::model::{space_index, Kind, Model, Space, Values, Var};
@@ -655,10 +655,15 @@ impl<M: Model> Instance<M> {
                 ),
             );
         }
-        let Some(model) = self.model.as_mut() else {
+        let Some(model) = self.model.as_ref() else {
             self.state = State::Error;
             return self.fail(F, "no model state (internal error)");
         };
+        // An unacceptable step size is an argument error: refused, the instance unchanged.
+        if let Err(e) = model.check_step(h) {
+            return self.fail(F, format!("communicationStepSize {h} refused: {e}"));
+        }
+        let model = self.model.as_mut().expect("checked above");
         if let Err(e) = model.do_step(&mut self.values, t, h) {
             self.state = State::Error;
             self.last_step_status = fmi2Status::fmi2Error;

@@ -667,13 +667,22 @@ impl Values {
 /// - [`Model::initialize`] runs when initialization ends (and whenever an output is read during
 ///   initialization after a value changed): read parameters and start values, write the initial
 ///   outputs, return the model's run-time state or a reason why the parameters are unusable.
+/// - [`Model::check_step`] runs before every [`Model::do_step`]: may the model take a step of
+///   length `h` at all (a multiple of its sample period, a bounded amount of work)? An `Err` is
+///   an argument error: `fmi2DoStep` returns `fmi2Error` and the instance stays as it was.
+///   Must not allocate on success. The default accepts every `h`.
 /// - [`Model::do_step`] advances from `t` to `t + h`: read inputs, write outputs. It must not
-///   allocate on success (the kit checks outputs for NaN/Inf afterwards).
+///   allocate on success (the kit checks outputs for NaN/Inf afterwards). An `Err` here is a
+///   failure of the model and moves the instance to the `error` state.
 /// - [`Model::save_state`]/[`Model::restore_state`] carry the *dynamic* state (what `initialize`
 ///   cannot recompute from the parameters) for serialized FMU states, bit for bit.
 pub trait Model: Clone + Sized + 'static {
     const DEFINITION: &'static ModelDef;
     fn initialize(values: &mut Values) -> Result<Self, String>;
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        let _ = h;
+        Ok(())
+    }
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64) -> Result<(), String>;
     fn save_state(&self, out: &mut Vec<f64>);
     fn restore_state(&mut self, saved: &[f64]) -> Result<(), String>;

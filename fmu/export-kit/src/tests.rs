@@ -95,6 +95,12 @@ impl Model for Toy {
         v.set_real(vr::Y, v.real(vr::U) + t.x);
         Ok(t)
     }
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        if h > 0.5 {
+            return Err(format!("toy steps are at most 0.5, not {h}"));
+        }
+        Ok(())
+    }
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
         let u = v.real(vr::U);
         if u == 666.0 {
@@ -389,6 +395,45 @@ fn a_model_error_moves_to_the_error_state_until_reset() {
     assert_eq!(unsafe { abi::reset::<Toy>(t.c) }, fmi2OK);
     let t = t.init();
     assert_eq!(t.step(0.0, 0.1), fmi2OK);
+}
+
+#[test]
+fn a_step_size_the_model_refuses_is_an_error_that_changes_nothing() {
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
+    let x0 = t.get(vr::X);
+    assert_eq!(t.step(0.0, 0.75), fmi2Error);
+    assert!(
+        t.log
+            .has("instance `toy`: fmi2DoStep: communicationStepSize 0.75 refused")
+            && t.log.has("toy steps are at most 0.5"),
+        "{:?}",
+        t.log.0.lock().unwrap()
+    );
+    let inst = unsafe { &*(t.c as *const crate::instance::Instance<Toy>) };
+    assert_eq!(inst.state(), crate::instance::State::StepComplete);
+    assert_eq!(
+        t.get(vr::X).to_bits(),
+        x0.to_bits(),
+        "the model did not run"
+    );
+    let mut s = fmi2Error;
+    let mut r = f64::NAN;
+    unsafe {
+        assert_eq!(
+            abi::get_status::<Toy>(t.c, fmi2DoStepStatus, &mut s),
+            fmi2OK
+        );
+        assert_eq!(
+            abi::get_real_status::<Toy>(t.c, fmi2LastSuccessfulTime, &mut r),
+            fmi2OK
+        );
+    }
+    assert_eq!((s, r), (fmi2OK, 0.0), "no failed step was recorded");
+    // Time did not advance: the next legal step starts at 0 again.
+    assert_eq!(t.step(0.0, 0.5), fmi2OK);
+    assert_ne!(t.get(vr::X), x0);
+    assert_eq!(t.step(0.5, 0.25), fmi2OK);
 }
 
 #[test]

@@ -3,7 +3,9 @@
 //! Physics: `D(q) q̈ + C(q, q̇) q̇ + G(q) = H (u + F_dist)`, Eq. (9) of the paper with the corrected
 //! C matrix (ERRATA 4), from `dipc_model::plant`. Each communication step of length h is
 //! integrated with n equal classical RK4 steps, n = max(substeps, ceil(h / max_step)), the force
-//! held constant: `substeps` fixes the work per step, `max_step` keeps long steps accurate.
+//! held constant: `substeps` fixes the work per step, `max_step` keeps long steps accurate. A step
+//! that would need more than [`MAX_RK4_STEPS_PER_STEP`] RK4 steps is refused (`fmi2Error`, the
+//! instance unchanged).
 
 use dipc_model::plant::{energy, integrate, Lumped, PlantParams};
 use fmi2_export::{Capabilities, DefaultExperimentDef, Model, ModelDef, UnitDef, Values, Var};
@@ -56,6 +58,10 @@ const ALL_PARAMETERS: &[&str] = &[
     "dtheta1_start",
     "dtheta2_start",
 ];
+
+/// The most RK4 steps one communication step may take (bounds the work of one `fmi2DoStep`;
+/// a longer step is refused and the instance stays usable).
+pub const MAX_RK4_STEPS_PER_STEP: u32 = 1_000_000;
 
 /// Default minimum number of RK4 sub-steps per communication step.
 pub const DEFAULT_SUBSTEPS: i32 = 1;
@@ -184,9 +190,15 @@ pub struct DipcPlant {
 impl DipcPlant {
     /// Number of RK4 steps for a communication step of length `h`.
     pub fn substeps_for(&self, h: f64) -> u32 {
+        (self.rk4_steps_for(h).min(1e9) as u32).max(self.substeps)
+    }
+
+    /// max(substeps, ceil(h / max_step)) as a float (may exceed every integer type).
+    fn rk4_steps_for(&self, h: f64) -> f64 {
         // The small slack keeps h = k * max_step (up to rounding) at exactly k steps.
-        let by_length = (h / self.max_step * (1.0 - 1e-12)).ceil();
-        (by_length.min(1e9) as u32).max(self.substeps)
+        (h / self.max_step * (1.0 - 1e-12))
+            .ceil()
+            .max(self.substeps as f64)
     }
 
     fn write_outputs(&self, v: &mut Values) {
@@ -225,7 +237,21 @@ impl Model for DipcPlant {
         Ok(plant)
     }
 
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        let n = self.rk4_steps_for(h);
+        if n > MAX_RK4_STEPS_PER_STEP as f64 {
+            return Err(format!(
+                "it would take {n:e} RK4 steps of at most max_step = {} s, more than the {} \
+                 one doStep may compute",
+                self.max_step, MAX_RK4_STEPS_PER_STEP
+            ));
+        }
+        Ok(())
+    }
+
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
+        // The kit calls `check_step` first; this only guards direct users of the rlib.
+        self.check_step(h)?;
         let shift = v.real(vr::SHIFT_THETA0);
         if shift != self.last_shift {
             self.x[0] += shift - self.last_shift;

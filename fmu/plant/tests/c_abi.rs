@@ -544,6 +544,24 @@ fn bad_step_size_or_communication_point_is_an_error() {
 }
 
 #[test]
+fn a_step_of_more_than_a_million_rk4_steps_is_refused_and_harmless() {
+    let i = Inst::initialized("long", 0.1);
+    let before = i.states().map(f64::to_bits);
+    // Default max_step = 1 ms: 1001 s would take 1.001e6 RK4 steps.
+    assert_eq!(i.step(0.0, 1001.0), ERROR);
+    assert!(
+        i.log
+            .any("instance `long`: fmi2DoStep: communicationStepSize 1001 refused")
+            && i.log.any("more than the 1000000"),
+        "{:?}",
+        i.log.take()
+    );
+    assert_eq!(i.states().map(f64::to_bits), before, "nothing changed");
+    assert_eq!(i.step(0.0, H), OK, "the instance is still usable");
+    assert_eq!(i.step(H, H), OK);
+}
+
+#[test]
 fn junk_bytes_to_deserialize_are_an_error() {
     let i = Inst::initialized("junk", DEG30);
     let a = api();
