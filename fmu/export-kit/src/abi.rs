@@ -14,7 +14,9 @@
     non_upper_case_globals
 )]
 
-use crate::instance::{allowed, Instance, Snapshot, CAT_FATAL, INSTANCE_MAGIC, SNAPSHOT_MAGIC};
+use crate::instance::{
+    allowed, Instance, Snapshot, Tag, CAT_FATAL, INSTANCE_MAGIC, SNAPSHOT_MAGIC,
+};
 use crate::model::Model;
 use crate::types::fmi2Status::*;
 use crate::types::*;
@@ -47,8 +49,9 @@ unsafe fn with<M: Model>(
         return fmi2Error;
     }
     let inst = c as *mut Instance<M>;
-    // SAFETY: the importer promises `c` came from our fmi2Instantiate; the tag catches stale pointers.
-    if unsafe { (*inst).magic } != INSTANCE_MAGIC {
+    // SAFETY: the importer promises `c` came from an fmi2Instantiate; the tag catches (best
+    // effort) freed instances and instances of another kit FMU in the same process.
+    if !unsafe { Tag::check::<M>(c, INSTANCE_MAGIC) } {
         stderr_line(&format!(
             "{func}: not a live {} instance",
             M::DEFINITION.model_identifier
@@ -209,11 +212,14 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
         let inst = c as *mut Instance<M>;
         // SAFETY: see `with`; after the tag reset, a double free is refused instead of freeing twice.
         unsafe {
-            if (*inst).magic != INSTANCE_MAGIC {
-                stderr_line("fmi2FreeInstance: not a live instance (double free?)");
+            if !Tag::check::<M>(c, INSTANCE_MAGIC) {
+                stderr_line(&format!(
+                    "fmi2FreeInstance: not a live {} instance (double free?)",
+                    M::DEFINITION.model_identifier
+                ));
                 return;
             }
-            (*inst).magic = 0;
+            (*inst).tag.magic = 0;
             drop(Box::from_raw(inst));
         }
     }));
@@ -347,7 +353,7 @@ pub unsafe fn set_string<M: Model>(
 
 fn snapshot_ptr_ok<M: Model>(p: fmi2FMUstate) -> bool {
     // SAFETY (caller): `p` is non-NULL and was produced by this FMU's Get/DeSerialize.
-    !p.is_null() && unsafe { (*(p as *const Snapshot<M>)).magic } == SNAPSHOT_MAGIC
+    !p.is_null() && unsafe { Tag::check::<M>(p, SNAPSHOT_MAGIC) }
 }
 
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
@@ -400,7 +406,7 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
                 return i.fail(F, "FMUstate is not a state of this FMU");
             }
             let snap = *state as *mut Snapshot<M>;
-            (*snap).magic = 0;
+            (*snap).tag.magic = 0;
             drop(Box::from_raw(snap));
             *state = std::ptr::null_mut();
             fmi2OK

@@ -23,6 +23,37 @@ pub fn guid(def: &ModelDef) -> String {
     )
 }
 
+/// A 64-bit FNV-1a fingerprint of the model's identity (model name, identifier, every variable's
+/// name, value reference and space), computed at compile time. It goes into the pointer tag of
+/// instances and in-memory FMU states so that an instance or state of *another* kit FMU in the
+/// same process (DipcPlant's passed to FlqgController) is refused instead of misread.
+pub const fn model_fingerprint(def: &ModelDef) -> u64 {
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    const fn eat(mut h: u64, bytes: &[u8]) -> u64 {
+        let mut i = 0;
+        while i < bytes.len() {
+            h ^= bytes[i] as u64;
+            h = h.wrapping_mul(PRIME);
+            i += 1;
+        }
+        // A separator, so that ("ab", "c") and ("a", "bc") differ.
+        h ^= 0xff;
+        h.wrapping_mul(PRIME)
+    }
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    h = eat(h, def.model_name.as_bytes());
+    h = eat(h, def.model_identifier.as_bytes());
+    let mut i = 0;
+    while i < def.variables.len() {
+        let v = &def.variables[i];
+        h = eat(h, v.name.as_bytes());
+        h = eat(h, &v.vr.to_le_bytes());
+        h = eat(h, &[v.kind.space() as u8]);
+        i += 1;
+    }
+    h
+}
+
 /// SHA-256 of the canonical interface text (see [`guid`]).
 pub fn interface_hash(def: &ModelDef) -> [u8; 32] {
     let mut s = String::new();

@@ -112,6 +112,39 @@ pub(crate) mod allowed {
 pub(crate) const INSTANCE_MAGIC: u64 = 0x4649_3252_5349_4e53; // "FI2RSINS"
 pub(crate) const SNAPSHOT_MAGIC: u64 = 0x4649_3252_5353_4e50; // "FI2RSSNP"
 
+/// The first field of [`Instance`] and [`Snapshot`] (both `repr(C)`, so it sits at offset 0 for
+/// every model type): the kind of object and which model it belongs to. Every kit FMU has the
+/// same magic numbers, and one process may load several kit FMUs (the runner loads DipcPlant and
+/// FlqgController), so the model fingerprint is what refuses a plant instance passed to the
+/// controller's functions. Best effort only: reading through a dangling pointer is undefined
+/// behaviour whatever the check finds.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Tag {
+    pub magic: u64,
+    pub model: u64,
+}
+
+impl Tag {
+    /// The tag of a live object of kind `magic` of model `M`.
+    pub(crate) fn live<M: Model>(magic: u64) -> Tag {
+        Tag {
+            magic,
+            model: const { crate::describe::model_fingerprint(M::DEFINITION) },
+        }
+    }
+
+    /// Does the object behind `p` carry the live tag of kind `magic` of model `M`?
+    ///
+    /// # Safety
+    /// `p` is non-NULL and points at at least 16 readable bytes (the importer promises it came
+    /// from one of the kit's constructors).
+    pub(crate) unsafe fn check<M: Model>(p: *const std::ffi::c_void, magic: u64) -> bool {
+        // SAFETY: see above; `Tag` is the first field of both tagged types.
+        unsafe { *(p as *const Tag) == Tag::live::<M>(magic) }
+    }
+}
+
 type Logger = unsafe extern "C" fn(
     fmi2ComponentEnvironment,
     fmi2String,
@@ -125,7 +158,7 @@ type Logger = unsafe extern "C" fn(
 #[repr(C)]
 #[derive(Clone)]
 pub(crate) struct Snapshot<M: Model> {
-    pub magic: u64,
+    pub tag: Tag,
     pub state: State,
     pub values: Values,
     pub model: Option<M>,
@@ -139,7 +172,7 @@ pub(crate) struct Snapshot<M: Model> {
 
 #[repr(C)]
 pub struct Instance<M: Model> {
-    pub(crate) magic: u64,
+    pub(crate) tag: Tag,
     name: CString,
     logger: Logger,
     env: *mut c_void,
@@ -197,7 +230,7 @@ impl<M: Model> Instance<M> {
             by_vr[space_index(v.kind.space())][v.vr as usize] = i;
         }
         Instance {
-            magic: INSTANCE_MAGIC,
+            tag: Tag::live::<M>(INSTANCE_MAGIC),
             name,
             logger,
             env,
@@ -725,7 +758,7 @@ impl<M: Model> Instance<M> {
     // ---- FMU state ------------------------------------------------------------------------
 
     pub(crate) fn snapshot_into(&self, snap: &mut Snapshot<M>) {
-        snap.magic = SNAPSHOT_MAGIC;
+        snap.tag = Tag::live::<M>(SNAPSHOT_MAGIC);
         snap.state = self.state;
         snap.values.clone_from(&self.values);
         snap.model.clone_from(&self.model);
@@ -739,7 +772,7 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn snapshot(&self) -> Snapshot<M> {
         Snapshot {
-            magic: SNAPSHOT_MAGIC,
+            tag: Tag::live::<M>(SNAPSHOT_MAGIC),
             state: self.state,
             values: self.values.clone(),
             model: self.model.clone(),

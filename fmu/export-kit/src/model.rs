@@ -45,7 +45,7 @@ pub enum Space {
 }
 
 impl Kind {
-    pub fn space(&self) -> Space {
+    pub const fn space(&self) -> Space {
         match self {
             Kind::Real { .. } => Space::Real,
             Kind::Integer { .. } | Kind::Enumeration { .. } => Space::Integer,

@@ -22,7 +22,7 @@
 //! A model's dynamic state is restored by running `Model::initialize` on the saved values (which
 //! recomputes everything derived from parameters) and then `Model::restore_state`.
 
-use crate::instance::{Snapshot, State, SNAPSHOT_MAGIC};
+use crate::instance::{Snapshot, State, Tag, SNAPSHOT_MAGIC};
 use crate::model::{Model, Values};
 use crate::types::fmi2Status;
 use sha2::{Digest, Sha256};
@@ -237,7 +237,7 @@ pub(crate) fn decode<M: Model>(
         None
     };
     Ok(Snapshot {
-        magic: SNAPSHOT_MAGIC,
+        tag: Tag::live::<M>(SNAPSHOT_MAGIC),
         state,
         values,
         model,

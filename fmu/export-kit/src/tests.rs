@@ -123,6 +123,33 @@ impl Model for Toy {
     }
 }
 
+/// A second kit model in the same binary (like DipcPlant and FlqgController in the runner): the
+/// same variables, another identity.
+#[derive(Debug, Clone, PartialEq)]
+struct Other(Toy);
+
+static OTHER: ModelDef = ModelDef {
+    model_name: "Other",
+    model_identifier: "Other",
+    ..TOY
+};
+
+impl Model for Other {
+    const DEFINITION: &'static ModelDef = &OTHER;
+    fn initialize(v: &mut Values) -> Result<Self, String> {
+        Toy::initialize(v).map(Other)
+    }
+    fn do_step(&mut self, v: &mut Values, t: f64, h: f64) -> Result<(), String> {
+        self.0.do_step(v, t, h)
+    }
+    fn save_state(&self, out: &mut Vec<f64>) {
+        self.0.save_state(out)
+    }
+    fn restore_state(&mut self, s: &[f64]) -> Result<(), String> {
+        self.0.restore_state(s)
+    }
+}
+
 #[derive(Default)]
 struct Log(Mutex<Vec<(c_int, String, String)>>);
 
@@ -434,6 +461,53 @@ fn a_step_size_the_model_refuses_is_an_error_that_changes_nothing() {
     assert_eq!(t.step(0.0, 0.5), fmi2OK);
     assert_ne!(t.get(vr::X), x0);
     assert_eq!(t.step(0.5, 0.25), fmi2OK);
+}
+
+#[test]
+fn instances_and_states_of_another_kit_model_are_refused() {
+    assert_ne!(
+        crate::describe::model_fingerprint(&TOY),
+        crate::describe::model_fingerprint(&OTHER)
+    );
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    unsafe {
+        assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
+        // A Toy instance handed to Other's functions: refused, untouched.
+        assert_eq!(abi::do_step::<Other>(t.c, 0.0, 0.1, 0), fmi2Error);
+        assert_eq!(abi::set_real::<Other>(t.c, &vr::U, 1, &5.0), fmi2Error);
+        assert_eq!(abi::get_fmu_state::<Other>(t.c, &mut st), fmi2Error);
+        abi::free_instance::<Other>(t.c); // refused: not an Other instance
+        assert_eq!(t.get(vr::U), 1.0);
+        assert_eq!(t.step(0.0, 0.1), fmi2OK, "still a live Toy instance");
+
+        // A Toy state handed to an Other instance: refused.
+        let og = std::ffi::CString::new(guid(&OTHER)).unwrap();
+        let o = abi::instantiate::<Other>(
+            c"other".as_ptr(),
+            fmi2CoSimulation,
+            og.as_ptr(),
+            std::ptr::null(),
+            &*t._cb,
+            0,
+            0,
+        );
+        assert!(!o.is_null());
+        assert_eq!(abi::set_fmu_state::<Other>(o, st), fmi2Error);
+        assert_eq!(abi::free_fmu_state::<Other>(o, &mut st), fmi2Error);
+        assert!(!st.is_null(), "not freed by the wrong model");
+        let mut other_st: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(abi::get_fmu_state::<Other>(o, &mut other_st), fmi2OK);
+        assert_eq!(abi::set_fmu_state::<Toy>(t.c, other_st), fmi2Error);
+        assert!(t.log.has("not a state of this FMU"));
+        // Each model accepts its own.
+        assert_eq!(abi::set_fmu_state::<Other>(o, other_st), fmi2OK);
+        assert_eq!(abi::set_fmu_state::<Toy>(t.c, st), fmi2OK);
+        assert_eq!(abi::free_fmu_state::<Other>(o, &mut other_st), fmi2OK);
+        assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
+        abi::free_instance::<Other>(o);
+    }
 }
 
 #[test]
