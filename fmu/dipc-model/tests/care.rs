@@ -75,6 +75,20 @@ fn bass_gain_stabilizes_the_open_loop_unstable_plant() {
 }
 
 #[test]
+fn bass_gain_stabilizes_a_damped_unstable_model() {
+    // Eigenvalues 4.3, 1.85, −3, −3, −7.85, −10.3: a shift of max Re λ + 1 = 5.3 would leave
+    // A + βI with negative eigenvalues and an indefinite Gramian; the shift must cover max |Re λ|.
+    let (a, b) = linearize(&PlantParams::default());
+    let damped = a - nalgebra::Matrix6::identity() * 3.0;
+    assert!(damped.complex_eigenvalues().iter().any(|l| l.re > 1.0));
+    assert!(damped.complex_eigenvalues().iter().any(|l| l.re < -10.0));
+    let k0 = bass_gain(&damped, &b).unwrap();
+    for l in (damped - b * k0.transpose()).complex_eigenvalues().iter() {
+        assert!(l.re < 0.0, "pole {l}");
+    }
+}
+
+#[test]
 fn scalar_care_matches_closed_form() {
     // ẋ = a x + b u decoupled in each coordinate: p = (a + √(a² + b² q / r)) r / b².
     let av = [1.0, -2.0, 0.5, 3.0, -0.1, 0.0];

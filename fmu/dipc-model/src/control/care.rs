@@ -209,10 +209,17 @@ fn finish(
     Ok(CareSolution { p, k, iterations })
 }
 
-/// Bass's stabilizing gain: with β > max Re λ(A), W solving `(A+βI)W + W(A+βI)ᵀ = 2BBᵀ` is
-/// positive definite and `K = BᵀW⁻¹` puts every closed-loop eigenvalue on Re s = −β.
+/// Bass's stabilizing gain: with β such that every eigenvalue of A + βI has a positive real
+/// part (β > −min Re λ(A); we take β = max |Re λ(A)| + 1, which also covers damped models), W
+/// solving `(A+βI)W + W(A+βI)ᵀ = 2BBᵀ` is positive definite for a controllable pair and
+/// `K = BᵀW⁻¹` makes A − BK stable.
 pub fn bass_gain(a: &Matrix6<f64>, b: &Vector6<f64>) -> Result<Vector6<f64>, DesignError> {
-    let beta = spectral_abscissa(a).max(0.0) + 1.0;
+    let beta = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.re.abs())
+        .fold(0.0, f64::max)
+        + 1.0;
     let shifted = a + Matrix6::identity() * beta;
     // Our Lyapunov helper solves Xᵀ-form `Mᵀ W + W M + C = 0`; take M = (A+βI)ᵀ, C = −2BBᵀ.
     let w = solve_continuous_lyapunov(&shifted.transpose(), &(-(b * b.transpose()) * 2.0))

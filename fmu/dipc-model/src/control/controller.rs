@@ -65,8 +65,10 @@ pub struct FuzzyConfig {
     pub k_ec: f64,
     /// output scaling (paper: 32); derived when `auto_scale`
     pub k_u: f64,
-    /// derive K_EC and K_U from K_E and the gain so that the FLQR equals the LQR to first order at
-    /// the origin: `K_EC = K_E·K'θ2/Kθ2`, `K_U = Kθ2/(g0·K_E)`, g0 = FLC slope at 0
+    /// derive K_EC and K_U from K_E and the gain so that the FLQR has the LQR's slope along both
+    /// input axes at the origin: `K_EC = K_E·K'θ2/Kθ2`, `K_U = Kθ2/(g0·K_E)`, g0 = FLC slope at 0
+    /// on an axis. (Min–max inference is not additive: where e and ec have the same sign the FLC
+    /// gives up to 4/3 of the sum of the axis responses, so this is not a first-order equality.)
     pub auto_scale: bool,
     /// half-width U of the (input and output) universe `[−U, U]`
     pub universe: f64,

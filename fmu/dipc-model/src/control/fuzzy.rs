@@ -191,9 +191,9 @@ impl Flc {
         self.centroid(&self.firing(e, ec))
     }
 
-    /// Small-signal gain at the origin, ∂FLC/∂E (equal to ∂FLC/∂EC by the table's symmetry),
-    /// from a one-sided difference (the surface is piecewise smooth, odd, with a kink-free
-    /// first order at 0).
+    /// Small-signal gain at the origin along an axis, ∂FLC/∂E at EC = 0 (equal to ∂FLC/∂EC at
+    /// E = 0 by the table's symmetry), from a one-sided difference. Off the axes the surface is
+    /// piecewise linear but not additive (about 1.5·max + 2.5·min for same-sign inputs).
     pub fn origin_slope(&self) -> f64 {
         let d = 1e-7 * self.universe;
         self.eval(d, 0.0) / d
