@@ -367,9 +367,10 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
                 return i.fail(F, "NULL FMUstate pointer");
             }
             if (*state).is_null() {
-                *state = Box::into_raw(Box::new(i.snapshot())) as fmi2FMUstate;
+                let snap = i.snapshot();
+                *state = i.track(snap) as fmi2FMUstate;
             } else if snapshot_ptr_ok::<M>(*state) {
-                // Overwrite the importer's earlier state in place (reuses its allocations).
+                // Overwrite the importer's earlier state in place (the same heap object).
                 i.snapshot_into(&mut *(*state as *mut Snapshot<M>));
             } else {
                 return i.fail(F, "*FMUstate is neither NULL nor a state of this FMU");
@@ -402,10 +403,19 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
             if state.is_null() || (*state).is_null() {
                 return fmi2OK; // nothing to free
             }
-            if !snapshot_ptr_ok::<M>(*state) {
-                return i.fail(F, "FMUstate is not a state of this FMU");
-            }
             let snap = *state as *mut Snapshot<M>;
+            // Only the instance that handed a state out frees it: its list must not keep a
+            // dangling pointer that fmi2FreeInstance would free a second time.
+            if !i.untrack(snap) {
+                return if snapshot_ptr_ok::<M>(snap as fmi2FMUstate) {
+                    i.fail(
+                        F,
+                        "FMUstate was created by another instance; free it through that one",
+                    )
+                } else {
+                    i.fail(F, "FMUstate is not a live state of this instance")
+                };
+            }
             (*snap).tag.magic = 0;
             drop(Box::from_raw(snap));
             *state = std::ptr::null_mut();
@@ -488,7 +498,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                 Err(e) => i.fail(F, e),
                 Ok(snap) => {
                     if (*state).is_null() {
-                        *state = Box::into_raw(Box::new(snap)) as fmi2FMUstate;
+                        *state = i.track(snap) as fmi2FMUstate;
                     } else if snapshot_ptr_ok::<M>(*state) {
                         *(*state as *mut Snapshot<M>) = snap;
                     } else {

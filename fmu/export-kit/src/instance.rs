@@ -191,6 +191,23 @@ pub struct Instance<M: Model> {
     /// Variable (index into the definition) of each value reference, per space.
     by_vr: [Vec<usize>; 4],
     pub(crate) interface_hash: [u8; 32],
+    /// The FMU states this instance handed out (`fmi2GetFMUstate`/`fmi2DeSerializeFMUstate`
+    /// with `*FMUstate == NULL`) and the importer has not freed yet; `fmi2FreeInstance` frees
+    /// them (FMI 2.0: FreeInstance releases everything the FMU allocated).
+    snapshots: Vec<*mut Snapshot<M>>,
+}
+
+impl<M: Model> Drop for Instance<M> {
+    fn drop(&mut self) {
+        for p in self.snapshots.drain(..) {
+            // SAFETY: every pointer in the list came from `Box::into_raw` in `track` and was
+            // removed from it (in `untrack`) before any other free.
+            unsafe {
+                (*p).tag.magic = 0;
+                drop(Box::from_raw(p));
+            }
+        }
+    }
 }
 
 fn state_name(s: State) -> &'static str {
@@ -247,6 +264,7 @@ impl<M: Model> Instance<M> {
             last_step_status: fmi2Status::fmi2OK,
             by_vr,
             interface_hash: crate::describe::interface_hash(def),
+            snapshots: Vec::new(),
         }
     }
 
@@ -783,6 +801,32 @@ impl<M: Model> Instance<M> {
             last_successful_time: self.last_successful_time,
             last_step_status: self.last_step_status,
         }
+    }
+
+    /// Hand out a new heap FMU state owned by this instance (freed by `fmi2FreeFMUstate` through
+    /// this instance, or at the latest by `fmi2FreeInstance`).
+    pub(crate) fn track(&mut self, snap: Snapshot<M>) -> *mut Snapshot<M> {
+        let p = Box::into_raw(Box::new(snap));
+        self.snapshots.push(p);
+        p
+    }
+
+    /// Stop owning `p` (compared by address only, nothing is read); false if this instance
+    /// did not hand it out or it was freed already. The caller frees it.
+    pub(crate) fn untrack(&mut self, p: *mut Snapshot<M>) -> bool {
+        match self.snapshots.iter().position(|q| *q == p) {
+            Some(k) => {
+                self.snapshots.swap_remove(k);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// How many FMU states this instance handed out that are not freed yet.
+    #[cfg(test)]
+    pub(crate) fn live_snapshots(&self) -> usize {
+        self.snapshots.len()
     }
 
     pub(crate) fn restore(&mut self, snap: &Snapshot<M>) {

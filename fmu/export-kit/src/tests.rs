@@ -638,6 +638,58 @@ fn fmu_state_restores_time_state_and_values() {
 }
 
 #[test]
+fn fmu_states_are_owned_by_their_instance_and_freed_with_it() {
+    let t = Toyi::new().init();
+    let u = Toyi::new().init();
+    let live = |c: fmi2Component| unsafe {
+        (*(c as *const crate::instance::Instance<Toy>)).live_snapshots()
+    };
+    let (mut a, mut b, mut d): (fmi2FMUstate, fmi2FMUstate, fmi2FMUstate) = (
+        std::ptr::null_mut(),
+        std::ptr::null_mut(),
+        std::ptr::null_mut(),
+    );
+    unsafe {
+        assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut a), fmi2OK);
+        assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
+        let before = b;
+        assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
+        assert_eq!(b, before, "overwritten in place, not a new state");
+        let mut n = 0;
+        assert_eq!(
+            abi::serialized_fmu_state_size::<Toy>(t.c, a, &mut n),
+            fmi2OK
+        );
+        let mut bytes = vec![0 as c_char; n];
+        assert_eq!(
+            abi::serialize_fmu_state::<Toy>(t.c, a, bytes.as_mut_ptr(), n),
+            fmi2OK
+        );
+        assert_eq!(
+            abi::deserialize_fmu_state::<Toy>(t.c, bytes.as_ptr(), n, &mut d),
+            fmi2OK
+        );
+        assert_eq!(live(t.c), 3);
+        // Another instance of the same model may read the state but not free it.
+        assert_eq!(abi::set_fmu_state::<Toy>(u.c, a), fmi2OK);
+        assert_eq!(abi::free_fmu_state::<Toy>(u.c, &mut a), fmi2Error);
+        assert!(u.log.has("created by another instance"));
+        assert!(!a.is_null());
+        assert_eq!(live(t.c), 3);
+        assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut a), fmi2OK);
+        assert!(a.is_null());
+        assert_eq!(live(t.c), 2);
+        // A stale copy of the freed pointer is refused, not freed twice.
+        let mut stale = b;
+        assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
+        assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut stale), fmi2Error);
+        assert!(t.log.has("not a live state of this instance"));
+        assert_eq!(live(t.c), 1);
+    }
+    // `d` is still live: dropping `t` (fmi2FreeInstance) frees it.
+}
+
+#[test]
 fn every_status_getter_checks_the_state() {
     let t = Toyi::new();
     let mut s = fmi2OK;

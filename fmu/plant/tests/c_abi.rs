@@ -788,6 +788,54 @@ fn thousands_of_instantiate_free_cycles_do_not_leak() {
 }
 
 #[test]
+fn fmu_states_left_over_at_free_instance_are_freed_with_it() {
+    let a = api();
+    // Ten FMU states per instance (GetFMUstate and DeSerializeFMUstate), none freed by the
+    // importer: fmi2FreeInstance must release them (a snapshot is ~1 KiB; 10 × 3000 leaked
+    // ones would be > 20 MiB).
+    let cycle = |bytes: &mut Vec<u8>| {
+        let i = Inst::initialized("orphans", 0.2);
+        i.run(0.0, H, 2);
+        unsafe {
+            for k in 0..10 {
+                let mut st: *mut c_void = std::ptr::null_mut();
+                if k % 2 == 0 || bytes.is_empty() {
+                    assert_eq!((a.fmi2GetFMUstate)(i.c, &mut st), OK);
+                    if bytes.is_empty() {
+                        let mut n = 0;
+                        assert_eq!((a.fmi2SerializedFMUstateSize)(i.c, st, &mut n), OK);
+                        bytes.resize(n, 0);
+                        let p = bytes.as_mut_ptr() as *mut c_char;
+                        assert_eq!((a.fmi2SerializeFMUstate)(i.c, st, p, n), OK);
+                    }
+                } else {
+                    let p = bytes.as_ptr() as *const c_char;
+                    assert_eq!(
+                        (a.fmi2DeSerializeFMUstate)(i.c, p, bytes.len(), &mut st),
+                        OK
+                    );
+                }
+                assert!(!st.is_null());
+            }
+        }
+        // `i` dropped here: fmi2FreeInstance with ten live states.
+    };
+    let mut bytes = Vec::new();
+    for _ in 0..300 {
+        cycle(&mut bytes);
+    }
+    let before = rss_pages();
+    for _ in 0..3000 {
+        cycle(&mut bytes);
+    }
+    let grown_kib = rss_pages().saturating_sub(before) * 4;
+    assert!(
+        grown_kib < 2048,
+        "RSS grew by {grown_kib} KiB over 3000 instances with 10 unfreed states each"
+    );
+}
+
+#[test]
 fn debug_logging_honours_categories_and_refuses_unknown_ones() {
     let i = Inst::new("logging");
     let a = api();
