@@ -1240,12 +1240,33 @@ impl Checker<'_, '_> {
                     "more than 10^10 communication steps: is the step unit right?",
                 )]);
             }
-            Ok(plan::Simulation {
+            let sim = plan::Simulation {
                 start,
                 stop,
                 step,
                 algorithm,
-            })
+            };
+            if sim.whole_steps().is_err() {
+                let n = ((stop - start) / step).round().max(1.0);
+                let near = fmt_num(tidy(start + n * step));
+                return Err(vec![self
+                    .err(
+                        f,
+                        s.stmt.span,
+                        format!(
+                            "the simulated time ({} s) is not a whole number of steps of {} s \
+                             ({} steps)",
+                            fmt_num(tidy(stop - start)),
+                            fmt_num(step),
+                            fmt_num(tidy((stop - start) / step))
+                        ),
+                    )
+                    .with_hint(format!(
+                        "use `to {near} s` (the nearest whole number of steps), or a step \
+                         that divides the duration"
+                    ))]);
+            }
+            Ok(sim)
         })();
         match r {
             Ok(sim) => Some(sim),

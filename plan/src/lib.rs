@@ -223,11 +223,44 @@ pub enum EventTimes {
 pub struct Simulation {
     pub start: f64,
     pub stop: f64,
-    /// Communication step; the step count is `round((stop - start) / step)`, times are
-    /// `start + k * step` computed from the integer k (no accumulated drift).
+    /// Communication step; `stop - start` must be a whole number n of steps (checked by
+    /// [`Simulation::whole_steps`]), times are `start + k * step` computed from the integer k (no
+    /// accumulated drift).
     pub step: f64,
     #[serde(default)]
     pub algorithm: Algorithm,
+}
+
+impl Simulation {
+    /// The number n of communication steps, when `stop - start` is a whole number of steps:
+    /// `|start + n·step − stop| ≤ 1e-9·step` plus a few ulps of the largest time involved (the
+    /// rounding of `start + n·step` itself). The error text says what to change.
+    pub fn whole_steps(&self) -> Result<u64, String> {
+        let (start, stop, h) = (self.start, self.stop, self.step);
+        let span = stop - start;
+        let steps = span / h;
+        if !(steps.is_finite() && steps < 1.8e19) {
+            return Err(format!(
+                "simulation span {span} s over step {h} s gives {steps} steps (too many)"
+            ));
+        }
+        let n = steps.round();
+        let tol = 1e-9 * h + 8.0 * f64::EPSILON * start.abs().max(stop.abs());
+        if n < 1.0 || (start + n * h - stop).abs() > tol {
+            let lo = steps.floor().max(1.0);
+            let hi = steps.ceil().max(1.0);
+            let near = |k: f64| start + k * h;
+            let hint = if lo == hi {
+                format!("stop = {}", near(lo))
+            } else {
+                format!("stop = {} or {}", near(lo), near(hi))
+            };
+            return Err(format!(
+                "simulation stop − start = {span} s is not a whole number of steps of {h} s                  ({steps} steps); use {hint}, or a step that divides the duration"
+            ));
+        }
+        Ok(n as u64)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -406,6 +439,7 @@ impl Plan {
                 s.stop, s.start
             ));
         }
+        s.whole_steps().map_err(PlanError::Invalid)?;
         if self.runs.is_empty() {
             return bad("a plan needs at least one run".into());
         }
@@ -457,7 +491,8 @@ impl Plan {
         Ok(())
     }
 
-    /// Number of communication steps, counted in integers.
+    /// Number of communication steps n, counted in integers. [`Plan::check`] guarantees that
+    /// `stop - start` is n steps (see [`Simulation::whole_steps`]).
     pub fn step_count(&self) -> u64 {
         let s = &self.simulation;
         ((s.stop - s.start) / s.step).round() as u64
@@ -534,6 +569,38 @@ mod tests {
         let mut p = minimal();
         p.simulation.stop = 120.0;
         assert_eq!(p.step_count(), 120_000);
+    }
+
+    #[test]
+    fn a_fractional_step_count_is_rejected_with_the_nearest_stop_times() {
+        let mut p = minimal();
+        p.simulation.stop = 1.0005;
+        let err = p.check().unwrap_err().to_string();
+        assert!(err.contains("not a whole number of steps"), "{err}");
+        assert!(err.contains("stop = 1 or 1.001"), "{err}");
+        // a step larger than the span is not one step
+        p.simulation.stop = 0.0004;
+        let err = p.check().unwrap_err().to_string();
+        assert!(err.contains("stop = 0.001"), "{err}");
+    }
+
+    #[test]
+    fn whole_step_counts_are_accepted_despite_binary_rounding() {
+        let mut p = minimal();
+        for (start, stop, step, n) in [
+            (0.0, 120.0, 0.001, 120_000),
+            (0.0, 0.3, 0.1, 3),
+            (0.1, 0.7, 0.1, 6),
+            (0.0, 1e7, 1e-3, 10_000_000_000u64),
+            (5.0, 5.001, 0.001, 1),
+        ] {
+            p.simulation.start = start;
+            p.simulation.stop = stop;
+            p.simulation.step = step;
+            p.check()
+                .unwrap_or_else(|e| panic!("{start}..{stop} step {step}: {e}"));
+            assert_eq!(p.step_count(), n);
+        }
     }
 
     #[test]
