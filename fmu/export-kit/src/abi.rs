@@ -370,7 +370,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
                 let snap = i.snapshot();
                 *state = i.track(snap) as fmi2FMUstate;
             } else if snapshot_ptr_ok::<M>(*state) {
-                // Overwrite the importer's earlier state in place (the same heap object).
+                // Overwrite the importer's earlier state in place: the same heap object, the
+                // value buffers reused (`Values::clone_from`); the model is cloned with its own
+                // `clone_from` (a plain clone for a derived `Clone`).
                 i.snapshot_into(&mut *(*state as *mut Snapshot<M>));
             } else {
                 return i.fail(F, "*FMUstate is neither NULL nor a state of this FMU");

@@ -597,12 +597,32 @@ pub(crate) fn space_index(s: Space) -> usize {
 /// The kit-owned value store, indexed by value reference within each space. The model reads its
 /// inputs and parameters from it and writes its outputs into it; `fmi2Get*`/`fmi2Set*` copy in
 /// and out. Strings are kept NUL-terminated so `fmi2GetString` can hand out pointers.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Values {
     pub(crate) reals: Vec<f64>,
     pub(crate) ints: Vec<i32>,
     pub(crate) bools: Vec<bool>,
     pub(crate) strings: Vec<std::ffi::CString>,
+}
+
+/// Written out (not derived) for `clone_from`: field by field, so that overwriting an FMU state
+/// in place (`fmi2GetFMUstate` with a non-NULL state, `fmi2SetFMUstate`) reuses the buffers of
+/// the Real, Integer and Boolean stores instead of allocating new ones.
+impl Clone for Values {
+    fn clone(&self) -> Self {
+        Values {
+            reals: self.reals.clone(),
+            ints: self.ints.clone(),
+            bools: self.bools.clone(),
+            strings: self.strings.clone(),
+        }
+    }
+    fn clone_from(&mut self, source: &Self) {
+        self.reals.clone_from(&source.reals);
+        self.ints.clone_from(&source.ints);
+        self.bools.clone_from(&source.bools);
+        self.strings.clone_from(&source.strings);
+    }
 }
 
 impl Values {

@@ -653,8 +653,21 @@ fn fmu_states_are_owned_by_their_instance_and_freed_with_it() {
         assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut a), fmi2OK);
         assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
         let before = b;
+        let buf = |p: fmi2FMUstate| {
+            (*(p as *const crate::instance::Snapshot<Toy>))
+                .values
+                .reals
+                .as_ptr()
+        };
+        let reals = buf(b);
+        assert_eq!(t.step(0.0, 0.1), fmi2OK);
         assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
         assert_eq!(b, before, "overwritten in place, not a new state");
+        assert_eq!(buf(b), reals, "the value buffers are reused");
+        let copy = (*(b as *const crate::instance::Snapshot<Toy>))
+            .values
+            .clone();
+        assert_ne!(copy.reals.as_ptr(), reals, "(a clone does allocate)");
         let mut n = 0;
         assert_eq!(
             abi::serialized_fmu_state_size::<Toy>(t.c, a, &mut n),
