@@ -4,8 +4,8 @@
 //! state and a closed loop against the in-process plant.
 
 use fmi2_md::ModelDescription;
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::sync::{Mutex, OnceLock};
+use std::ffi::{c_char, c_int, c_void, CString};
+use std::sync::OnceLock;
 
 type Comp = *mut c_void;
 type Status = c_int;
@@ -21,36 +21,7 @@ struct Callbacks {
     env: *mut c_void,
 }
 
-#[derive(Default)]
-struct Log(Mutex<Vec<String>>);
-
-impl Log {
-    fn text(&self) -> String {
-        self.0.lock().unwrap().join("\n")
-    }
-}
-
-unsafe fn cstr(p: *const c_char) -> String {
-    if p.is_null() {
-        "<NULL>".into()
-    } else {
-        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-    }
-}
-
-/// FMI's logger is variadic; the kit always calls it with "%s" and one string argument, which a
-/// non-variadic function receives identically on x86-64 System V.
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    _instance: *const c_char,
-    _status: Status,
-    _category: *const c_char,
-    _format: *const c_char,
-    arg: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    log.0.lock().unwrap().push(unsafe { cstr(arg) });
-}
+use fmi2_test_support::Log;
 
 macro_rules! api {
     ($($name:ident : $ty:ty),* $(,)?) => {
@@ -152,11 +123,11 @@ impl Inst {
     fn new(name: &str) -> Inst {
         let log = Box::<Log>::default();
         let cb = Box::new(Callbacks {
-            logger: logger as *const c_void,
+            logger: fmi2_test_support::logger_ptr(),
             allocate: std::ptr::null(),
             free: std::ptr::null(),
             step_finished: std::ptr::null(),
-            env: &*log as *const Log as *mut c_void,
+            env: log.env(),
         });
         let cname = CString::new(name).unwrap();
         let guid = CString::new(md().guid.clone()).unwrap();

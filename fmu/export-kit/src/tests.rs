@@ -7,8 +7,7 @@ use crate::describe::{guid, interface_hash, model_description, model_description
 use crate::model::*;
 use crate::types::fmi2Status::*;
 use crate::types::*;
-use std::ffi::{c_char, c_int, c_void, CStr};
-use std::sync::Mutex;
+use std::ffi::{c_char, CStr};
 
 #[derive(Debug, Clone, PartialEq)]
 struct Toy {
@@ -150,29 +149,26 @@ impl Model for Other {
     }
 }
 
-#[derive(Default)]
-struct Log(Mutex<Vec<(c_int, String, String)>>);
+use fmi2_test_support::Log;
 
-impl Log {
-    fn has(&self, needle: &str) -> bool {
-        self.0.lock().unwrap().iter().any(|m| m.2.contains(needle))
-    }
+extern "C" {
+    // The C-variadic logger of `fmi2-test-support` (csrc/logger.c), declared here with the kit's
+    // own parameter types so that it is an `fmi2CallbackLogger` without a cast.
+    fn fmi2_test_logger(
+        env: fmi2ComponentEnvironment,
+        instance: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        format: fmi2String,
+        ...
+    );
 }
 
-/// Non-variadic stand-in for the importer's logger (same register layout on x86-64 SysV for
-/// the fixed arguments and the one "%s" argument).
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: c_int,
-    cat: *const c_char,
-    fmt: *const c_char,
-    msg: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    let s = |p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    assert_eq!(s(fmt), "%s");
-    log.0.lock().unwrap().push((status, s(cat), s(msg)));
+/// Every message the kit sends uses the format "%s"; does any contain `needle`?
+fn has(log: &Log, needle: &str) -> bool {
+    let m = log.messages();
+    assert!(m.iter().all(|m| m.format == "%s"), "{m:?}");
+    m.iter().any(|m| m.text.contains(needle))
 }
 
 struct Toyi {
@@ -185,14 +181,11 @@ impl Toyi {
     fn new() -> Toyi {
         let log = Box::<Log>::default();
         let cb = Box::new(fmi2CallbackFunctions {
-            // SAFETY: see `logger`.
-            logger: unsafe {
-                std::mem::transmute::<*const (), fmi2CallbackLogger>(logger as *const ())
-            },
+            logger: Some(fmi2_test_logger),
             allocateMemory: None,
             freeMemory: None,
             stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut c_void,
+            componentEnvironment: log.env(),
         });
         let g = std::ffi::CString::new(guid(&TOY)).unwrap();
         let c = unsafe {
@@ -406,7 +399,7 @@ fn a_panic_in_the_model_becomes_fmi2_fatal() {
     let t = Toyi::new().init();
     assert_eq!(t.set(&[vr::U], &[666.0]), fmi2OK);
     assert_eq!(t.step(0.0, 0.1), fmi2Fatal);
-    assert!(t.log.has("boom at u = 666"));
+    assert!(has(&t.log, "boom at u = 666"));
     assert_eq!(t.step(0.0, 0.1), fmi2Error, "only FreeInstance after fatal");
     assert_eq!(unsafe { abi::reset::<Toy>(t.c) }, fmi2Error);
 }
@@ -416,7 +409,7 @@ fn a_model_error_moves_to_the_error_state_until_reset() {
     let t = Toyi::new().init();
     assert_eq!(t.set(&[vr::U], &[13.0]), fmi2OK);
     assert_eq!(t.step(0.0, 0.1), fmi2Error);
-    assert!(t.log.has("unlucky input") && t.log.has("fmi2DoStep"));
+    assert!(has(&t.log, "unlucky input") && has(&t.log, "fmi2DoStep"));
     assert_eq!(t.step(0.0, 0.1), fmi2Error);
     assert_eq!(t.get(vr::X), 1.0, "getters still work in the error state");
     assert_eq!(unsafe { abi::reset::<Toy>(t.c) }, fmi2OK);
@@ -431,11 +424,12 @@ fn a_step_size_the_model_refuses_is_an_error_that_changes_nothing() {
     let x0 = t.get(vr::X);
     assert_eq!(t.step(0.0, 0.75), fmi2Error);
     assert!(
-        t.log
-            .has("instance `toy`: fmi2DoStep: communicationStepSize 0.75 refused")
-            && t.log.has("toy steps are at most 0.5"),
+        has(
+            &t.log,
+            "instance `toy`: fmi2DoStep: communicationStepSize 0.75 refused"
+        ) && has(&t.log, "toy steps are at most 0.5"),
         "{:?}",
-        t.log.0.lock().unwrap()
+        t.log.messages()
     );
     let inst = unsafe { &*(t.c as *const crate::instance::Instance<Toy>) };
     assert_eq!(inst.state(), crate::instance::State::StepComplete);
@@ -500,7 +494,7 @@ fn instances_and_states_of_another_kit_model_are_refused() {
         let mut other_st: fmi2FMUstate = std::ptr::null_mut();
         assert_eq!(abi::get_fmu_state::<Other>(o, &mut other_st), fmi2OK);
         assert_eq!(abi::set_fmu_state::<Toy>(t.c, other_st), fmi2Error);
-        assert!(t.log.has("not a state of this FMU"));
+        assert!(has(&t.log, "not a state of this FMU"));
         // Each model accepts its own.
         assert_eq!(abi::set_fmu_state::<Other>(o, other_st), fmi2OK);
         assert_eq!(abi::set_fmu_state::<Toy>(t.c, st), fmi2OK);
@@ -515,7 +509,7 @@ fn a_refused_set_changes_nothing() {
     let t = Toyi::new();
     assert_eq!(t.set(&[vr::K, vr::U], &[3.0, f64::NAN]), fmi2Error);
     assert_eq!(t.set(&[vr::K], &[11.0]), fmi2Error, "above max");
-    assert!(t.log.has("outside"));
+    assert!(has(&t.log, "outside"));
     let t = t.init();
     assert_eq!(t.get(vr::K), 2.0);
 }
@@ -525,7 +519,7 @@ fn integers_enumerations_booleans_and_strings_follow_their_rules() {
     let t = Toyi::new();
     assert_eq!(t.seti(vr::N, 6), fmi2Error);
     assert_eq!(t.seti(vr::MODE, 3), fmi2Error);
-    assert!(t.log.has("not an item of enumeration `Mode`"));
+    assert!(has(&t.log, "not an item of enumeration `Mode`"));
     assert_eq!(t.seti(vr::MODE, 2), fmi2OK);
     let s = [c"hello".as_ptr()];
     unsafe {
@@ -686,7 +680,7 @@ fn fmu_states_are_owned_by_their_instance_and_freed_with_it() {
         // Another instance of the same model may read the state but not free it.
         assert_eq!(abi::set_fmu_state::<Toy>(u.c, a), fmi2OK);
         assert_eq!(abi::free_fmu_state::<Toy>(u.c, &mut a), fmi2Error);
-        assert!(u.log.has("created by another instance"));
+        assert!(has(&u.log, "created by another instance"));
         assert!(!a.is_null());
         assert_eq!(live(t.c), 3);
         assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut a), fmi2OK);
@@ -696,7 +690,7 @@ fn fmu_states_are_owned_by_their_instance_and_freed_with_it() {
         let mut stale = b;
         assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
         assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut stale), fmi2Error);
-        assert!(t.log.has("not a live state of this instance"));
+        assert!(has(&t.log, "not a live state of this instance"));
         assert_eq!(live(t.c), 1);
     }
     // `d` is still live: dropping `t` (fmi2FreeInstance) frees it.

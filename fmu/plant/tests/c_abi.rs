@@ -4,7 +4,7 @@
 
 use fmi2_md::ModelDescription;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 
 type Comp = *mut c_void;
 type Status = c_int;
@@ -22,32 +22,7 @@ struct Callbacks {
     env: *mut c_void,
 }
 
-/// One logged message.
-#[derive(Debug, Clone)]
-struct Msg {
-    instance: String,
-    status: Status,
-    category: String,
-    format: String,
-    text: String,
-}
-
-/// Where a test's logger writes; passed as componentEnvironment.
-#[derive(Default)]
-struct Log(Mutex<Vec<Msg>>);
-
-impl Log {
-    fn take(&self) -> Vec<Msg> {
-        std::mem::take(&mut *self.0.lock().unwrap())
-    }
-    fn any(&self, needle: &str) -> bool {
-        self.0
-            .lock()
-            .unwrap()
-            .iter()
-            .any(|m| m.text.contains(needle))
-    }
-}
+use fmi2_test_support::Log;
 
 unsafe fn cstr(p: *const c_char) -> String {
     if p.is_null() {
@@ -55,30 +30,6 @@ unsafe fn cstr(p: *const c_char) -> String {
     } else {
         unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
     }
-}
-
-/// The importer's logger. FMI declares it variadic; on x86-64 System V a non-variadic function
-/// with the same leading integer/pointer arguments receives them identically, and the kit always
-/// calls it with the format "%s" and exactly one string argument.
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    instance: *const c_char,
-    status: Status,
-    category: *const c_char,
-    format: *const c_char,
-    arg: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    let msg = unsafe {
-        Msg {
-            instance: cstr(instance),
-            status,
-            category: cstr(category),
-            format: cstr(format),
-            text: cstr(arg),
-        }
-    };
-    log.0.lock().unwrap().push(msg);
 }
 
 macro_rules! api {
@@ -187,11 +138,11 @@ impl Inst {
     fn with(name: &str, kind: c_int, guid: &str) -> (Comp, Box<Log>, Box<Callbacks>, CString) {
         let log = Box::<Log>::default();
         let cb = Box::new(Callbacks {
-            logger: logger as *const c_void,
+            logger: fmi2_test_support::logger_ptr(),
             allocate: std::ptr::null(),
             free: std::ptr::null(),
             step_finished: std::ptr::null(),
-            env: &*log as *const Log as *mut c_void,
+            env: log.env(),
         });
         let name = CString::new(name).unwrap();
         let guid = CString::new(guid).unwrap();

@@ -5,10 +5,9 @@
 use dipc_plant::model::vr;
 use dipc_plant::DipcPlant;
 use fmi2_export::abi;
-use fmi2_export::types::{fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Status};
+use fmi2_export::types::{fmi2CallbackFunctions, fmi2ComponentEnvironment, fmi2Status, fmi2String};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::ffi::{c_char, c_int, c_void};
 
 struct Counting;
 
@@ -49,21 +48,24 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-unsafe extern "C" fn quiet(
-    _: *mut c_void,
-    _: *const c_char,
-    _: c_int,
-    _: *const c_char,
-    _: *const c_char,
-    _: *const c_char,
-) {
+extern "C" {
+    // The real C-variadic logger of `fmi2-test-support`, declared with the kit's types; with a
+    // NULL componentEnvironment it returns without formatting anything.
+    fn fmi2_test_logger(
+        env: fmi2ComponentEnvironment,
+        instance: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        format: fmi2String,
+        ...
+    );
 }
+use fmi2_test_support as _;
 
 #[test]
 fn do_step_and_get_set_do_not_allocate() {
     let cb = fmi2CallbackFunctions {
-        // SAFETY: same fixed-argument layout as the variadic logger on x86-64 SysV.
-        logger: unsafe { std::mem::transmute::<*const (), fmi2CallbackLogger>(quiet as *const ()) },
+        logger: Some(fmi2_test_logger),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,
