@@ -349,3 +349,69 @@ fn interrupt_flag_stops_the_loop_and_keeps_the_trace() {
     assert!(r.interrupted);
     assert_eq!(r.trace.completed, Some(0));
 }
+
+#[test]
+fn an_fmu_logging_every_step_keeps_only_the_last_messages_and_says_how_many_were_dropped() {
+    use dipc_runner::import::{InstantiateOptions, LOG_CAPACITY};
+    // 3000 steps, one message each: more than the ring holds.
+    let mut p = lag_plan(&["lag"], 3.0, 0.001);
+    p.parameters = vec![real("lag", "fail_at", 2.9985)];
+    let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+    let opts = ExecOptions {
+        out_dir: Some(out.path().to_path_buf()),
+        keep_traces: true,
+        instantiate: InstantiateOptions {
+            logging_on: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let report = execute(&p, &opts, None, None).unwrap();
+    let run = &report.runs[0];
+    // The step from t_2999 fails; the error carries only what the FMU said during that call,
+    // not the 2999 step messages before it.
+    let RunStatus::Failed(msg) = &run.status else {
+        panic!("expected a failure, got {:?}", run.status)
+    };
+    assert_eq!(msg.matches("\n  [").count(), 1, "{msg}");
+    assert!(msg.contains("failed on purpose"), "{msg}");
+    let trace = run.trace.as_ref().unwrap();
+    assert_eq!(trace.completed, Some(2999));
+    // 2999 step messages + 1 failure message were logged; the ring kept the last LOG_CAPACITY.
+    let m = &trace.messages;
+    assert_eq!(
+        m.len(),
+        LOG_CAPACITY + 1,
+        "kept messages + the dropped note"
+    );
+    let dropped = 3000 - LOG_CAPACITY;
+    assert_eq!(
+        m.last().unwrap().message,
+        format!(
+            "{dropped} messages dropped (the importer keeps the last {LOG_CAPACITY} messages of \
+             an instance)"
+        )
+    );
+    assert_eq!(
+        m[0].message,
+        format!(
+            "step {} from t={} done",
+            dropped + 1,
+            dropped as f64 * 0.001
+        )
+    );
+    assert!(m[LOG_CAPACITY - 1].message.contains("failed on purpose"));
+    let logs = read_topic(run.mcap.as_ref().unwrap(), "/log");
+    let texts: Vec<&str> = logs
+        .iter()
+        .map(|(_, m)| m["message"].as_str().unwrap())
+        .collect();
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with(&format!("{dropped} messages dropped"))),
+        "{texts:?}"
+    );
+    // kept FMU messages + dropped note + the runner's failure line
+    assert_eq!(logs.len(), LOG_CAPACITY + 2);
+}

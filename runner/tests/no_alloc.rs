@@ -86,13 +86,16 @@ fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
     p
 }
 
-fn count_allocations(plan: &Plan) -> usize {
+fn count_allocations(plan: &Plan, logging_on: bool) -> usize {
     let fmus = dipc_runner::exec::load_fmus(plan).unwrap();
     let ctx = RunContext {
         fmus: &fmus,
         interrupt: None,
         progress: None,
-        instantiate: Default::default(),
+        instantiate: dipc_runner::import::InstantiateOptions {
+            logging_on,
+            ..Default::default()
+        },
     };
     ALLOCS.store(0, Ordering::SeqCst);
     COUNTING.store(true, Ordering::SeqCst);
@@ -100,6 +103,15 @@ fn count_allocations(plan: &Plan) -> usize {
     COUNTING.store(false, Ordering::SeqCst);
     assert!(r.failure.is_none(), "{:?}", r.failure);
     assert_eq!(r.trace.completed, Some(plan.step_count()));
+    let per_instance = plan.step_count() as usize;
+    let expected = if logging_on {
+        // the ring's last messages plus the "dropped" note, per instance
+        2 * (per_instance.min(dipc_runner::import::LOG_CAPACITY)
+            + usize::from(per_instance > dipc_runner::import::LOG_CAPACITY))
+    } else {
+        0
+    };
+    assert_eq!(r.trace.messages.len(), expected);
     ALLOCS.load(Ordering::SeqCst)
 }
 
@@ -107,12 +119,21 @@ fn count_allocations(plan: &Plan) -> usize {
 #[test]
 fn the_step_loop_allocates_nothing_for_either_algorithm() {
     for alg in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
-        let n = count_allocations(&busy_plan(3.0, alg));
-        let n2 = count_allocations(&busy_plan(6.0, alg));
+        let n = count_allocations(&busy_plan(3.0, alg), false);
+        let n2 = count_allocations(&busy_plan(6.0, alg), false);
         assert!(n > 0, "the counter must see setup allocations");
         assert_eq!(
             n, n2,
             "{alg:?}: {n} allocations for 300 steps, {n2} for 600"
         );
     }
+    // An FMU that logs on every step (both instances; 2000 and 4000 messages each, more than
+    // the log ring holds): the messages go into preallocated slots, so the count is still
+    // independent of the run length, and the kept messages are bounded.
+    let n = count_allocations(&busy_plan(20.0, Algorithm::GaussSeidel), true);
+    let n2 = count_allocations(&busy_plan(40.0, Algorithm::GaussSeidel), true);
+    assert_eq!(
+        n, n2,
+        "logging FMU: {n} allocations for 2000 steps, {n2} for 4000"
+    );
 }

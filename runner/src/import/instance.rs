@@ -2,12 +2,15 @@
 //! (one `fmi2Component`, which holds a clone of that `Arc`, so it cannot outlive its library).
 //!
 //! Logging: each instance owns a boxed [`LogSink`] whose address is the `componentEnvironment`; the
-//! C shim formats the FMU's variadic message and calls [`forward_log`], which appends to the sink.
-//! Nothing is allocated or locked on a call that logs nothing.
+//! C shim formats the FMU's variadic message and calls [`forward_log`], which copies it into the
+//! sink's preallocated ring of [`LOG_CAPACITY`] slots. Nothing is allocated or locked when an FMU
+//! logs, on any call.
 
+use std::cell::UnsafeCell;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 
 use super::archive::{unpack, ExtractLimits, UnpackedFmu};
 use super::ffi::{self, Capabilities, Fmi2Component, Functions, Status, FMI2_FALSE, FMI2_TRUE};
@@ -63,14 +66,87 @@ fn messages_text(m: &[LogRecord]) -> String {
 type ForwardFn =
     extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, c_int);
 
+/// Messages an instance's log buffer keeps; when more are logged, the oldest are overwritten
+/// and counted (the most recent messages are the ones that explain a failure).
+pub const LOG_CAPACITY: usize = 1024;
+/// Bytes of a message kept (longer ones are cut and marked `[…truncated]`).
+pub const LOG_MESSAGE_BYTES: usize = 960;
+/// Bytes of a category kept.
+pub const LOG_CATEGORY_BYTES: usize = 48;
+
+/// One preallocated message slot (raw bytes; decoded as lossy UTF-8 when read).
+#[derive(Clone, Copy)]
+struct Slot {
+    time: f64,
+    status: c_int,
+    truncated: bool,
+    cat_len: u8,
+    msg_len: u16,
+    cat: [u8; LOG_CATEGORY_BYTES],
+    msg: [u8; LOG_MESSAGE_BYTES],
+}
+
+impl Slot {
+    const EMPTY: Slot = Slot {
+        time: 0.0,
+        status: 0,
+        truncated: false,
+        cat_len: 0,
+        msg_len: 0,
+        cat: [0; LOG_CATEGORY_BYTES],
+        msg: [0; LOG_MESSAGE_BYTES],
+    };
+}
+
+/// A fixed ring of [`LOG_CAPACITY`] slots, allocated once at instantiate.
+struct Ring {
+    slots: Box<[Slot]>,
+}
+
 /// The `componentEnvironment` of one instance. `repr(C)` with the forward pointer first: the C
 /// shim reads that field.
+///
+/// Logging neither allocates nor blocks: a message is copied into the next slot of a
+/// preallocated ring. The ring is guarded by a try-flag, not a lock: a message arriving while
+/// the ring is busy (only possible if an FMU logs from a second thread while the importer reads)
+/// is counted as dropped instead of waiting.
 #[repr(C)]
 pub struct LogSink {
     forward: ForwardFn,
     instance: String,
-    time_bits: std::sync::atomic::AtomicU64,
-    records: Mutex<Vec<LogRecord>>,
+    time_bits: AtomicU64,
+    busy: AtomicBool,
+    /// Messages accepted so far (slot of message i: i % LOG_CAPACITY).
+    written: AtomicU64,
+    /// Messages refused because the ring was busy.
+    refused: AtomicU64,
+    /// Messages already returned by [`LogSink::take`].
+    taken: AtomicU64,
+    ring: UnsafeCell<Ring>,
+}
+
+/// Holds the ring's try-flag; released on drop.
+struct RingGuard<'a> {
+    sink: &'a LogSink,
+}
+
+impl Drop for RingGuard<'_> {
+    fn drop(&mut self) {
+        self.sink.busy.store(false, Ordering::Release);
+    }
+}
+
+impl RingGuard<'_> {
+    fn ring(&mut self) -> &mut Ring {
+        // SAFETY: the busy flag is held by this guard, so no other reference to the ring exists.
+        unsafe { &mut *self.sink.ring.get() }
+    }
+}
+
+fn copy_truncated(dst: &mut [u8], src: &[u8]) -> (usize, bool) {
+    let n = src.len().min(dst.len());
+    dst[..n].copy_from_slice(&src[..n]);
+    (n, n < src.len())
 }
 
 impl LogSink {
@@ -78,29 +154,104 @@ impl LogSink {
         Box::new(LogSink {
             forward: forward_log,
             instance: instance.to_string(),
-            time_bits: std::sync::atomic::AtomicU64::new(f64::NAN.to_bits()),
-            records: Mutex::new(Vec::new()),
+            time_bits: AtomicU64::new(f64::NAN.to_bits()),
+            busy: AtomicBool::new(false),
+            written: AtomicU64::new(0),
+            refused: AtomicU64::new(0),
+            taken: AtomicU64::new(0),
+            ring: UnsafeCell::new(Ring {
+                slots: vec![Slot::EMPTY; LOG_CAPACITY].into_boxed_slice(),
+            }),
         })
     }
     fn set_time(&self, t: f64) {
-        self.time_bits
-            .store(t.to_bits(), std::sync::atomic::Ordering::Relaxed);
+        self.time_bits.store(t.to_bits(), Ordering::Relaxed);
     }
     fn time(&self) -> f64 {
-        f64::from_bits(self.time_bits.load(std::sync::atomic::Ordering::Relaxed))
+        f64::from_bits(self.time_bits.load(Ordering::Relaxed))
     }
-    /// A copy of the messages so far; they stay in the sink for the run's `/log`.
-    fn snapshot(&self) -> Vec<LogRecord> {
-        match self.records.lock() {
-            Ok(g) => g.clone(),
-            Err(p) => p.into_inner().clone(),
+    fn try_guard(&self) -> Option<RingGuard<'_>> {
+        self.busy
+            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+            .ok()
+            .map(|_| RingGuard { sink: self })
+    }
+    /// For readers (never on the step path): wait for a concurrent writer to finish.
+    fn guard(&self) -> RingGuard<'_> {
+        loop {
+            if let Some(g) = self.try_guard() {
+                return g;
+            }
+            std::hint::spin_loop();
         }
     }
+    /// Number of messages accepted so far.
+    fn written(&self) -> u64 {
+        self.written.load(Ordering::Acquire)
+    }
+    /// Copy one message into the next slot: no allocation, no waiting.
+    fn push(&self, status: c_int, category: &[u8], message: &[u8], truncated: bool) {
+        let Some(mut g) = self.try_guard() else {
+            self.refused.fetch_add(1, Ordering::Relaxed);
+            return;
+        };
+        let time = self.time();
+        let i = self.written.load(Ordering::Relaxed);
+        let slot = &mut g.ring().slots[(i % LOG_CAPACITY as u64) as usize];
+        slot.time = time;
+        slot.status = status;
+        let (c, _) = copy_truncated(&mut slot.cat, category);
+        slot.cat_len = c as u8;
+        let (m, cut) = copy_truncated(&mut slot.msg, message);
+        slot.msg_len = m as u16;
+        slot.truncated = truncated || cut;
+        self.written.store(i + 1, Ordering::Release);
+    }
+    fn record(&self, slot: &Slot) -> LogRecord {
+        let mut message = String::from_utf8_lossy(&slot.msg[..slot.msg_len as usize]).into_owned();
+        if slot.truncated {
+            message.push_str(" […truncated]");
+        }
+        LogRecord {
+            time: slot.time,
+            instance: self.instance.clone(),
+            status: Status::from_raw(slot.status),
+            category: String::from_utf8_lossy(&slot.cat[..slot.cat_len as usize]).into_owned(),
+            message,
+        }
+    }
+    /// The messages with index `>= from` that are still in the ring, oldest first.
+    fn since(&self, from: u64) -> Vec<LogRecord> {
+        let mut g = self.guard();
+        let end = self.written.load(Ordering::Relaxed);
+        let from = from.max(end.saturating_sub(LOG_CAPACITY as u64));
+        let ring = g.ring();
+        (from..end)
+            .map(|i| self.record(&ring.slots[(i % LOG_CAPACITY as u64) as usize]))
+            .collect()
+    }
+    /// The messages not taken yet, oldest first, then — if any message was overwritten or
+    /// refused since the last take — one record saying how many were dropped.
     fn take(&self) -> Vec<LogRecord> {
-        match self.records.lock() {
-            Ok(mut g) => std::mem::take(&mut *g),
-            Err(p) => std::mem::take(&mut *p.into_inner()),
+        let end = self.written();
+        let from = self.taken.swap(end, Ordering::Relaxed);
+        let mut out = self.since(from);
+        let overwritten = (end - from).saturating_sub(out.len() as u64);
+        let dropped = overwritten + self.refused.swap(0, Ordering::Relaxed);
+        if dropped > 0 {
+            let time = out.last().map_or_else(|| self.time(), |r| r.time);
+            out.push(LogRecord {
+                time,
+                instance: self.instance.clone(),
+                status: Status::Warning,
+                category: "dipc".into(),
+                message: format!(
+                    "{dropped} messages dropped (the importer keeps the last {LOG_CAPACITY} \
+                     messages of an instance)"
+                ),
+            });
         }
+        out
     }
 }
 
@@ -113,7 +264,17 @@ fn c_text(p: *const c_char) -> String {
     }
 }
 
-/// Called by the C shim with an already formatted message. Never unwinds into C.
+fn c_bytes<'a>(p: *const c_char) -> &'a [u8] {
+    if p.is_null() {
+        &[]
+    } else {
+        // SAFETY: as in c_text; the bytes are copied before the call returns.
+        unsafe { CStr::from_ptr(p) }.to_bytes()
+    }
+}
+
+/// Called by the C shim with an already formatted message. Never unwinds into C; allocates
+/// nothing.
 extern "C" fn forward_log(
     env: *mut c_void,
     _instance: *const c_char,
@@ -129,21 +290,7 @@ extern "C" fn forward_log(
         // SAFETY: env is the address of a live boxed LogSink: the instance owns the box and frees
         // the component before dropping it.
         let sink = unsafe { &*(env as *const LogSink) };
-        let mut message = c_text(message);
-        if truncated != 0 {
-            message.push_str(" […truncated]");
-        }
-        let rec = LogRecord {
-            time: sink.time(),
-            instance: sink.instance.clone(),
-            status: Status::from_raw(status),
-            category: c_text(category),
-            message,
-        };
-        match sink.records.lock() {
-            Ok(mut g) => g.push(rec),
-            Err(p) => p.into_inner().push(rec),
-        }
+        sink.push(status, c_bytes(category), c_bytes(message), truncated != 0);
     });
 }
 
@@ -321,11 +468,13 @@ impl Fmu {
         if component.is_null() {
             return Err(fail(sink.take()));
         }
+        let call_start = sink.written();
         Ok(Instance {
             fmu: self.clone(),
             component,
             name: name.to_string(),
             sink,
+            call_start,
             _callbacks: callbacks,
             fatal: false,
             freed: false,
@@ -355,6 +504,9 @@ pub struct Instance {
     component: Fmi2Component,
     name: String,
     sink: Box<LogSink>,
+    /// Index of the first message logged during the current call (messages before it belong to
+    /// calls that succeeded).
+    call_start: u64,
     _callbacks: Box<ffi::Fmi2CallbackFunctions>,
     fatal: bool,
     freed: bool,
@@ -403,9 +555,11 @@ impl Instance {
         &self.fmu
     }
 
-    /// Map a raw status to a result, collecting the FMU's messages on failure.
+    /// Map a raw status to a result, collecting the messages the FMU logged during this call on
+    /// failure.
     fn check(&mut self, function: &'static str, raw: ffi::Fmi2Status) -> Result<Status, FmiError> {
         let status = Status::from_raw(raw);
+        let call_start = std::mem::replace(&mut self.call_start, self.sink.written());
         if status.is_success() {
             return Ok(status);
         }
@@ -418,11 +572,13 @@ impl Instance {
             instance: self.name.clone(),
             status,
             time: if t.is_nan() { None } else { Some(t) },
-            messages: self.sink.snapshot(),
+            messages: self.sink.since(call_start),
         })
     }
 
-    /// Messages logged so far (successful calls included), emptying the sink.
+    /// Messages logged since the last take (successful calls included; at most [`LOG_CAPACITY`],
+    /// the most recent), followed by a "N messages dropped" record when older ones were
+    /// overwritten.
     pub fn take_messages(&mut self) -> Vec<LogRecord> {
         self.sink.take()
     }

@@ -9,7 +9,10 @@ use std::path::PathBuf;
 
 pub use archive::{read_model_description, unpack, unpack_in, ExtractLimits, UnpackedFmu};
 pub use ffi::{Capabilities, Status, ALL_SYMBOLS};
-pub use instance::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
+pub use instance::{
+    FmiError, Fmu, Instance, InstantiateOptions, LogRecord, LOG_CAPACITY, LOG_CATEGORY_BYTES,
+    LOG_MESSAGE_BYTES,
+};
 
 /// Why an FMU could not be imported. Every message names the file and says what is wrong.
 #[derive(Debug, thiserror::Error)]
