@@ -3,26 +3,10 @@
 //! read the modelDescription.xml out of it, and exercise every robustness rule of the kit.
 
 use fmi2_md::ModelDescription;
+use fmi2_test_support::harness::{so_path, Api, Callbacks, Comp, Fmu, Status, DISCARD, ERROR, OK};
+use fmi2_test_support::Log;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::sync::OnceLock;
-
-type Comp = *mut c_void;
-type Status = c_int;
-const OK: Status = 0;
-const DISCARD: Status = 2;
-const ERROR: Status = 3;
-
-#[repr(C)]
-#[derive(Clone, Copy)]
-struct Callbacks {
-    logger: *const c_void,
-    allocate: *const c_void,
-    free: *const c_void,
-    step_finished: *const c_void,
-    env: *mut c_void,
-}
-
-use fmi2_test_support::Log;
 
 unsafe fn cstr(p: *const c_char) -> String {
     if p.is_null() {
@@ -32,94 +16,21 @@ unsafe fn cstr(p: *const c_char) -> String {
     }
 }
 
-macro_rules! api {
-    ($($name:ident : $ty:ty),* $(,)?) => {
-        #[allow(non_snake_case)]
-        struct Api { $($name: $ty,)* xml: String }
-        fn load() -> Api {
-            let path = so_path();
-            let lib = Box::leak(Box::new(
-                unsafe { libloading::Library::new(&path) }
-                    .unwrap_or_else(|e| panic!("cannot load {}: {e}", path.display())),
-            ));
-            let text: libloading::Symbol<unsafe extern "C" fn(*mut c_char, usize) -> usize> =
-                unsafe { lib.get(b"fmi2export_model_description_xml\0") }.unwrap();
-            let n = unsafe { text(std::ptr::null_mut(), 0) };
-            let mut buf = vec![0u8; n];
-            unsafe { text(buf.as_mut_ptr() as *mut c_char, n) };
-            buf.pop();
-            Api {
-                $($name: *unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) }
-                    .unwrap_or_else(|e| panic!("missing symbol {}: {e}", stringify!($name))),)*
-                xml: String::from_utf8(buf).unwrap(),
-            }
-        }
-    };
-}
-
-api! {
-    fmi2GetTypesPlatform: unsafe extern "C" fn() -> *const c_char,
-    fmi2GetVersion: unsafe extern "C" fn() -> *const c_char,
-    fmi2SetDebugLogging: unsafe extern "C" fn(Comp, c_int, usize, *const *const c_char) -> Status,
-    fmi2Instantiate: unsafe extern "C" fn(*const c_char, c_int, *const c_char, *const c_char, *const Callbacks, c_int, c_int) -> Comp,
-    fmi2FreeInstance: unsafe extern "C" fn(Comp),
-    fmi2SetupExperiment: unsafe extern "C" fn(Comp, c_int, f64, f64, c_int, f64) -> Status,
-    fmi2EnterInitializationMode: unsafe extern "C" fn(Comp) -> Status,
-    fmi2ExitInitializationMode: unsafe extern "C" fn(Comp) -> Status,
-    fmi2Terminate: unsafe extern "C" fn(Comp) -> Status,
-    fmi2Reset: unsafe extern "C" fn(Comp) -> Status,
-    fmi2GetReal: unsafe extern "C" fn(Comp, *const u32, usize, *mut f64) -> Status,
-    fmi2GetInteger: unsafe extern "C" fn(Comp, *const u32, usize, *mut c_int) -> Status,
-    fmi2GetBoolean: unsafe extern "C" fn(Comp, *const u32, usize, *mut c_int) -> Status,
-    fmi2GetString: unsafe extern "C" fn(Comp, *const u32, usize, *mut *const c_char) -> Status,
-    fmi2SetReal: unsafe extern "C" fn(Comp, *const u32, usize, *const f64) -> Status,
-    fmi2SetInteger: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status,
-    fmi2SetBoolean: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int) -> Status,
-    fmi2SetString: unsafe extern "C" fn(Comp, *const u32, usize, *const *const c_char) -> Status,
-    fmi2GetFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status,
-    fmi2SetFMUstate: unsafe extern "C" fn(Comp, *mut c_void) -> Status,
-    fmi2FreeFMUstate: unsafe extern "C" fn(Comp, *mut *mut c_void) -> Status,
-    fmi2SerializedFMUstateSize: unsafe extern "C" fn(Comp, *mut c_void, *mut usize) -> Status,
-    fmi2SerializeFMUstate: unsafe extern "C" fn(Comp, *mut c_void, *mut c_char, usize) -> Status,
-    fmi2DeSerializeFMUstate: unsafe extern "C" fn(Comp, *const c_char, usize, *mut *mut c_void) -> Status,
-    fmi2GetDirectionalDerivative: unsafe extern "C" fn(Comp, *const u32, usize, *const u32, usize, *const f64, *mut f64) -> Status,
-    fmi2SetRealInputDerivatives: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int, *const f64) -> Status,
-    fmi2GetRealOutputDerivatives: unsafe extern "C" fn(Comp, *const u32, usize, *const c_int, *mut f64) -> Status,
-    fmi2DoStep: unsafe extern "C" fn(Comp, f64, f64, c_int) -> Status,
-    fmi2CancelStep: unsafe extern "C" fn(Comp) -> Status,
-    fmi2GetStatus: unsafe extern "C" fn(Comp, c_int, *mut Status) -> Status,
-    fmi2GetRealStatus: unsafe extern "C" fn(Comp, c_int, *mut f64) -> Status,
-    fmi2GetIntegerStatus: unsafe extern "C" fn(Comp, c_int, *mut c_int) -> Status,
-    fmi2GetBooleanStatus: unsafe extern "C" fn(Comp, c_int, *mut c_int) -> Status,
-    fmi2GetStringStatus: unsafe extern "C" fn(Comp, c_int, *mut *const c_char) -> Status,
-}
-
-fn so_path() -> std::path::PathBuf {
-    if let Ok(p) = std::env::var("DIPC_PLANT_SO") {
-        return p.into();
-    }
-    // When building this test, cargo compiles the crate's cdylib into target/<profile>/deps/,
-    // next to the test executable (only `cargo build` copies it up to target/<profile>/).
-    let exe = std::env::current_exe().unwrap();
-    let fresh = exe.parent().unwrap().join("libdipc_plant.so");
-    assert!(fresh.exists(), "{} not built", fresh.display());
-    fresh
+fn fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| Fmu::load(&so_path("DIPC_PLANT_SO", "libdipc_plant.so")))
 }
 
 fn api() -> &'static Api {
-    static API: OnceLock<Api> = OnceLock::new();
-    API.get_or_init(load)
+    &fmu().api
 }
 
 fn md() -> &'static ModelDescription {
-    static MD: OnceLock<ModelDescription> = OnceLock::new();
-    MD.get_or_init(|| ModelDescription::from_xml(&api().xml).unwrap())
+    &fmu().md
 }
 
 fn vr(name: &str) -> u32 {
-    md().variable(name)
-        .unwrap_or_else(|| panic!("no variable {name}"))
-        .value_reference
+    fmu().vr(name)
 }
 
 const STATES: [&str; 6] = [
@@ -137,13 +48,7 @@ struct Inst {
 impl Inst {
     fn with(name: &str, kind: c_int, guid: &str) -> (Comp, Box<Log>, Box<Callbacks>, CString) {
         let log = Box::<Log>::default();
-        let cb = Box::new(Callbacks {
-            logger: fmi2_test_support::logger_ptr(),
-            allocate: std::ptr::null(),
-            free: std::ptr::null(),
-            step_finished: std::ptr::null(),
-            env: log.env(),
-        });
+        let cb = Box::new(Callbacks::logging_to(&log));
         let name = CString::new(name).unwrap();
         let guid = CString::new(guid).unwrap();
         let c = unsafe {

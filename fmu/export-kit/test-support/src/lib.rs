@@ -4,7 +4,11 @@
 //! `csrc/logger.c`: stable Rust cannot define a variadic function, and a fixed-argument Rust
 //! function called through the variadic pointer type is undefined behaviour). Pass
 //! [`Log::env`] as `componentEnvironment` to collect the formatted messages, or NULL to drop
-//! them without formatting.
+//! them without formatting. With the feature `harness`, [`harness`] holds the C-ABI test
+//! harness (function table, loader, binary path) of the FMU crates' `tests/c_abi.rs`.
+
+#[cfg(feature = "harness")]
+pub mod harness;
 
 use std::ffi::{c_char, c_int, c_void, CStr};
 use std::sync::Mutex;
