@@ -10,7 +10,7 @@ use serde_json::json;
 
 use crate::import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
 use crate::master::{simulate, RunContext, SetupError, Trace};
-use crate::mcap_log::{write_mcap, FmuProvenance, McapLogError, RunMetadata};
+use crate::mcap_log::{write_mcap, FmuProvenance, RunMetadata};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
@@ -21,8 +21,6 @@ pub enum ExecError {
     },
     #[error("run `{run}`: {source}")]
     Setup { run: String, source: SetupError },
-    #[error("run `{run}`: {source}")]
-    Mcap { run: String, source: McapLogError },
     #[error("cannot create the output directory `{}`: {source}", path.display())]
     OutDir {
         path: PathBuf,
@@ -30,6 +28,33 @@ pub enum ExecError {
     },
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
+}
+
+impl ExecError {
+    /// The cause without the run name (the report names the run): every message of the source
+    /// chain once, joined by ": ".
+    pub fn cause_text(&self) -> String {
+        let first: &dyn std::error::Error = match self {
+            ExecError::Setup { source, .. } => source,
+            other => other,
+        };
+        error_chain(first)
+    }
+}
+
+/// `e` and its sources, each message once (a source already quoted by its parent is skipped).
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut src = e.source();
+    while let Some(s) = src {
+        let m = s.to_string();
+        if !text.contains(&m) {
+            text.push_str(": ");
+            text.push_str(&m);
+        }
+        src = s.source();
+    }
+    text
 }
 
 /// How to execute a plan.
@@ -288,8 +313,10 @@ impl Progress {
     }
 }
 
-/// Run the whole plan. `Err` only for problems that stop everything (an FMU cannot be loaded, a
-/// plan does not fit its FMUs); a run that fails is reported in its [`RunReport`].
+/// Run the whole plan. `Err` only for problems that stop everything (an FMU cannot be loaded, the
+/// output directory cannot be created, every run fails to set up); a run that fails — midway,
+/// in its setup (e.g. an override its FMU refuses), or writing its MCAP file — is reported as
+/// [`RunStatus::Failed`] in its [`RunReport`], and the other runs keep their results.
 pub fn execute(
     plan: &Plan,
     opts: &ExecOptions,
@@ -332,7 +359,36 @@ pub fn execute(
             })
             .collect()
     });
-    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    // Nothing ran when every run failed before its first FMI call (a plan that does not fit
+    // its FMUs): that is an error before running. Otherwise a run that failed to set up or to
+    // write its MCAP file is a failed run; the others keep their results.
+    if results
+        .iter()
+        .all(|r| matches!(r, Err(ExecError::Setup { .. })))
+    {
+        if let Some(Err(e)) = results.into_iter().next() {
+            return Err(e);
+        }
+        unreachable!("a checked plan has at least one run");
+    }
+    let runs: Vec<RunReport> = results
+        .into_iter()
+        .zip(&plan.runs)
+        .map(|(r, run)| {
+            r.unwrap_or_else(|e| RunReport {
+                name: run.name.clone(),
+                labels: run.labels.clone(),
+                status: RunStatus::Failed(e.cause_text()),
+                metrics: plan
+                    .metrics
+                    .iter()
+                    .map(|m| (m.name.clone(), Err("run failed".to_string())))
+                    .collect(),
+                mcap: None,
+                trace: None,
+            })
+        })
+        .collect();
     let expectations = evaluate_expectations(plan, &runs);
     Ok(PlanReport {
         plan: plan.name.clone(),
@@ -354,7 +410,7 @@ fn execute_run(
         source: e,
     })?;
     let trace = result.trace;
-    let status = match (&result.failure, result.interrupted) {
+    let mut status = match (&result.failure, result.interrupted) {
         (Some(f), _) => RunStatus::Failed(f.to_string()),
         (None, true) => RunStatus::Interrupted,
         (None, false) => RunStatus::Completed,
@@ -423,11 +479,17 @@ fn execute_run(
                 .collect(),
             labels: run.labels.clone(),
         };
-        write_mcap(&path, &trace, &meta, &extra).map_err(|e| ExecError::Mcap {
-            run: run.name.clone(),
-            source: e,
-        })?;
-        mcap = Some(path);
+        match write_mcap(&path, &trace, &meta, &extra) {
+            Ok(()) => mcap = Some(path),
+            // The simulation's results (metrics, trace) stay valid; the run is failed.
+            Err(e) => {
+                let why = format!("the MCAP file was not written: {}", error_chain(&e));
+                status = match status {
+                    RunStatus::Failed(f) => RunStatus::Failed(format!("{f}; {why}")),
+                    _ => RunStatus::Failed(why),
+                };
+            }
+        }
     }
     Ok(RunReport {
         name: run.name.clone(),

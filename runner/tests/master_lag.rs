@@ -415,3 +415,77 @@ fn an_fmu_logging_every_step_keeps_only_the_last_messages_and_says_how_many_were
     // kept FMU messages + dropped note + the runner's failure line
     assert_eq!(logs.len(), LOG_CAPACITY + 2);
 }
+
+#[test]
+fn a_run_that_fails_to_set_up_or_to_write_its_mcap_is_failed_and_the_others_keep_their_results() {
+    let mut p = lag_plan(&["lag"], 1.0, 0.01);
+    p.metrics = vec![Metric {
+        name: "y_end".into(),
+        signal: var("lag", "y"),
+        kind: MetricKind::Final,
+        reference: 0.0,
+        window: None,
+    }];
+    let run = |name: &str, overrides| Run {
+        name: name.into(),
+        overrides,
+        seed_offset: 0,
+        labels: Default::default(),
+    };
+    p.runs = vec![
+        run("good", vec![real("lag", "x0", 1.0)]),
+        // a Boolean for a Real parameter: refused in setup, before any FMI call
+        run(
+            "bad",
+            vec![Assignment {
+                target: var("lag", "a"),
+                value: Value::Boolean(true),
+            }],
+        ),
+        run("nofile", vec![real("lag", "x0", 2.0)]),
+    ];
+    let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+    // A directory where the MCAP file of `nofile` should go: creating the file fails.
+    std::fs::create_dir(out.path().join("nofile.mcap")).unwrap();
+    let opts = ExecOptions {
+        out_dir: Some(out.path().to_path_buf()),
+        jobs: 3,
+        ..Default::default()
+    };
+    let report = execute(&p, &opts, None, None).unwrap();
+    let names: Vec<&str> = report.runs.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["good", "bad", "nofile"]);
+    let good = &report.runs[0];
+    assert_eq!(good.status, RunStatus::Completed);
+    assert!(good.mcap.as_ref().unwrap().is_file());
+    assert!((good.metric("y_end").unwrap() - (-1.0f64).exp()).abs() < 1e-12);
+    let RunStatus::Failed(msg) = &report.runs[1].status else {
+        panic!("{:?}", report.runs[1].status)
+    };
+    assert!(
+        msg.contains("`lag.a` is a Real variable but is assigned Boolean(true)"),
+        "{msg}"
+    );
+    assert!(report.runs[1].mcap.is_none());
+    assert_eq!(report.runs[1].metric("y_end"), None);
+    let nofile = &report.runs[2];
+    let RunStatus::Failed(msg) = &nofile.status else {
+        panic!("{:?}", nofile.status)
+    };
+    assert!(
+        msg.starts_with("the MCAP file was not written: cannot create"),
+        "{msg}"
+    );
+    assert!(nofile.mcap.is_none());
+    // the simulation itself completed: its metric is kept
+    assert!((nofile.metric("y_end").unwrap() - 2.0 * (-1.0f64).exp()).abs() < 1e-12);
+    assert!(!report.success());
+    let json = report.to_json();
+    assert_eq!(json["runs"][1]["status"], "failed");
+    assert_eq!(json["runs"][0]["status"], "ok");
+
+    // When no run can even be set up, nothing ran: an error, as before.
+    p.runs.retain(|r| r.name == "bad");
+    let err = execute(&p, &opts, None, None).unwrap_err().to_string();
+    assert!(err.contains("run `bad`"), "{err}");
+}
