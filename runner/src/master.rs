@@ -31,6 +31,26 @@ pub enum SetupError {
     NoFmu(String),
     #[error("stimulus or event is invalid: {0}")]
     Stimulus(#[from] StimulusError),
+    #[error(
+        "the run would keep about {needed_gib:.1} GiB of trace in memory (limit {limit_gib:.1} \
+         GiB): {n_steps} steps × {full_rate} full-rate values (metric signals, stimulus \
+         records) and {n_rows} logged rows × {logged} variables; shorten the simulation, use a \
+         larger step, raise `logging.decimation`, log fewer variables, or set \
+         DIPC_TRACE_LIMIT_GIB"
+    )]
+    TooLarge {
+        needed_gib: f64,
+        limit_gib: f64,
+        n_steps: u64,
+        full_rate: u64,
+        n_rows: u64,
+        logged: u64,
+    },
+    #[error(
+        "cannot allocate the run's trace buffers (about {needed_gib:.1} GiB); shorten the \
+         simulation, raise `logging.decimation` or log fewer variables"
+    )]
+    OutOfMemory { needed_gib: f64 },
 }
 
 /// Why a run stopped before its stop time.
@@ -321,6 +341,7 @@ struct Prepared {
     assignments: Vec<(usize, u32, BaseType, Value)>,
     trace: Trace,
     log_slots: Vec<Vec<(Kind, usize)>>,
+    trace_capacity: TraceCapacity,
 }
 
 fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepared, SetupError> {
@@ -533,15 +554,14 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     }
 
     // Stimulus recording: targets with stimuli or a noisy connection.
-    let cap_in = n_steps as usize;
     let mut stimuli = Vec::new();
     for t in targets.iter_mut() {
         let noisy = matches!(t.drive, Drive::Connection { noise: Some(_), .. });
         if noisy || matches!(t.drive, Drive::SetStimulus(_)) || !t.adds.is_empty() {
             stimuli.push(StimulusTrace {
                 target: t.var.clone(),
-                values: Vec::with_capacity(cap_in),
-                applied: Vec::with_capacity(cap_in),
+                values: Vec::new(),
+                applied: Vec::new(),
             });
             t.record = Some(stimuli.len() - 1);
         }
@@ -589,7 +609,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         instances.push(LoggedInstance {
             instance: names[i].clone(),
             model_name: mds[i].model_name.clone(),
-            rows: Vec::with_capacity(n_rows * lv.len()),
+            rows: Vec::new(),
             vars: lv,
         });
         log_slots.push(slots);
@@ -610,10 +630,18 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         let idx = outs[i].slot(kind, sv.value_reference);
         signals.push(SignalTrace {
             var: m.signal.clone(),
-            values: Vec::with_capacity(n_steps as usize + 1),
+            values: Vec::new(),
             slot: Slot { inst: i, kind, idx },
         });
     }
+    let trace_capacity = TraceCapacity {
+        n_steps,
+        n_rows: n_rows as u64,
+        stimuli: stimuli.len() as u64,
+        signals: signals.len() as u64,
+        logged_values: instances.iter().map(|i| i.vars.len() as u64).sum(),
+    };
+    trace_capacity.check(trace_memory_limit())?;
 
     let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
     Ok(Prepared {
@@ -637,14 +665,94 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             n_steps,
             completed: None,
             decimation,
-            logged_k: Vec::with_capacity(n_rows),
+            logged_k: Vec::new(),
             instances,
             signals,
             stimuli,
             messages: Vec::new(),
         },
         log_slots,
+        trace_capacity,
     })
+}
+
+/// Default bound on a run's preallocated trace buffers; `DIPC_TRACE_LIMIT_GIB` overrides it.
+pub const TRACE_MEMORY_LIMIT: u64 = 8 << 30;
+
+fn trace_memory_limit() -> u64 {
+    std::env::var("DIPC_TRACE_LIMIT_GIB")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|g| *g > 0.0)
+        .map_or(TRACE_MEMORY_LIMIT, |g| (g * (1u64 << 30) as f64) as u64)
+}
+
+/// The sizes of a run's preallocated buffers (the step loop only writes into them).
+#[derive(Debug, Clone, Copy)]
+struct TraceCapacity {
+    n_steps: u64,
+    n_rows: u64,
+    /// Recorded stimulus targets (two values per point each).
+    stimuli: u64,
+    /// Full-rate metric signals (one value per point each).
+    signals: u64,
+    /// Logged variables over all instances (one value per logged row each).
+    logged_values: u64,
+}
+
+impl TraceCapacity {
+    /// Bytes of all buffers, computed without overflow.
+    fn bytes(&self) -> u128 {
+        let n = self.n_steps as u128;
+        let rows = self.n_rows as u128;
+        8 * (2 * self.stimuli as u128 * n
+            + self.signals as u128 * (n + 1)
+            + rows * self.logged_values as u128
+            + rows)
+    }
+
+    fn check(&self, limit: u64) -> Result<(), SetupError> {
+        let bytes = self.bytes();
+        if bytes <= limit as u128 {
+            return Ok(());
+        }
+        Err(SetupError::TooLarge {
+            needed_gib: bytes as f64 / (1u64 << 30) as f64,
+            limit_gib: limit as f64 / (1u64 << 30) as f64,
+            n_steps: self.n_steps,
+            full_rate: 2 * self.stimuli + self.signals,
+            n_rows: self.n_rows,
+            logged: self.logged_values,
+        })
+    }
+
+    /// Allocate every buffer now, reporting an allocation failure instead of aborting.
+    fn reserve(&self, trace: &mut Trace) -> Result<(), SetupError> {
+        let oom = |_| SetupError::OutOfMemory {
+            needed_gib: self.bytes() as f64 / (1u64 << 30) as f64,
+        };
+        let n = usize::try_from(self.n_steps).map_err(|_| oom(()))?;
+        let rows = usize::try_from(self.n_rows).map_err(|_| oom(()))?;
+        for s in &mut trace.stimuli {
+            s.values.try_reserve_exact(n).map_err(|_| oom(()))?;
+            s.applied.try_reserve_exact(n).map_err(|_| oom(()))?;
+        }
+        for s in &mut trace.signals {
+            s.values
+                .try_reserve_exact(n.saturating_add(1))
+                .map_err(|_| oom(()))?;
+        }
+        for i in &mut trace.instances {
+            i.rows
+                .try_reserve_exact(rows.saturating_mul(i.vars.len()))
+                .map_err(|_| oom(()))?;
+        }
+        trace
+            .logged_k
+            .try_reserve_exact(rows)
+            .map_err(|_| oom(()))?;
+        Ok(())
+    }
 }
 
 /// Dependencies of an output at initialization: `Some(inputs' value references)` when known.
@@ -948,6 +1056,7 @@ pub fn check_run(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result
 /// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
 pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
+    p.trace_capacity.reserve(&mut p.trace)?;
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut failure = None;
     let mut interrupted = false;

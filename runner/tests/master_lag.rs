@@ -489,3 +489,31 @@ fn a_run_that_fails_to_set_up_or_to_write_its_mcap_is_failed_and_the_others_keep
     let err = execute(&p, &opts, None, None).unwrap_err().to_string();
     assert!(err.contains("run `bad`"), "{err}");
 }
+
+#[test]
+fn a_plan_too_large_to_keep_in_memory_is_refused_in_setup_instead_of_aborting() {
+    // 10^10 steps, both outputs logged at every point: 24 bytes × 10^10 (with the row index).
+    let mut p = lag_plan(&["lag"], 1e7, 1e-3);
+    assert_eq!(p.step_count(), 10_000_000_000);
+    let f = fmus(&p);
+    let err = match simulate(&p, &p.runs[0], &ctx(&f)) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a 10^10-step run was accepted"),
+    };
+    assert!(
+        err.starts_with("the run would keep about 223.5 GiB"),
+        "{err}"
+    );
+    assert!(err.contains("(limit 8.0 GiB)"), "{err}");
+    assert!(err.contains("10000000000 steps"), "{err}");
+    assert!(err.contains("raise `logging.decimation`"), "{err}");
+    // `dipc check` (check_run) refuses it as well, and execute reports it as an error before
+    // running.
+    assert!(dipc_runner::master::check_run(&p, &p.runs[0], &f).is_err());
+    let e = execute(&p, &ExecOptions::default(), None, None).unwrap_err();
+    assert!(e.to_string().contains("GiB"), "{e}");
+    // Decimated and without full-rate signals it fits: accepted by the check,
+    // which allocates nothing (a 10^10-step simulate would reserve only 240 KB).
+    p.logging.decimation = 1_000_000;
+    dipc_runner::master::check_run(&p, &p.runs[0], &f).unwrap();
+}
