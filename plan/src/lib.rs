@@ -402,7 +402,7 @@ pub struct Run {
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
-    #[error("plan JSON is invalid: {0}")]
+    #[error("plan JSON is invalid")]
     Json(#[from] serde_json::Error),
     #[error("plan version {found} is not supported (this build reads version {PLAN_VERSION})")]
     Version { found: u32 },

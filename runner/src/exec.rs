@@ -14,14 +14,14 @@ use crate::mcap_log::{write_mcap, FmuProvenance, RunMetadata};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
-    #[error("instance `{instance}`: {source}")]
+    #[error("instance `{instance}`")]
     Import {
         instance: String,
         source: ImportError,
     },
-    #[error("run `{run}`: {source}")]
+    #[error("run `{run}`")]
     Setup { run: String, source: SetupError },
-    #[error("cannot create the output directory `{}`: {source}", path.display())]
+    #[error("cannot create the output directory `{}`", path.display())]
     OutDir {
         path: PathBuf,
         source: std::io::Error,

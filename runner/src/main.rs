@@ -79,7 +79,9 @@ fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
             )
         });
     }
-    let loader = |p: &Path| dipc_runner::read_model_description(p).map_err(|e| e.to_string());
+    let loader = |p: &Path| {
+        dipc_runner::read_model_description(p).map_err(|e| dipc_runner::exec::error_chain(&e))
+    };
     let opts = dipc_dsl::CompileOptions {
         fmu_search_path: fmu_path.to_vec(),
         load_description: &loader,

@@ -29,7 +29,7 @@ pub enum SetupError {
     },
     #[error("no FMU loaded for instance `{0}`")]
     NoFmu(String),
-    #[error("stimulus or event is invalid: {0}")]
+    #[error("stimulus or event is invalid")]
     Stimulus(#[from] StimulusError),
     #[error(
         "the run would keep about {needed_gib:.1} GiB of trace in memory (limit {limit_gib:.1} \
@@ -56,7 +56,7 @@ pub enum SetupError {
 /// Why a run stopped before its stop time.
 #[derive(Debug, Clone, thiserror::Error)]
 pub enum RunFailure {
-    #[error("{0}")]
+    #[error(transparent)]
     Fmi(#[from] FmiError),
     #[error("instance `{instance}`: output `{variable}` is NaN at t = {time} s (after fmi2DoStep from t = {step_from} s)")]
     NaN {

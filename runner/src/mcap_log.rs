@@ -19,12 +19,12 @@ use crate::master::{Kind, Trace};
 
 #[derive(Debug, thiserror::Error)]
 pub enum McapLogError {
-    #[error("cannot create `{}`: {source}", path.display())]
+    #[error("cannot create `{}`", path.display())]
     Create {
         path: std::path::PathBuf,
         source: std::io::Error,
     },
-    #[error("writing the MCAP file failed: {0}")]
+    #[error("writing the MCAP file failed")]
     Mcap(#[from] mcap::McapError),
 }
 

@@ -22,14 +22,14 @@ pub fn validate_fmu(path: &Path) -> Validation {
             }
         }
         Err(e) => {
-            v.problems.push(e.to_string());
+            v.problems.push(crate::exec::error_chain(&e));
             return v;
         }
     }
     let fmu = match Fmu::open(path) {
         Ok(f) => f,
         Err(e) => {
-            v.problems.push(e.to_string());
+            v.problems.push(crate::exec::error_chain(&e));
             return v;
         }
     };

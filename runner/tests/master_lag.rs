@@ -511,9 +511,42 @@ fn a_plan_too_large_to_keep_in_memory_is_refused_in_setup_instead_of_aborting() 
     // running.
     assert!(dipc_runner::master::check_run(&p, &p.runs[0], &f).is_err());
     let e = execute(&p, &ExecOptions::default(), None, None).unwrap_err();
-    assert!(e.to_string().contains("GiB"), "{e}");
+    let text = dipc_runner::exec::error_chain(&e);
+    assert!(text.starts_with("run `main`: the run would keep"), "{text}");
     // Decimated and without full-rate signals it fits: accepted by the check,
     // which allocates nothing (a 10^10-step simulate would reserve only 240 KB).
     p.logging.decimation = 1_000_000;
     dipc_runner::master::check_run(&p, &p.runs[0], &f).unwrap();
+}
+
+#[test]
+fn an_error_chain_prints_each_cause_once() {
+    let mut p = lag_plan(&["lag"], 1.0, 0.1);
+    p.events = vec![Event {
+        target: var("lag", "u"),
+        action: EventAction::Set,
+        value: 1.0,
+        when: EventTimes::At(vec![500.0]),
+    }];
+    let e = execute(&p, &ExecOptions::default(), None, None).unwrap_err();
+    // As `dipc` prints it (anyhow, `{:#}`: every message of the source chain).
+    let cli = format!("{:#}", anyhow::Error::new(e));
+    assert_eq!(
+        cli,
+        "run `main`: stimulus or event is invalid: event #0 on `lag.u`: time 500 s is outside \
+         the simulation [0, 1] s; move it inside or remove it"
+    );
+    // No message of the chain repeats its source's text.
+    let e = execute(&p, &ExecOptions::default(), None, None).unwrap_err();
+    let mut cur: Option<&dyn std::error::Error> = Some(&e);
+    while let Some(c) = cur {
+        if let Some(s) = c.source() {
+            assert!(!c.to_string().contains(&s.to_string()), "{c} repeats {s}");
+        }
+        cur = c.source();
+    }
+    // A plan JSON error names the parse error once.
+    let err = Plan::from_json("{").unwrap_err();
+    let cli = format!("{:#}", anyhow::Error::new(err));
+    assert_eq!(cli.matches("EOF while parsing").count(), 1, "{cli}");
 }

@@ -17,7 +17,7 @@ pub use instance::{
 /// Why an FMU could not be imported. Every message names the file and says what is wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
-    #[error("cannot read `{}`: {source}", path.display())]
+    #[error("cannot read `{}`", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
