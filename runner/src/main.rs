@@ -92,6 +92,21 @@ fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
     }
 }
 
+/// Timing warnings (stderr; not errors), from the FMUs' modelDescriptions.
+fn print_timing_warnings(plan: &dipc_plan::Plan) {
+    let ids: std::collections::BTreeMap<&str, String> = plan
+        .instances
+        .iter()
+        .filter_map(|i| {
+            let md = dipc_runner::read_model_description(Path::new(&i.fmu)).ok()?;
+            Some((i.name.as_str(), md.co_simulation?.model_identifier))
+        })
+        .collect();
+    for w in dipc_runner::master::timing_warnings(plan, &|n| ids.get(n).cloned()) {
+        eprintln!("warning: {w}");
+    }
+}
+
 fn main() -> std::process::ExitCode {
     match real_main() {
         Ok(code) => code,
@@ -120,6 +135,7 @@ fn real_main() -> Result<std::process::ExitCode> {
                 dipc_runner::master::check_run(&plan, run, &fmus)
                     .with_context(|| format!("run `{}`", run.name))?;
             }
+            print_timing_warnings(&plan);
             println!(
                 "{}: ok ({} instances, {} runs, {} steps each)",
                 exp.display(),
@@ -193,6 +209,7 @@ fn run(
     fmu_path: &[PathBuf],
 ) -> Result<std::process::ExitCode> {
     let plan = load_plan(exp, fmu_path)?;
+    print_timing_warnings(&plan);
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();

@@ -550,3 +550,64 @@ fn an_error_chain_prints_each_cause_once() {
     let cli = format!("{:#}", anyhow::Error::new(err));
     assert_eq!(cli.matches("EOF while parsing").count(), 1, "{cli}");
 }
+
+fn connection(from: (&str, &str), to: (&str, &str)) -> Connection {
+    Connection {
+        from: var(from.0, from.1),
+        to: var(to.0, to.1),
+        gain: 1.0,
+        offset: 0.0,
+        noise: None,
+    }
+}
+
+#[test]
+fn timing_warnings_flag_a_controller_stepped_before_its_plant_or_under_jacobi() {
+    use dipc_runner::master::timing_warnings;
+    let ids = |n: &str| Some(if n == "ctrl" { "FlqgController" } else { "Lag" }.to_string());
+    // The intended wiring: plant declared first, Gauss–Seidel. The ctrl → plant connection is
+    // one step old, but it is on a loop: nothing to warn about.
+    let mut p = lag_plan(&["plant", "ctrl"], 1.0, 0.1);
+    p.connections = vec![
+        connection(("plant", "y"), ("ctrl", "y_theta1")),
+        connection(("ctrl", "u"), ("plant", "u")),
+    ];
+    assert_eq!(timing_warnings(&p, &ids), Vec::<String>::new());
+    // The controller declared first.
+    p.instances.reverse();
+    let w = timing_warnings(&p, &ids);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].starts_with("FlqgController `ctrl` expects its measurements (`ctrl.y_theta1`)"));
+    assert!(w[0].contains("`plant` is declared after it"), "{}", w[0]);
+    // Jacobi, either order.
+    p.simulation.algorithm = Algorithm::Jacobi;
+    for _ in 0..2 {
+        let w = timing_warnings(&p, &ids);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("Jacobi"), "{}", w[0]);
+        p.instances.reverse();
+    }
+    // Not a controller: no controller warning.
+    let not_ctrl = |_: &str| Some("Lag".to_string());
+    assert_eq!(timing_warnings(&p, &not_ctrl), Vec::<String>::new());
+}
+
+#[test]
+fn timing_warnings_note_an_avoidable_one_step_delay_under_gauss_seidel() {
+    use dipc_runner::master::timing_warnings;
+    let ids = |_: &str| Some("Lag".to_string());
+    // a ← b only (no loop), a declared first: a sees b one step old; swapping removes it.
+    let mut p = lag_plan(&["a", "b"], 1.0, 0.1);
+    p.connections = vec![connection(("b", "y"), ("a", "u"))];
+    let w = timing_warnings(&p, &ids);
+    assert_eq!(
+        w,
+        ["`a` is declared before `b`, which drives `a.u`: under Gauss–Seidel `a` steps first and \
+          sees those outputs one step old; declare `b` first to remove the delay"]
+    );
+    p.instances.reverse();
+    assert_eq!(timing_warnings(&p, &ids), Vec::<String>::new());
+    // The two-integrator loop: unavoidable, not reported.
+    let p = oscillator(Algorithm::GaussSeidel);
+    assert_eq!(timing_warnings(&p, &ids), Vec::<String>::new());
+}
