@@ -226,7 +226,7 @@ static VARIABLES: &[Var] = &[
     Var::boolean("use_explicit_gain", vr::USE_EXPLICIT_GAIN).parameter().start_bool(false)
         .describe("Use K1..K6 instead of the LQR design from Q1..Q6, R"),
     Var::boolean("fuzzy_auto_scale", vr::FUZZY_AUTO_SCALE).parameter().start_bool(true)
-        .describe("Derive K_EC = K_E K6/K3 and K_U = K3/(g0 K_E), g0 the FLC slope at 0, so the FLQR equals the LQR to first order at the origin; false uses K_EC and K_U as set"),
+        .describe("Derive K_EC = K_E K6/K3 and K_U = K3/(g0 K_E), g0 the FLC slope at 0 along an axis, so the FLQR has the LQR's slope along each input axis at the origin (min-max inference is not additive off the axes); false uses K_EC and K_U as set"),
 ];
 
 static ENUMS: &[EnumDef] = &[

@@ -1313,8 +1313,8 @@ impl Ctx {
         let scal = scalings.map_or(String::new(), |(ke, kec, ku)| {
             format!(
                 " In the default design the control law is u = −K_U·FLC(K_E·e, K_EC·ec) with \
-                 K_E = {}, K_EC = {}, K_U = {} N (K_EC and K_U derived so that FLQR equals LQR to \
-                 first order at the origin; the paper's tuned values are K_E = {}, K_EC = {}, \
+                 K_E = {}, K_EC = {}, K_U = {} N (K_EC and K_U derived so that FLQR has the LQR's \
+                 slope along each input axis at the origin; the paper's tuned values are K_E = {}, K_EC = {}, \
                  K_U = {}).",
                 fmt(ke),
                 fmt(kec),
