@@ -65,9 +65,10 @@ pub const MAX_RK4_STEPS_PER_STEP: u32 = 1_000_000;
 
 /// Default minimum number of RK4 sub-steps per communication step.
 pub const DEFAULT_SUBSTEPS: i32 = 1;
-/// Default longest internal RK4 step (s): one RK4 step per 1 ms communication step. Its error from
-/// θ1 = θ2 = 30° over 2 s is ~1e-9 against 100 steps per ms (test `default_integration_error_is_negligible_at_1_ms`).
-pub const DEFAULT_MAX_STEP: f64 = 1e-3;
+/// Default longest internal RK4 step (s): two RK4 steps per 1 ms communication step. One step per
+/// ms would be ~2x cheaper but leaves velocity errors near 1e-8 against a tight reference
+/// integration on stiffer parameter sets (tests/test_control_math.py); two keep them near 1e-10.
+pub const DEFAULT_MAX_STEP: f64 = 5e-4;
 
 const P: PlantParams = PlantParams {
     m0: 0.8,

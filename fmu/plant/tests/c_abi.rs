@@ -780,12 +780,12 @@ fn final_state_with_max_step(max_step: f64) -> [f64; 6] {
 
 #[test]
 fn default_integration_error_is_negligible_at_1_ms() {
-    let default = final_state_with_max_step(1e-3);
+    let default = final_state_with_max_step(5e-4);
     let fine = final_state_with_max_step(1e-5);
-    let half = final_state_with_max_step(5e-4);
+    let half = final_state_with_max_step(2.5e-4);
     let err = |a: [f64; 6]| (0..6).map(|k| (a[k] - fine[k]).abs()).fold(0.0, f64::max);
     eprintln!(
-        "max state error vs 100 RK4/ms: default (1 RK4/ms) {:e}, 2 RK4/ms {:e}",
+        "max state error vs 100 RK4/ms: default (2 RK4/ms) {:e}, 4 RK4/ms {:e}",
         err(default),
         err(half)
     );
