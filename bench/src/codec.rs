@@ -29,7 +29,7 @@ impl Codec {
     ];
     pub fn label(self) -> &'static str {
         match self {
-            Codec::ZstdDefault => "zstd (default level, multithreaded; runner today)",
+            Codec::ZstdDefault => "zstd (default level, multithreaded; the runner before the fix)",
             Codec::ZstdFast => "zstd level 1, single-threaded",
             Codec::Lz4 => "lz4",
             Codec::None => "no compression",

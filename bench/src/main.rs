@@ -250,7 +250,7 @@ fn real_main() -> Result<()> {
     let _ = runner_rt;
 
     // ---- 3. the HGO sweep, 1 core vs all ----
-    r.section("3. HGO sweep (8 × 6 grid of eps × alpha1), 1 core vs all cores");
+    r.section("3. HGO sweep (8 × 6 grid of alpha1 × alpha2), 1 core vs all cores");
     let sweep_plan = if both {
         Some(sweep(
             &mut r,
