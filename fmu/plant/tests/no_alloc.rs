@@ -6,44 +6,7 @@ use dipc_plant::model::vr;
 use dipc_plant::DipcPlant;
 use fmi2_export::abi;
 use fmi2_export::types::{fmi2CallbackFunctions, fmi2ComponentEnvironment, fmi2Status, fmi2String};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-// Per thread, so tests running in parallel do not count each other's allocations.
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    if COUNTING.with(Cell::get) {
-        ALLOCS.with(|a| a.set(a.get() + 1));
-    }
-}
-
-fn counting(on: bool) {
-    COUNTING.with(|c| c.set(on));
-}
-
-fn allocs() -> usize {
-    ALLOCS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
+use fmi2_test_support::alloc::{allocs, counting, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -60,7 +23,6 @@ extern "C" {
         ...
     );
 }
-use fmi2_test_support as _;
 
 #[test]
 fn do_step_and_get_set_do_not_allocate() {

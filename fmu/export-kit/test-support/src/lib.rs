@@ -6,7 +6,9 @@
 //! [`Log::env`] as `componentEnvironment` to collect the formatted messages, or NULL to drop
 //! them without formatting. With the feature `harness`, [`harness`] holds the C-ABI test
 //! harness (function table, loader, binary path) of the FMU crates' `tests/c_abi.rs`.
+//! [`alloc`] holds the counting global allocator of the FMU crates' `tests/no_alloc.rs`.
 
+pub mod alloc;
 #[cfg(feature = "harness")]
 pub mod harness;
 
