@@ -15,8 +15,8 @@ use dipc_model::control::{
 };
 use dipc_model::plant::PlantParams;
 use fmi2_export::{
-    Capabilities, Causality, DefaultExperimentDef, EnumDef, Initial, Model, ModelDef, UnitDef,
-    Values, Var, Variability,
+    units, Capabilities, Causality, DefaultExperimentDef, EnumDef, Initial, Model, ModelDef,
+    UnitDef, Values, Var, Variability,
 };
 
 /// Value references. Reals are listed below; Integers: `LAW`, `ESTIMATOR`; Booleans:
@@ -259,15 +259,15 @@ static ENUMS: &[EnumDef] = &[
 ];
 
 static UNITS: &[UnitDef] = &[
-    UnitDef::si("N", 1, 1, -2, 0),
-    UnitDef::si("kg", 1, 0, 0, 0),
-    UnitDef::si("kg.m2", 1, 2, 0, 0),
-    UnitDef::si("m", 0, 1, 0, 0),
-    UnitDef::si("m/s", 0, 1, -1, 0),
-    UnitDef::si("m/s2", 0, 1, -2, 0),
-    UnitDef::si("rad", 0, 0, 0, 1),
-    UnitDef::si("rad/s", 0, 0, -1, 1),
-    UnitDef::si("s", 0, 0, 1, 0),
+    units::N,
+    units::KG,
+    units::KG_M2,
+    units::M,
+    units::M_PER_S,
+    units::M_PER_S2,
+    units::RAD,
+    units::RAD_PER_S,
+    units::S,
 ];
 
 static DEFINITION: ModelDef = ModelDef {

@@ -12,6 +12,7 @@
 //! the GUID and `documentation/index.html`; with the `package` feature, [`package`] writes
 //! the `.fmu` archive (used by `cargo xtask fmu`, which reads the XML out of the built binary
 //! through the extra symbol `fmi2export_model_description_xml`, so XML and binary always agree).
+//! [`units`] holds the coherent SI [`UnitDef`]s the models share.
 //!
 //! See `docs/fmu-export-kit.md` for how to add a model, the state machine and what is unsupported.
 
@@ -23,6 +24,7 @@ pub mod model;
 pub mod package;
 pub mod state;
 pub mod types;
+pub mod units;
 
 #[cfg(test)]
 mod tests;

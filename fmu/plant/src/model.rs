@@ -8,7 +8,9 @@
 //! instance unchanged).
 
 use dipc_model::plant::{energy, integrate, Lumped, PlantParams};
-use fmi2_export::{Capabilities, DefaultExperimentDef, Model, ModelDef, UnitDef, Values, Var};
+use fmi2_export::{
+    units, Capabilities, DefaultExperimentDef, Model, ModelDef, UnitDef, Values, Var,
+};
 use nalgebra::Vector6;
 
 /// Value references (Reals; `SUBSTEPS` is the only Integer).
@@ -137,16 +139,16 @@ static VARIABLES: &[Var] = &[
 ];
 
 static UNITS: &[UnitDef] = &[
-    UnitDef::si("N", 1, 1, -2, 0),
-    UnitDef::si("J", 1, 2, -2, 0),
-    UnitDef::si("kg", 1, 0, 0, 0),
-    UnitDef::si("kg.m2", 1, 2, 0, 0),
-    UnitDef::si("m", 0, 1, 0, 0),
-    UnitDef::si("m/s", 0, 1, -1, 0),
-    UnitDef::si("m/s2", 0, 1, -2, 0),
-    UnitDef::si("rad", 0, 0, 0, 1),
-    UnitDef::si("rad/s", 0, 0, -1, 1),
-    UnitDef::si("s", 0, 0, 1, 0),
+    units::N,
+    units::J,
+    units::KG,
+    units::KG_M2,
+    units::M,
+    units::M_PER_S,
+    units::M_PER_S2,
+    units::RAD,
+    units::RAD_PER_S,
+    units::S,
 ];
 
 static DEFINITION: ModelDef = ModelDef {
