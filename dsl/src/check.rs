@@ -94,6 +94,26 @@ impl<'o, 'a> Checker<'o, 'a> {
         self.files[file].error(span, msg)
     }
 
+    /// "unknown <what> `name`" with a did-you-mean hint, or the list of known names.
+    fn unknown_name(
+        &self,
+        file: usize,
+        span: Span,
+        what: &str,
+        name: &str,
+        known: &[&str],
+    ) -> Diagnostic {
+        let d = self.err(
+            file,
+            span,
+            format!("unknown {what} `{}`", truncate(name, 40)),
+        );
+        match did_you_mean(name, known.iter().copied()) {
+            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
+            None => d.with_hint(format!("{what}s: {}", known.join(", "))),
+        }
+    }
+
     fn report(&mut self, e: Errs) {
         self.diags.items.extend(e);
     }
@@ -917,16 +937,13 @@ impl Checker<'_, '_> {
             "pulse" => &["amplitude", "period", "width", "start"],
             "noise" => &["std", "snr", "power", "seed"],
             other => {
-                let d = self.err(
+                return Err(vec![self.unknown_name(
                     file,
                     call.name.span,
-                    format!("unknown signal `{}`", truncate(other, 40)),
-                );
-                let d = match did_you_mean(other, SIGNALS) {
-                    Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                    None => d.with_hint(format!("signals: {}", SIGNALS.join(", "))),
-                };
-                return Err(vec![d]);
+                    "signal",
+                    other,
+                    &SIGNALS,
+                )]);
             }
         };
         let a = self.args(file, call, allowed)?;
@@ -1879,16 +1896,13 @@ impl Checker<'_, '_> {
             "overshoot" | "rmse" => &["from", "to", "reference"],
             "max_abs" | "final" => &["from", "to"],
             other => {
-                let d = self.err(
+                return Err(vec![self.unknown_name(
                     f,
                     call.name.span,
-                    format!("unknown metric `{}`", truncate(other, 40)),
-                );
-                let d = match did_you_mean(other, KINDS) {
-                    Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                    None => d.with_hint(format!("metrics: {}", KINDS.join(", "))),
-                };
-                return Err(vec![d]);
+                    "metric",
+                    other,
+                    &KINDS,
+                )]);
             }
         };
         let a = self.args(f, call, allowed)?;

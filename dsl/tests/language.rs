@@ -549,3 +549,32 @@ fn a_stop_time_that_is_not_a_whole_number_of_steps_is_refused_at_simulate() {
     let p = compile("simulate from 0.1 s to 0.7 s step 100 ms\n").unwrap();
     assert_eq!(p.step_count(), 6);
 }
+
+#[test]
+fn unknown_signal_and_metric_names_get_a_hint() {
+    let d = errors(
+        "stimulus plant.u = sinus(amplitude 1 N)\nmetric m = rmss(plant.theta0)\nmetric k = zzzz(plant.theta0)\n",
+    );
+    let msgs: Vec<_> = d
+        .items
+        .iter()
+        .map(|i| (i.message.as_str(), i.hint.clone()))
+        .collect();
+    assert!(
+        msgs.contains(&(
+            "unknown signal `sinus`",
+            Some("did you mean `sine`?".into())
+        )),
+        "{d}"
+    );
+    assert!(
+        msgs.contains(&("unknown metric `rmss`", Some("did you mean `rmse`?".into()))),
+        "{d}"
+    );
+    let far = d
+        .items
+        .iter()
+        .find(|i| i.message == "unknown metric `zzzz`")
+        .expect("zzzz reported");
+    assert!(far.hint.as_deref().unwrap().starts_with("metrics: "), "{d}");
+}
