@@ -4,7 +4,7 @@
 //! State `x = [θ0, θ1, θ2, θ̇0, θ̇1, θ̇2]`: cart position (m), pendulum angles from the upright (rad),
 //! and their rates. Angles are absolute (both measured from the vertical), as in the Lagrangian Eq. (2).
 
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector6};
 
 /// Physical parameters; defaults from the paper's Section 2 (L2 = 0.2 m, ERRATA 8).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,7 +92,9 @@ impl PlantParams {
 
 /// The mass matrix D(q) (symmetric positive definite).
 pub fn mass_matrix(b: &Lumped, x: &Vector6<f64>) -> Matrix3<f64> {
-    mass_matrix_trig(b, &Trig::of(x))
+    let t = Trig::of(x[1], x[2]);
+    let (d01, d02, d12) = (b.b2 * t.c1, b.b3 * t.c2, b.b5 * t.c12);
+    Matrix3::new(b.b1, d01, d02, d01, b.b4, d12, d02, d12, b.b6)
 }
 
 /// sin/cos of θ1, θ2 and θ1 − θ2, computed once per evaluation (two `sin_cos` calls and the
@@ -107,9 +109,10 @@ struct Trig {
 }
 
 impl Trig {
-    fn of(x: &Vector6<f64>) -> Trig {
-        let (s1, c1) = x[1].sin_cos();
-        let (s2, c2) = x[2].sin_cos();
+    #[inline(always)]
+    fn of(theta1: f64, theta2: f64) -> Trig {
+        let (s1, c1) = theta1.sin_cos();
+        let (s2, c2) = theta2.sin_cos();
         Trig {
             s1,
             c1,
@@ -121,49 +124,73 @@ impl Trig {
     }
 }
 
-fn mass_matrix_trig(b: &Lumped, t: &Trig) -> Matrix3<f64> {
-    Matrix3::new(
-        b.b1,
-        b.b2 * t.c1,
-        b.b3 * t.c2,
-        b.b2 * t.c1,
-        b.b4,
-        b.b5 * t.c12,
-        b.b3 * t.c2,
-        b.b5 * t.c12,
-        b.b6,
-    )
+/// q̈ = D(q)⁻¹ rhs for the state `x`: the hot kernel, on plain arrays (no nalgebra temporaries).
+///
+/// D is SPD for any q (a kinetic-energy metric), and for valid parameters well conditioned, so the
+/// 3×3 system is solved in closed form with the symmetric adjugate, `D⁻¹ = adj(D) / det(D)`: one
+/// division and no square root (a Cholesky factorization needs three of each). A singular D (not
+/// reachable with positive parameters) gives non-finite accelerations, as the Cholesky `None` did.
+#[inline(always)]
+fn accelerations(b: &Lumped, g: f64, x: &[f64; 6], force: f64) -> [f64; 3] {
+    let t = Trig::of(x[1], x[2]);
+    let (w1, w2) = (x[4], x[5]);
+    let (ww1, ww2) = (w1 * w1, w2 * w2);
+    // rhs = H F − C(q, q̇) q̇ − G(q) with the corrected signs of C (ERRATA 4): row 2 of C q̇ has
+    // +b5 s12 θ̇2², row 3 has −b5 s12 θ̇1².
+    let r0 = force + b.b2 * t.s1 * ww1 + b.b3 * t.s2 * ww2;
+    let r1 = b.b2 * g * t.s1 - b.b5 * t.s12 * ww2;
+    let r2 = b.b3 * g * t.s2 + b.b5 * t.s12 * ww1;
+    // D = [[d00, d01, d02], [d01, d11, d12], [d02, d12, d22]]
+    let (d00, d11, d22) = (b.b1, b.b4, b.b6);
+    let (d01, d02, d12) = (b.b2 * t.c1, b.b3 * t.c2, b.b5 * t.c12);
+    // cofactors of the symmetric D (adj(D) is symmetric too)
+    let a00 = d11 * d22 - d12 * d12;
+    let a01 = d02 * d12 - d01 * d22;
+    let a02 = d01 * d12 - d11 * d02;
+    let a11 = d00 * d22 - d02 * d02;
+    let a12 = d01 * d02 - d00 * d12;
+    let a22 = d00 * d11 - d01 * d01;
+    let inv_det = 1.0 / (d00 * a00 + d01 * a01 + d02 * a02);
+    [
+        (a00 * r0 + a01 * r1 + a02 * r2) * inv_det,
+        (a01 * r0 + a11 * r1 + a12 * r2) * inv_det,
+        (a02 * r0 + a12 * r1 + a22 * r2) * inv_det,
+    ]
+}
+
+#[inline(always)]
+fn derivatives_arr(b: &Lumped, g: f64, x: &[f64; 6], force: f64) -> [f64; 6] {
+    let [a0, a1, a2] = accelerations(b, g, x, force);
+    [x[3], x[4], x[5], a0, a1, a2]
+}
+
+/// `x + k·c`, one RK4 stage argument.
+#[inline(always)]
+fn stage(x: &[f64; 6], k: &[f64; 6], c: f64) -> [f64; 6] {
+    std::array::from_fn(|i| x[i] + k[i] * c)
+}
+
+/// Classical RK4 on plain arrays; the same arithmetic, in the same order, as the textbook
+/// `x + (k1 + 2 k2 + 2 k3 + k4) h/6`.
+#[inline(always)]
+fn rk4_arr(b: &Lumped, g: f64, x: &[f64; 6], force: f64, h: f64) -> [f64; 6] {
+    let half = h / 2.0;
+    let k1 = derivatives_arr(b, g, x, force);
+    let k2 = derivatives_arr(b, g, &stage(x, &k1, half), force);
+    let k3 = derivatives_arr(b, g, &stage(x, &k2, half), force);
+    let k4 = derivatives_arr(b, g, &stage(x, &k3, h), force);
+    let sixth = h / 6.0;
+    std::array::from_fn(|i| x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * sixth)
 }
 
 /// State derivative ẋ = f(x, F) with F the total horizontal force on the cart (N).
 pub fn derivatives(b: &Lumped, g: f64, x: &Vector6<f64>, force: f64) -> Vector6<f64> {
-    let t = Trig::of(x);
-    let (s1, s2, s12) = (t.s1, t.s2, t.s12);
-    let (w1, w2) = (x[4], x[5]);
-    let d = mass_matrix_trig(b, &t);
-    // C(q, q̇) q̇ with the corrected signs: row 2 has +b5 s12 θ̇2², row 3 has −b5 s12 θ̇1².
-    let c_qdot = Vector3::new(
-        -b.b2 * s1 * w1 * w1 - b.b3 * s2 * w2 * w2,
-        b.b5 * s12 * w2 * w2,
-        -b.b5 * s12 * w1 * w1,
-    );
-    let gravity = Vector3::new(0.0, -b.b2 * g * s1, -b.b3 * g * s2);
-    let rhs = Vector3::new(force, 0.0, 0.0) - c_qdot - gravity;
-    // D is SPD for any q (it is a kinetic-energy metric), so Cholesky always succeeds for valid params.
-    let qdd = match d.cholesky() {
-        Some(ch) => ch.solve(&rhs),
-        None => Vector3::repeat(f64::NAN),
-    };
-    Vector6::new(x[3], x[4], x[5], qdd[0], qdd[1], qdd[2])
+    Vector6::from(derivatives_arr(b, g, &(*x).into(), force))
 }
 
 /// One classical RK4 step of length `h` with the force held constant.
 pub fn rk4_step(b: &Lumped, g: f64, x: &Vector6<f64>, force: f64, h: f64) -> Vector6<f64> {
-    let k1 = derivatives(b, g, x, force);
-    let k2 = derivatives(b, g, &(x + k1 * (h / 2.0)), force);
-    let k3 = derivatives(b, g, &(x + k2 * (h / 2.0)), force);
-    let k4 = derivatives(b, g, &(x + k3 * h), force);
-    x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    Vector6::from(rk4_arr(b, g, &(*x).into(), force, h))
 }
 
 /// Advance `x` by `h` using `substeps` equal RK4 steps.
@@ -177,26 +204,309 @@ pub fn integrate(
 ) -> Vector6<f64> {
     let n = substeps.max(1);
     let dt = h / n as f64;
-    let mut state = *x;
+    let mut state: [f64; 6] = (*x).into();
     for _ in 0..n {
-        state = rk4_step(b, g, &state, force, dt);
+        state = rk4_arr(b, g, &state, force, dt);
     }
-    state
+    Vector6::from(state)
 }
 
 /// Total mechanical energy T + P (J), potential energy zero at the pivot height.
 pub fn energy(b: &Lumped, g: f64, x: &Vector6<f64>) -> f64 {
-    let d = mass_matrix(b, x);
-    let qd = Vector3::new(x[3], x[4], x[5]);
-    let kinetic = 0.5 * qd.dot(&(d * qd));
-    let potential = g * (b.b2 * x[1].cos() + b.b3 * x[2].cos());
-    kinetic + potential
+    let t = Trig::of(x[1], x[2]);
+    let (v0, v1, v2) = (x[3], x[4], x[5]);
+    let (d01, d02, d12) = (b.b2 * t.c1, b.b3 * t.c2, b.b5 * t.c12);
+    // q̇ᵀ D q̇ written out for the symmetric D
+    let quad = b.b1 * v0 * v0
+        + b.b4 * v1 * v1
+        + b.b6 * v2 * v2
+        + 2.0 * (d01 * v0 * v1 + d02 * v0 * v2 + d12 * v1 * v2);
+    let potential = g * (b.b2 * t.c1 + b.b3 * t.c2);
+    0.5 * quad + potential
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
     use std::f64::consts::PI;
+
+    /// The previous implementation, kept as the reference of the closed-form kernel: D(q) built
+    /// as a nalgebra matrix, six separate trigonometric calls, a Cholesky solve, nalgebra RK4.
+    mod reference {
+        use super::super::Lumped;
+        use nalgebra::{Matrix3, Vector3, Vector6};
+
+        pub fn derivatives(b: &Lumped, g: f64, x: &Vector6<f64>, force: f64) -> Vector6<f64> {
+            let (s1, s2, s12) = (x[1].sin(), x[2].sin(), (x[1] - x[2]).sin());
+            let (c1, c2, c12) = (x[1].cos(), x[2].cos(), (x[1] - x[2]).cos());
+            let (w1, w2) = (x[4], x[5]);
+            let d = Matrix3::new(
+                b.b1,
+                b.b2 * c1,
+                b.b3 * c2,
+                b.b2 * c1,
+                b.b4,
+                b.b5 * c12,
+                b.b3 * c2,
+                b.b5 * c12,
+                b.b6,
+            );
+            let c_qdot = Vector3::new(
+                -b.b2 * s1 * w1 * w1 - b.b3 * s2 * w2 * w2,
+                b.b5 * s12 * w2 * w2,
+                -b.b5 * s12 * w1 * w1,
+            );
+            let gravity = Vector3::new(0.0, -b.b2 * g * s1, -b.b3 * g * s2);
+            let rhs = Vector3::new(force, 0.0, 0.0) - c_qdot - gravity;
+            let qdd = d.cholesky().expect("D is SPD").solve(&rhs);
+            Vector6::new(x[3], x[4], x[5], qdd[0], qdd[1], qdd[2])
+        }
+
+        pub fn integrate(
+            b: &Lumped,
+            g: f64,
+            x: &Vector6<f64>,
+            force: f64,
+            h: f64,
+            n: u32,
+        ) -> Vector6<f64> {
+            let dt = h / n as f64;
+            let mut x = *x;
+            for _ in 0..n {
+                let k1 = derivatives(b, g, &x, force);
+                let k2 = derivatives(b, g, &(x + k1 * (dt / 2.0)), force);
+                let k3 = derivatives(b, g, &(x + k2 * (dt / 2.0)), force);
+                let k4 = derivatives(b, g, &(x + k3 * dt), force);
+                x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+            }
+            x
+        }
+
+        pub fn energy(b: &Lumped, g: f64, x: &Vector6<f64>) -> f64 {
+            let (c1, c2, c12) = (x[1].cos(), x[2].cos(), (x[1] - x[2]).cos());
+            let d = Matrix3::new(
+                b.b1,
+                b.b2 * c1,
+                b.b3 * c2,
+                b.b2 * c1,
+                b.b4,
+                b.b5 * c12,
+                b.b3 * c2,
+                b.b5 * c12,
+                b.b6,
+            );
+            let qd = Vector3::new(x[3], x[4], x[5]);
+            0.5 * qd.dot(&(d * qd)) + g * (b.b2 * c1 + b.b3 * c2)
+        }
+    }
+
+    /// SplitMix64, uniform in [lo, hi): deterministic random states without a dependency.
+    struct Rng(u64);
+
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+        }
+
+        /// Cart ±2 m, angles ±π (and a few beyond a turn), rates ±20 (cart ±5 m/s).
+        fn state(&mut self) -> Vector6<f64> {
+            let wide = if self.uniform(0.0, 1.0) < 0.1 {
+                3.0
+            } else {
+                1.0
+            };
+            Vector6::new(
+                self.uniform(-2.0, 2.0),
+                wide * self.uniform(-PI, PI),
+                wide * self.uniform(-PI, PI),
+                self.uniform(-5.0, 5.0),
+                self.uniform(-20.0, 20.0),
+                self.uniform(-20.0, 20.0),
+            )
+        }
+    }
+
+    /// The default plant, the paper's L2 = 0.3 m variant, and two lopsided mass distributions
+    /// (worse conditioned D).
+    fn plants() -> Vec<PlantParams> {
+        let p = PlantParams::default();
+        vec![
+            p,
+            PlantParams { l2_len: 0.3, ..p },
+            PlantParams {
+                m0: 20.0,
+                j2: 1e-4,
+                ..p
+            },
+            PlantParams {
+                m0: 0.05,
+                m1: 2.0,
+                l1_len: 1.0,
+                ..p
+            },
+        ]
+    }
+
+    fn rel_diff(a: &Vector6<f64>, b: &Vector6<f64>) -> f64 {
+        (a - b).amax() / b.amax().max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn closed_form_derivatives_match_the_cholesky_reference_on_random_states() {
+        let mut rng = Rng(7);
+        let mut worst: f64 = 0.0;
+        for p in plants() {
+            let b = p.lumped();
+            for _ in 0..50_000 {
+                let x = rng.state();
+                let f = rng.uniform(-200.0, 200.0);
+                let (new, old) = (
+                    derivatives(&b, p.g, &x, f),
+                    reference::derivatives(&b, p.g, &x, f),
+                );
+                worst = worst.max(rel_diff(&new, &old));
+                // the acceleration part on its own, relative to its own size
+                let acc = (new - old).rows(3, 3).amax() / old.rows(3, 3).amax();
+                worst = worst.max(acc);
+            }
+        }
+        eprintln!("derivatives: worst relative deviation {worst:e}");
+        assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
+    }
+
+    /// max over a run of ‖x − x_ref‖∞, relative to the largest ‖x_ref‖∞ of the run.
+    fn run_deviation(
+        p: &PlantParams,
+        x0: Vector6<f64>,
+        seconds: f64,
+        law: impl Fn(&Vector6<f64>, f64) -> f64,
+    ) -> f64 {
+        let b = p.lumped();
+        let (h, n) = (1e-3, (seconds / 1e-3).round() as usize);
+        let (mut x, mut xr) = (x0, x0);
+        let (mut dev, mut scale): (f64, f64) = (0.0, 0.0);
+        for i in 0..n {
+            let t = i as f64 * h;
+            // each trajectory gets its own command, as in a real closed loop
+            let (u, ur) = (law(&x, t), law(&xr, t));
+            x = integrate(&b, p.g, &x, u, h, 2);
+            xr = reference::integrate(&b, p.g, &xr, ur, h, 2);
+            dev = dev.max((x - xr).amax());
+            scale = scale.max(xr.amax());
+        }
+        assert!(x.iter().all(|v| v.is_finite()));
+        dev / scale
+    }
+
+    #[test]
+    fn closed_loop_integration_over_10_s_matches_the_cholesky_reference() {
+        // u = −K x (held over each 1 ms) with the designed LQR gain, from random starts up to
+        // 0.15 rad and 1 rad/s: the loop is contracting, so rounding differences cannot grow.
+        let ctl = crate::control::Controller::new(&Default::default()).expect("LQR design");
+        let k = Vector6::from(ctl.gain());
+        let p = PlantParams::default();
+        let mut rng = Rng(3);
+        let mut worst: f64 = 0.0;
+        for _ in 0..10 {
+            let x0 = Vector6::new(
+                rng.uniform(-0.2, 0.2),
+                rng.uniform(-0.15, 0.15),
+                rng.uniform(-0.15, 0.15),
+                rng.uniform(-0.5, 0.5),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            );
+            worst = worst.max(run_deviation(&p, x0, 10.0, |x, _| -k.dot(x)));
+        }
+        eprintln!("closed loop, 10 s: worst relative deviation {worst:e}");
+        assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
+    }
+
+    #[test]
+    fn open_loop_integration_over_10_s_matches_the_cholesky_reference() {
+        // Swinging about the hanging equilibrium (θ = π), forced by a cart push: regular motion,
+        // so differences grow at most slowly. (Chaotic large-angle motion amplifies any rounding
+        // difference exponentially, even between two orderings of the same formula; see below.)
+        let mut rng = Rng(5);
+        let mut worst: f64 = 0.0;
+        for p in plants() {
+            for _ in 0..3 {
+                let x0 = Vector6::new(
+                    0.0,
+                    PI + rng.uniform(-0.3, 0.3),
+                    PI + rng.uniform(-0.3, 0.3),
+                    0.0,
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                );
+                worst = worst.max(run_deviation(&p, x0, 10.0, |_, t| (3.0 * t).sin()));
+            }
+        }
+        eprintln!("open loop about hanging, 10 s: worst relative deviation {worst:e}");
+        assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
+    }
+
+    #[test]
+    fn single_rk4_steps_from_random_large_states_match_the_cholesky_reference() {
+        let mut rng = Rng(13);
+        let mut worst: f64 = 0.0;
+        for p in plants() {
+            let b = p.lumped();
+            for _ in 0..20_000 {
+                let x = rng.state();
+                let f = rng.uniform(-200.0, 200.0);
+                let new = integrate(&b, p.g, &x, f, 1e-3, 2);
+                let old = reference::integrate(&b, p.g, &x, f, 1e-3, 2);
+                worst = worst.max(rel_diff(&new, &old));
+                assert_eq!(
+                    rk4_step(&b, p.g, &x, f, 1e-3),
+                    integrate(&b, p.g, &x, f, 1e-3, 1)
+                );
+            }
+        }
+        eprintln!("one 1 ms step (2 RK4), large states: worst relative deviation {worst:e}");
+        assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
+    }
+
+    #[test]
+    #[ignore = "measurement for the report, not a property: chaotic motion amplifies rounding"]
+    fn chaotic_divergence_between_two_roundings() {
+        let p = PlantParams::default();
+        for x0 in [
+            Vector6::new(0.0, 2.0, -1.0, 0.0, 5.0, -10.0),
+            Vector6::new(0.0, PI / 2.0, PI / 2.0, 0.0, 0.0, 0.0),
+        ] {
+            for secs in [1.0, 2.0, 5.0, 10.0] {
+                let d = run_deviation(&p, x0, secs, |_, _| 0.0);
+                eprintln!("{x0:?}: {secs} s open loop, relative deviation {d:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn energy_matches_the_reference_on_random_states() {
+        let mut rng = Rng(11);
+        let mut worst: f64 = 0.0;
+        for p in plants() {
+            let b = p.lumped();
+            for _ in 0..20_000 {
+                let x = rng.state();
+                let (new, old) = (energy(&b, p.g, &x), reference::energy(&b, p.g, &x));
+                // relative to the kinetic + potential scale (the sum may cancel)
+                let scale = 0.5 * (b.b1 * x[3] * x[3] + b.b4 * x[4] * x[4] + b.b6 * x[5] * x[5])
+                    + p.g.abs() * (b.b2 + b.b3);
+                worst = worst.max((new - old).abs() / scale);
+            }
+        }
+        eprintln!("energy: worst relative deviation {worst:e}");
+        assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
+    }
 
     #[test]
     fn energy_is_conserved_without_input() {
