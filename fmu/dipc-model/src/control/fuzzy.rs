@@ -7,8 +7,9 @@
 //! aggregate is the max of the clipped sets on the *output universe* `[−U, U]` (as a sampled
 //! universe in MATLAB or scikit-fuzzy: the outer output triangles are cut at ±U), and the crisp
 //! output is its centroid, integrated exactly: the aggregate is piecewise linear, so we collect
-//! every breakpoint (set corners, clip points and crossings of two clipped sets), and integrate
-//! `∫μ` and `∫yμ` in closed form on each linear piece. Nothing is sampled and nothing allocates.
+//! its breakpoints (corners of the clipped sets that fire and the closed-form crossings of two of
+//! them), and integrate `∫μ` and `∫yμ` in closed form on each linear piece. Only firing sets and
+//! rules whose inputs both fire are visited. Nothing is sampled and nothing allocates.
 
 /// Table 1 of the paper: `RULES[ec][e]`, indices 0..7 = NB, NM, NS, ZE, PS, PM, PB.
 pub const RULES: [[usize; 7]; 7] = [
@@ -84,13 +85,19 @@ impl Flc {
         mu
     }
 
-    /// Clip level of each output set: max over rules of min(μ_E, μ_EC).
+    /// Clip level of each output set: max over rules of min(μ_E, μ_EC). Only rules whose two
+    /// inputs both fire can raise a level (min with a zero degree is 0), so only those are visited:
+    /// at most ⌈2·width⌉ sets per input fire, 2 for width ≤ 1.
     pub fn firing(&self, e: f64, ec: f64) -> [f64; 7] {
         let me = self.fuzzify(e);
         let mec = self.fuzzify(ec);
+        let (ie, ne) = firing_sets(&me);
+        let (iec, nec) = firing_sets(&mec);
         let mut s = [0.0f64; 7];
-        for (r, row) in RULES.iter().enumerate() {
-            for (c, &out) in row.iter().enumerate() {
+        for &r in &iec[..nec] {
+            let row = &RULES[r];
+            for &c in &ie[..ne] {
+                let out = row[c];
                 s[out] = s[out].max(mec[r].min(me[c]));
             }
         }
@@ -112,72 +119,92 @@ impl Flc {
     }
 
     /// Exact centroid of the aggregate (0 when nothing fires).
+    ///
+    /// Only sets with a positive level take part. Each clipped set `min(s, tri)` is a trapezoid
+    /// whose edges all have slope ±1/w, so the kinks of the aggregate are the trapezoids' corners,
+    /// the universe ends, and, for two overlapping sets j < l (centres c_j < c_l), at most three
+    /// crossings, all known in closed form: j's falling edge meets l's rising edge at the
+    /// midpoint, j's plateau meets l's rising edge at `c_l − (1 − s_j) w`, and l's plateau meets
+    /// j's falling edge at `c_j + (1 − s_l) w` (equal slopes rule out every other pairing). The
+    /// aggregate is linear between consecutive kinks, so `∫μ` and `∫yμ` are summed in closed form
+    /// with μ evaluated once per kink. A few dozen points at most, sorted by insertion, on the stack.
     pub fn centroid(&self, strengths: &[f64; 7]) -> f64 {
         let (lo, hi) = (-self.universe, self.universe);
-        let mut pts = [0.0f64; 2 + 7 * 5];
-        let mut n = 0;
-        pts[n] = lo;
-        n += 1;
-        pts[n] = hi;
-        n += 1;
+        let w = self.half_width;
+        // Active sets in order of their centres; a level above 1 clips nothing (tri ≤ 1).
+        let (mut cs, mut ss) = ([0.0f64; 7], [0.0f64; 7]);
+        let mut na = 0;
         for (k, &s) in strengths.iter().enumerate() {
-            if s <= 0.0 {
-                continue;
+            if s > 0.0 {
+                cs[na] = self.centers[k];
+                ss[na] = s.min(1.0);
+                na += 1;
             }
-            let (c, w) = (self.centers[k], self.half_width);
-            for p in [c - w, c, c + w, c - w + s * w, c + w - s * w] {
-                if p > lo && p < hi {
-                    pts[n] = p;
-                    n += 1;
+        }
+        if na == 0 {
+            return 0.0;
+        }
+        let (cs, ss) = (&cs[..na], &ss[..na]);
+
+        // 2 ends + 4 corners per set + 3 crossings per pair
+        let mut pts = [0.0f64; 2 + 4 * 7 + 3 * 21];
+        let mut n = 0;
+        let mut push = |p: f64| {
+            if p > lo && p < hi {
+                pts[n] = p;
+                n += 1;
+            }
+        };
+        for (&c, &s) in cs.iter().zip(ss) {
+            let clip = (1.0 - s) * w;
+            push(c - w);
+            push(c - clip);
+            push(c + clip);
+            push(c + w);
+        }
+        for j in 0..na {
+            for l in j + 1..na {
+                let gap = cs[l] - cs[j];
+                if gap >= 2.0 * w {
+                    break; // centres increase: no later set overlaps j either
+                }
+                // height of the falling/rising edge crossing at the midpoint
+                let h_mid = 1.0 - gap / (2.0 * w);
+                let (sj, sl) = (ss[j], ss[l]);
+                if h_mid <= sj.min(sl) {
+                    push(0.5 * (cs[j] + cs[l]));
+                }
+                if sj < sl && sj <= h_mid {
+                    push(cs[l] - (1.0 - sj) * w);
+                }
+                if sl < sj && sl <= h_mid {
+                    push(cs[j] + (1.0 - sl) * w);
                 }
             }
         }
         let pts = &mut pts[..n];
-        pts.sort_unstable_by(f64::total_cmp);
+        insertion_sort(pts);
 
+        // (w − |y − c|)/w: the subtraction is exact near the corners, where it matters most
+        let inv_w = 1.0 / w;
+        let mu = |y: f64| {
+            let mut m: f64 = 0.0;
+            for (&c, &s) in cs.iter().zip(ss) {
+                m = m.max(s.min((w - (y - c).abs()) * inv_w));
+            }
+            m
+        };
         let (mut area, mut moment) = (0.0, 0.0);
-        for i in 0..n - 1 {
-            let (p0, p1) = (pts[i], pts[i + 1]);
-            if p1 <= p0 {
+        let (mut y0, mut m0) = (lo, mu(lo));
+        for &y1 in pts.iter().chain(std::iter::once(&hi)) {
+            let dy = y1 - y0;
+            if dy <= 0.0 {
                 continue;
             }
-            // Between consecutive breakpoints each clipped set is linear; the max of linear
-            // functions changes branch only where two of them cross.
-            let mut sub = [0.0f64; 2 + 21];
-            let mut m = 0;
-            sub[m] = p0;
-            m += 1;
-            sub[m] = p1;
-            m += 1;
-            for k in 0..7 {
-                if strengths[k] <= 0.0 {
-                    continue;
-                }
-                for l in k + 1..7 {
-                    if strengths[l] <= 0.0 {
-                        continue;
-                    }
-                    let f = |j: usize, y: f64| strengths[j].min(self.tri(j, y));
-                    let d0 = f(k, p0) - f(l, p0);
-                    let d1 = f(k, p1) - f(l, p1);
-                    if d0 * d1 < 0.0 {
-                        sub[m] = p0 + (p1 - p0) * d0 / (d0 - d1);
-                        m += 1;
-                    }
-                }
-            }
-            let sub = &mut sub[..m];
-            sub.sort_unstable_by(f64::total_cmp);
-            for j in 0..m - 1 {
-                let (y0, y1) = (sub[j], sub[j + 1]);
-                let dy = y1 - y0;
-                if dy <= 0.0 {
-                    continue;
-                }
-                let (m0, m1) = (self.aggregate(strengths, y0), self.aggregate(strengths, y1));
-                area += 0.5 * (m0 + m1) * dy;
-                moment += dy / 6.0 * (y0 * (2.0 * m0 + m1) + y1 * (m0 + 2.0 * m1));
-            }
+            let m1 = mu(y1);
+            area += 0.5 * (m0 + m1) * dy;
+            moment += dy / 6.0 * (y0 * (2.0 * m0 + m1) + y1 * (m0 + 2.0 * m1));
+            (y0, m0) = (y1, m1);
         }
         if area > 0.0 {
             moment / area
@@ -207,10 +234,264 @@ impl Flc {
     }
 }
 
+/// Indices of the sets with a positive degree, in order, and how many there are.
+fn firing_sets(mu: &[f64; 7]) -> ([usize; 7], usize) {
+    let mut idx = [0usize; 7];
+    let mut n = 0;
+    for (k, &m) in mu.iter().enumerate() {
+        if m > 0.0 {
+            idx[n] = k;
+            n += 1;
+        }
+    }
+    (idx, n)
+}
+
+/// Sorts a handful of nearly sorted breakpoints (corners come set by set, in order).
+fn insertion_sort(v: &mut [f64]) {
+    for i in 1..v.len() {
+        let x = v[i];
+        let mut j = i;
+        while j > 0 && v[j - 1] > x {
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = x;
+    }
+}
+
 /// The fusion function of Eq. (14): `e = (Kθ0 θ0 + Kθ1 θ1 + Kθ2 θ2)/Kθ2`,
 /// `ec = (K'θ0 θ̇0 + K'θ1 θ̇1 + K'θ2 θ̇2)/K'θ2`.
 pub fn fuse(k: &[f64; 6], x: &[f64; 6]) -> (f64, f64) {
     let e = (k[0] * x[0] + k[1] * x[1] + k[2] * x[2]) / k[2];
     let ec = (k[3] * x[3] + k[4] * x[4] + k[5] * x[5]) / k[5];
     (e, ec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The previous, general implementation, kept as the reference of the active-set centroid:
+    /// all 7 sets, all corners, and the crossings of every pair of sets searched on every
+    /// interval between corners (sign change of their difference), then the aggregate evaluated
+    /// over all sets at both ends of every piece.
+    mod reference {
+        use super::super::{Flc, RULES};
+
+        fn tri(flc: &Flc, k: usize, x: f64) -> f64 {
+            (1.0 - (x - flc.centers()[k]).abs() / flc.half_width()).max(0.0)
+        }
+
+        pub fn firing(flc: &Flc, e: f64, ec: f64) -> [f64; 7] {
+            let u = flc.universe();
+            let (e, ec) = (e.clamp(-u, u), ec.clamp(-u, u));
+            let mut s = [0.0f64; 7];
+            for (r, row) in RULES.iter().enumerate() {
+                for (c, &out) in row.iter().enumerate() {
+                    s[out] = s[out].max(tri(flc, r, ec).min(tri(flc, c, e)));
+                }
+            }
+            s
+        }
+
+        fn aggregate(flc: &Flc, strengths: &[f64; 7], y: f64) -> f64 {
+            let mut m: f64 = 0.0;
+            for (k, &s) in strengths.iter().enumerate() {
+                if s > 0.0 {
+                    m = m.max(s.min(tri(flc, k, y)));
+                }
+            }
+            m
+        }
+
+        pub fn centroid(flc: &Flc, strengths: &[f64; 7]) -> f64 {
+            let (lo, hi) = (-flc.universe(), flc.universe());
+            let mut pts = vec![lo, hi];
+            for (k, &s) in strengths.iter().enumerate() {
+                if s <= 0.0 {
+                    continue;
+                }
+                let (c, w) = (flc.centers()[k], flc.half_width());
+                for p in [c - w, c, c + w, c - w + s * w, c + w - s * w] {
+                    if p > lo && p < hi {
+                        pts.push(p);
+                    }
+                }
+            }
+            pts.sort_unstable_by(f64::total_cmp);
+            let f = |j: usize, y: f64| strengths[j].min(tri(flc, j, y));
+            let (mut area, mut moment) = (0.0, 0.0);
+            for win in pts.windows(2) {
+                let (p0, p1) = (win[0], win[1]);
+                if p1 <= p0 {
+                    continue;
+                }
+                let mut sub = vec![p0, p1];
+                for k in 0..7 {
+                    for l in k + 1..7 {
+                        if strengths[k] <= 0.0 || strengths[l] <= 0.0 {
+                            continue;
+                        }
+                        let d0 = f(k, p0) - f(l, p0);
+                        let d1 = f(k, p1) - f(l, p1);
+                        if d0 * d1 < 0.0 {
+                            sub.push(p0 + (p1 - p0) * d0 / (d0 - d1));
+                        }
+                    }
+                }
+                sub.sort_unstable_by(f64::total_cmp);
+                for piece in sub.windows(2) {
+                    let (y0, y1) = (piece[0], piece[1]);
+                    let dy = y1 - y0;
+                    if dy <= 0.0 {
+                        continue;
+                    }
+                    let (m0, m1) = (aggregate(flc, strengths, y0), aggregate(flc, strengths, y1));
+                    area += 0.5 * (m0 + m1) * dy;
+                    moment += dy / 6.0 * (y0 * (2.0 * m0 + m1) + y1 * (m0 + 2.0 * m1));
+                }
+            }
+            if area > 0.0 {
+                moment / area
+            } else {
+                0.0
+            }
+        }
+    }
+
+    /// SplitMix64, uniform in [0, 1).
+    struct Rng(u64);
+
+    impl Rng {
+        fn unit(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    const WIDTHS: [f64; 6] = [0.6, 1.0, 1.5, 2.5, 0.51, 6.0];
+    const UNIVERSES: [f64; 4] = [0.3, 1.0, 2.5, 40.0];
+
+    #[test]
+    fn eval_matches_the_general_reference_on_a_dense_grid_over_and_beyond_the_universe() {
+        // steps of U/30 over ±1.5 U: hits the centres, the 1/6 crossings of width 1 and the
+        // corners of widths 0.6, 1.5, 2.5 (up to rounding), and saturated inputs
+        let mut worst: f64 = 0.0;
+        let mut checked = 0usize;
+        for w in WIDTHS {
+            for u in UNIVERSES {
+                let flc = Flc::new(u, w).unwrap();
+                for i in -45..=45 {
+                    for j in -45..=45 {
+                        let (e, ec) = (i as f64 * u / 30.0, j as f64 * u / 30.0);
+                        let s = flc.firing(e, ec);
+                        assert_eq!(s, reference::firing(&flc, e, ec), "w {w} U {u} ({e}, {ec})");
+                        let (new, old) = (flc.eval(e, ec), reference::centroid(&flc, &s));
+                        let d = (new - old).abs() / u;
+                        assert!(d <= 1e-12, "w {w} U {u} ({e}, {ec}): {new} vs {old}");
+                        worst = worst.max(d);
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        eprintln!("grid: {checked} points, worst |new − reference| / U = {worst:e}");
+    }
+
+    #[test]
+    fn eval_matches_the_general_reference_at_random_points_and_shapes() {
+        let mut rng = Rng(17);
+        let mut worst: f64 = 0.0;
+        for _ in 0..100_000 {
+            let w = 0.5 + 1e-12 + 4.0 * rng.unit();
+            let u = 10f64.powf(6.0 * rng.unit() - 3.0);
+            let flc = Flc::new(u, w).unwrap();
+            let (e, ec) = ((4.0 * rng.unit() - 2.0) * u, (4.0 * rng.unit() - 2.0) * u);
+            let s = flc.firing(e, ec);
+            assert_eq!(s, reference::firing(&flc, e, ec));
+            let (new, old) = (flc.eval(e, ec), reference::centroid(&flc, &s));
+            let d = (new - old).abs() / u;
+            assert!(d <= 1e-12, "w {w} U {u} ({e}, {ec}): {new} vs {old}");
+            worst = worst.max(d);
+        }
+        eprintln!("random points: worst |new − reference| / U = {worst:e}");
+    }
+
+    #[test]
+    fn centroid_matches_the_reference_for_arbitrary_levels() {
+        // Patterns inference never produces (gaps, many sets, ties, levels of exactly 1 or > 1)
+        // are still valid inputs of the public `centroid`.
+        let mut rng = Rng(23);
+        let mut worst: f64 = 0.0;
+        let mut nonzero = 0usize;
+        for _ in 0..50_000 {
+            let w = [0.6, 1.0, 1.5, 2.5, 0.5 + 4.0 * rng.unit()][(rng.unit() * 5.0) as usize];
+            let u = [0.3, 1.0, 40.0][(rng.unit() * 3.0) as usize];
+            let flc = Flc::new(u, w).unwrap();
+            let mut s = [0.0; 7];
+            for v in s.iter_mut() {
+                *v = match (rng.unit() * 6.0) as usize {
+                    0 | 1 => 0.0,
+                    2 => 1.0,
+                    3 => 0.5,
+                    4 => rng.unit(),
+                    _ => 1.0 + rng.unit(),
+                };
+            }
+            let (new, old) = (flc.centroid(&s), reference::centroid(&flc, &s));
+            let d = (new - old).abs() / u;
+            assert!(d <= 1e-12, "w {w} U {u} s {s:?}: {new} vs {old}");
+            worst = worst.max(d);
+            nonzero += usize::from(old != 0.0);
+        }
+        assert!(
+            nonzero > 40_000,
+            "the levels should mostly give off-centre outputs"
+        );
+        eprintln!("arbitrary levels: worst |new − reference| / U = {worst:e}");
+    }
+
+    #[test]
+    fn near_the_gap_width_both_agree_to_the_conditioning_of_the_problem() {
+        // At width 0.5 + 1e-9 an input halfway between two centres fires both sets at ~1e-9:
+        // the memberships carry absolute rounding errors ~1e-16, so the centroid itself is only
+        // defined to ~1e-16/s relative. Checked once in exact rational arithmetic (Python
+        // `fractions`, same float inputs) at U = 0.3, (e, ec) = (−0.45, −0.05): exact
+        // −0.2250000027506, new −0.2250000045131, reference −0.2250000038299. So the bound here
+        // scales with 1/max(s); elsewhere (grid and random tests) it is 1e-12·U.
+        let mut worst: f64 = 0.0;
+        for u in UNIVERSES {
+            let flc = Flc::new(u, 0.5 + 1e-9).unwrap();
+            for i in -45..=45 {
+                for j in -45..=45 {
+                    let (e, ec) = (i as f64 * u / 30.0, j as f64 * u / 30.0);
+                    let s = flc.firing(e, ec);
+                    let s_max = s.iter().fold(0.0f64, |a, &b| a.max(b));
+                    let (new, old) = (flc.eval(e, ec), reference::centroid(&flc, &s));
+                    let d = (new - old).abs() / u;
+                    assert!(
+                        d <= 1e-12 + 1e-14 / s_max,
+                        "U {u} ({e}, {ec}), s_max {s_max:e}: {new} vs {old}"
+                    );
+                    worst = worst.max(d * s_max);
+                }
+            }
+        }
+        eprintln!("width 0.5 + 1e-9: worst |new − reference| · s_max / U = {worst:e}");
+    }
+
+    #[test]
+    fn nothing_firing_gives_zero() {
+        let flc = Flc::new(1.0, 1.0).unwrap();
+        assert_eq!(flc.centroid(&[0.0; 7]), 0.0);
+        assert_eq!(
+            flc.centroid(&[f64::NAN, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            0.0
+        );
+    }
 }
