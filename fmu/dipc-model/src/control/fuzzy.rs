@@ -6,10 +6,10 @@
 //! combine with min (AND), each output set is clipped at the max of its rules' strengths, the
 //! aggregate is the max of the clipped sets on the *output universe* `[−U, U]` (as a sampled
 //! universe in MATLAB or scikit-fuzzy: the outer output triangles are cut at ±U), and the crisp
-//! output is its centroid, integrated exactly: the aggregate is piecewise linear, so we collect
-//! its breakpoints (corners of the clipped sets that fire and the closed-form crossings of two of
-//! them), and integrate `∫μ` and `∫yμ` in closed form on each linear piece. Only firing sets and
-//! rules whose inputs both fire are visited. Nothing is sampled and nothing allocates.
+//! output is its centroid, integrated exactly: the aggregate (a max of clipped triangles) is
+//! written by inclusion–exclusion as a signed sum of clipped triangles, whose `∫μ` and `∫yμ` are
+//! closed forms (see [`Flc::centroid`]). Only firing sets and rules whose inputs both fire are
+//! visited. Nothing is sampled, sorted or allocated.
 
 /// Table 1 of the paper: `RULES[ec][e]`, indices 0..7 = NB, NM, NS, ZE, PS, PM, PB.
 pub const RULES: [[usize; 7]; 7] = [
@@ -120,17 +120,21 @@ impl Flc {
 
     /// Exact centroid of the aggregate (0 when nothing fires).
     ///
-    /// Only sets with a positive level take part. Each clipped set `min(s, tri)` is a trapezoid
-    /// whose edges all have slope ±1/w, so the kinks of the aggregate are the trapezoids' corners,
-    /// the universe ends, and, for two overlapping sets j < l (centres c_j < c_l), at most three
-    /// crossings, all known in closed form: j's falling edge meets l's rising edge at the
-    /// midpoint, j's plateau meets l's rising edge at `c_l − (1 − s_j) w`, and l's plateau meets
-    /// j's falling edge at `c_j + (1 − s_l) w` (equal slopes rule out every other pairing). The
-    /// aggregate is linear between consecutive kinks, so `∫μ` and `∫yμ` are summed in closed form
-    /// with μ evaluated once per kink. A few dozen points at most, sorted by insertion, on the stack.
+    /// Only sets with a positive level take part, and no breakpoint is searched for. Pointwise,
+    /// `max_k f_k = Σ_{S ≠ ∅} (−1)^{|S|+1} min_{k∈S} f_k` (inclusion–exclusion), and for these
+    /// clipped triangles, whose edges all have slope ±1/w, the min over a set S of sets is again a
+    /// clipped triangle: the rising edge of its rightmost set, the falling edge of its leftmost
+    /// set, the lowest level in S. So `∫μ` and `∫yμ` are sums of closed-form trapezoid integrals
+    /// (cut at the universe ends). Grouping the S with the same leftmost set i and rightmost set j:
+    /// with `m = min(s_i, s_j)` and `t` the highest level strictly between them, the group adds
+    /// `−T_ij(m)` when nothing fires between i and j, `−T_ij(m) + T_ij(t)` when `t < m`, and 0
+    /// otherwise (the alternating sum over the inner subsets telescopes). Pairs further apart
+    /// than 2w contribute nothing. For width ≤ 1 that is the firing sets and their firing
+    /// neighbours: a handful of trapezoids, no sort, no loop over breakpoints.
     pub fn centroid(&self, strengths: &[f64; 7]) -> f64 {
         let (lo, hi) = (-self.universe, self.universe);
         let w = self.half_width;
+        let inv_w = 1.0 / w;
         // Active sets in order of their centres; a level above 1 clips nothing (tri ≤ 1).
         let (mut cs, mut ss) = ([0.0f64; 7], [0.0f64; 7]);
         let mut na = 0;
@@ -141,70 +145,32 @@ impl Flc {
                 na += 1;
             }
         }
-        if na == 0 {
-            return 0.0;
-        }
         let (cs, ss) = (&cs[..na], &ss[..na]);
-
-        // 2 ends + 4 corners per set + 3 crossings per pair
-        let mut pts = [0.0f64; 2 + 4 * 7 + 3 * 21];
-        let mut n = 0;
-        let mut push = |p: f64| {
-            if p > lo && p < hi {
-                pts[n] = p;
-                n += 1;
-            }
-        };
-        for (&c, &s) in cs.iter().zip(ss) {
-            let clip = (1.0 - s) * w;
-            push(c - w);
-            push(c - clip);
-            push(c + clip);
-            push(c + w);
-        }
-        for j in 0..na {
-            for l in j + 1..na {
-                let gap = cs[l] - cs[j];
-                if gap >= 2.0 * w {
-                    break; // centres increase: no later set overlaps j either
-                }
-                // height of the falling/rising edge crossing at the midpoint
-                let h_mid = 1.0 - gap / (2.0 * w);
-                let (sj, sl) = (ss[j], ss[l]);
-                if h_mid <= sj.min(sl) {
-                    push(0.5 * (cs[j] + cs[l]));
-                }
-                if sj < sl && sj <= h_mid {
-                    push(cs[l] - (1.0 - sj) * w);
-                }
-                if sl < sj && sl <= h_mid {
-                    push(cs[j] + (1.0 - sl) * w);
-                }
-            }
-        }
-        let pts = &mut pts[..n];
-        insertion_sort(pts);
-
-        // (w − |y − c|)/w: the subtraction is exact near the corners, where it matters most
-        let inv_w = 1.0 / w;
-        let mu = |y: f64| {
-            let mut m: f64 = 0.0;
-            for (&c, &s) in cs.iter().zip(ss) {
-                m = m.max(s.min((w - (y - c).abs()) * inv_w));
-            }
-            m
-        };
         let (mut area, mut moment) = (0.0, 0.0);
-        let (mut y0, mut m0) = (lo, mu(lo));
-        for &y1 in pts.iter().chain(std::iter::once(&hi)) {
-            let dy = y1 - y0;
-            if dy <= 0.0 {
-                continue;
+        let mut add = |sign: f64, (da, dm): (f64, f64)| {
+            area += sign * da;
+            moment += sign * dm;
+        };
+        for i in 0..na {
+            add(
+                1.0,
+                trapezoid(cs[i] - w, cs[i] + w, ss[i], w, inv_w, lo, hi),
+            );
+            let mut inner_max = 0.0f64; // highest level strictly between i and j
+            for j in i + 1..na {
+                if cs[j] - cs[i] >= 2.0 * w {
+                    break; // centres increase: no later set overlaps i either
+                }
+                let m = ss[i].min(ss[j]);
+                let (left, right) = (cs[j] - w, cs[i] + w);
+                if j == i + 1 {
+                    add(-1.0, trapezoid(left, right, m, w, inv_w, lo, hi));
+                } else if inner_max < m {
+                    add(-1.0, trapezoid(left, right, m, w, inv_w, lo, hi));
+                    add(1.0, trapezoid(left, right, inner_max, w, inv_w, lo, hi));
+                }
+                inner_max = inner_max.max(ss[j]);
             }
-            let m1 = mu(y1);
-            area += 0.5 * (m0 + m1) * dy;
-            moment += dy / 6.0 * (y0 * (2.0 * m0 + m1) + y1 * (m0 + 2.0 * m1));
-            (y0, m0) = (y1, m1);
         }
         if area > 0.0 {
             moment / area
@@ -247,17 +213,52 @@ fn firing_sets(mu: &[f64; 7]) -> ([usize; 7], usize) {
     (idx, n)
 }
 
-/// Sorts a handful of nearly sorted breakpoints (corners come set by set, in order).
-fn insertion_sort(v: &mut [f64]) {
-    for i in 1..v.len() {
-        let x = v[i];
-        let mut j = i;
-        while j > 0 && v[j - 1] > x {
-            v[j] = v[j - 1];
-            j -= 1;
-        }
-        v[j] = x;
+/// `(∫T, ∫y T)` over `[lo, hi]` of the clipped triangle `T(y) = max(0, min(h, (y − a)/w,
+/// (b − y)/w))`: feet a and b, level h (capped at the peak (b − a)/2w), slopes ±1/w.
+#[inline(always)]
+fn trapezoid(a: f64, b: f64, h: f64, w: f64, inv_w: f64, lo: f64, hi: f64) -> (f64, f64) {
+    let h = h.min(0.5 * (b - a) * inv_w);
+    if h <= 0.0 {
+        return (0.0, 0.0);
     }
+    let (p, q) = (a + h * w, b - h * w); // ends of the plateau
+    let (mut area, mut moment) = (0.0, 0.0);
+    // the three linear pieces, each cut to the universe: rising, plateau, falling
+    let (y0, y1) = (a.max(lo), p.min(hi));
+    if y1 > y0 {
+        piece(
+            y0,
+            y1,
+            (y0 - a) * inv_w,
+            (y1 - a) * inv_w,
+            &mut area,
+            &mut moment,
+        );
+    }
+    let (y0, y1) = (p.max(lo), q.min(hi));
+    if y1 > y0 {
+        piece(y0, y1, h, h, &mut area, &mut moment);
+    }
+    let (y0, y1) = (q.max(lo), b.min(hi));
+    if y1 > y0 {
+        piece(
+            y0,
+            y1,
+            (b - y0) * inv_w,
+            (b - y1) * inv_w,
+            &mut area,
+            &mut moment,
+        );
+    }
+    (area, moment)
+}
+
+/// Adds `∫μ` and `∫yμ` of the linear μ from (y0, m0) to (y1, m1).
+#[inline(always)]
+fn piece(y0: f64, y1: f64, m0: f64, m1: f64, area: &mut f64, moment: &mut f64) {
+    let dy = y1 - y0;
+    *area += 0.5 * (m0 + m1) * dy;
+    *moment += dy / 6.0 * (y0 * (2.0 * m0 + m1) + y1 * (m0 + 2.0 * m1));
 }
 
 /// The fusion function of Eq. (14): `e = (Kθ0 θ0 + Kθ1 θ1 + Kθ2 θ2)/Kθ2`,
@@ -458,31 +459,33 @@ mod tests {
 
     #[test]
     fn near_the_gap_width_both_agree_to_the_conditioning_of_the_problem() {
-        // At width 0.5 + 1e-9 an input halfway between two centres fires both sets at ~1e-9:
-        // the memberships carry absolute rounding errors ~1e-16, so the centroid itself is only
-        // defined to ~1e-16/s relative. Checked once in exact rational arithmetic (Python
-        // `fractions`, same float inputs) at U = 0.3, (e, ec) = (−0.45, −0.05): exact
-        // −0.2250000027506, new −0.2250000045131, reference −0.2250000038299. So the bound here
-        // scales with 1/max(s); elsewhere (grid and random tests) it is 1e-12·U.
+        // As the width approaches 0.5 an input halfway between two centres fires both sets at
+        // ~(width − 0.5): memberships carry absolute rounding errors ~1e-16, so the centroid itself
+        // is only defined to ~1e-16/s relative, for any float algorithm. Checked once in exact
+        // rational arithmetic (Python `fractions`, same float inputs) at width 0.5 + 1e-9,
+        // U = 0.3, (e, ec) = (−0.45, −0.05): exact −0.2250000027506, reference −0.2250000038299,
+        // both off by ~1e-9. So the bound here scales with 1/max(s); elsewhere it is 1e-12·U.
         let mut worst: f64 = 0.0;
-        for u in UNIVERSES {
-            let flc = Flc::new(u, 0.5 + 1e-9).unwrap();
-            for i in -45..=45 {
-                for j in -45..=45 {
-                    let (e, ec) = (i as f64 * u / 30.0, j as f64 * u / 30.0);
-                    let s = flc.firing(e, ec);
-                    let s_max = s.iter().fold(0.0f64, |a, &b| a.max(b));
-                    let (new, old) = (flc.eval(e, ec), reference::centroid(&flc, &s));
-                    let d = (new - old).abs() / u;
-                    assert!(
-                        d <= 1e-12 + 1e-14 / s_max,
-                        "U {u} ({e}, {ec}), s_max {s_max:e}: {new} vs {old}"
-                    );
-                    worst = worst.max(d * s_max);
+        for width in [0.5 + 1e-12, 0.5 + 1e-9, 0.5 + 1e-6, 0.5001, 0.501] {
+            for u in UNIVERSES {
+                let flc = Flc::new(u, width).unwrap();
+                for i in -45..=45 {
+                    for j in -45..=45 {
+                        let (e, ec) = (i as f64 * u / 30.0, j as f64 * u / 30.0);
+                        let s = flc.firing(e, ec);
+                        let s_max = s.iter().fold(0.0f64, |a, &b| a.max(b));
+                        let (new, old) = (flc.eval(e, ec), reference::centroid(&flc, &s));
+                        let d = (new - old).abs() / u;
+                        assert!(
+                            d <= 1e-12 + 1e-14 / s_max,
+                            "width {width} U {u} ({e}, {ec}), s_max {s_max:e}: {new} vs {old}"
+                        );
+                        worst = worst.max(d * s_max);
+                    }
                 }
             }
         }
-        eprintln!("width 0.5 + 1e-9: worst |new − reference| · s_max / U = {worst:e}");
+        eprintln!("widths near 0.5: worst |new − reference| · s_max / U = {worst:e}");
     }
 
     #[test]
