@@ -1,8 +1,9 @@
-//! What the MCAP chunk compression costs: the same JSON messages the runner writes for a run
-//! (two instance channels and three stimulus channels per communication point) written with the
-//! `mcap` crate under each compression setting. Evidence for where the runner's logging time goes.
+//! What the MCAP chunk compression costs: messages shaped like the runner's (two instance channels
+//! and three stimulus channels per communication point, ROS 1 binary: packed little-endian f64)
+//! written with the `mcap` crate under each compression setting. Evidence for where the runner's
+//! logging time goes and for its choice of zstd level 1.
 
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::Path;
 use std::time::Instant;
 
@@ -33,7 +34,7 @@ impl Codec {
             Codec::ZstdFast => "zstd level 1, single-threaded",
             Codec::Lz4 => "lz4",
             Codec::None => "no compression",
-            Codec::FormatOnly => "JSON formatting only (baseline, not written)",
+            Codec::FormatOnly => "ROS 1 encoding only (baseline, not written)",
         }
     }
     fn options(self) -> mcap::WriteOptions {
@@ -50,10 +51,6 @@ impl Codec {
     }
 }
 
-fn push(buf: &mut Vec<u8>, key: &str, x: f64) {
-    let _ = write!(buf, ",\"{key}\":{x}");
-}
-
 /// Write `points` communication points of runner-shaped messages to `path`; returns
 /// (wall seconds, file bytes).
 pub fn write_run(
@@ -67,7 +64,7 @@ pub fn write_run(
     let mut w = codec.options().create(BufWriter::new(file))?;
     let write = codec != Codec::FormatOnly;
     let none = Default::default();
-    let sid = w.add_schema("s", "jsonschema", b"{}")?;
+    let sid = w.add_schema("dipc/Bench", "ros1msg", b"float64 t")?;
     let names: [&str; 5] = [
         "/fmu/plant",
         "/fmu/ctrl",
@@ -77,7 +74,7 @@ pub fn write_run(
     ];
     let mut cids = [0u16; 5];
     for (c, n) in cids.iter_mut().zip(names) {
-        *c = w.add_channel(sid, n, "json", &none)?;
+        *c = w.add_channel(sid, n, "ros1", &none)?;
     }
     let plant_vars = [
         "theta0", "theta1", "theta2", "dtheta0", "dtheta1", "dtheta2", "energy",
@@ -101,11 +98,10 @@ pub fn write_run(
         let v = |i: usize| (-(t * 0.3)).exp() * (t * (1.0 + i as f64) + i as f64).sin() * 0.5;
         for (ch, vars) in [(0usize, &plant_vars[..]), (1, &ctrl_vars[..])] {
             buf.clear();
-            let _ = write!(buf, "{{\"t\":{t}");
-            for (i, n) in vars.iter().enumerate() {
-                push(&mut buf, n, v(i + 10 * ch));
+            buf.extend_from_slice(&t.to_le_bytes());
+            for i in 0..vars.len() {
+                buf.extend_from_slice(&v(i + 10 * ch).to_le_bytes());
             }
-            buf.push(b'}');
             if !write {
                 std::hint::black_box(&buf);
                 continue;
@@ -124,11 +120,9 @@ pub fn write_run(
             let noise =
                 1e-3 * ((k as f64 * 12.9898 + j as f64 * 78.233).sin() * 43758.5453).fract();
             buf.clear();
-            let _ = write!(
-                buf,
-                "{{\"t\":{t},\"value\":{noise},\"applied\":{}}}",
-                v(j) + noise
-            );
+            for x in [t, noise, v(j) + noise] {
+                buf.extend_from_slice(&x.to_le_bytes());
+            }
             if !write {
                 std::hint::black_box(&buf);
                 continue;

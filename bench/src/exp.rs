@@ -9,6 +9,7 @@ use std::time::Instant;
 use dipc_plan::Plan;
 use dipc_runner::exec::{execute, load_fmus, ExecError, ExecOptions, Progress, RunStatus};
 use dipc_runner::master::{simulate, RunContext, SetupError};
+use dipc_runner::mcap_log::McapOptions;
 
 /// One timed execution of a plan.
 #[derive(Debug, Clone)]
@@ -39,6 +40,16 @@ pub fn time_execute(
     jobs: usize,
     scratch: Option<&Path>,
 ) -> Result<ExecTiming, ExecError> {
+    time_execute_with(plan, jobs, scratch, McapOptions::default())
+}
+
+/// [`time_execute`] with these MCAP options.
+pub fn time_execute_with(
+    plan: &Plan,
+    jobs: usize,
+    scratch: Option<&Path>,
+    mcap: McapOptions,
+) -> Result<ExecTiming, ExecError> {
     let dir = match scratch {
         Some(s) => Some(
             tempfile::Builder::new()
@@ -56,6 +67,7 @@ pub fn time_execute(
         jobs,
         keep_traces: false,
         instantiate: Default::default(),
+        mcap,
     };
     let progress = Progress::new(plan);
     let t0 = Instant::now();

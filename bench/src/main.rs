@@ -17,6 +17,7 @@ use dipc_bench::exp::{self, ExecTiming};
 use dipc_bench::stats::{repeat, Summary};
 use dipc_bench::{fmpy, fmu_step, plans};
 use dipc_runner::import::Fmu;
+use dipc_runner::mcap_log::{ChunkCompression, McapOptions, MessageEncoding};
 
 #[global_allocator]
 static GLOBAL: CountingAlloc = CountingAlloc;
@@ -393,9 +394,19 @@ fn time_plan(
     trials: usize,
     scratch: Option<&Path>,
 ) -> Result<Vec<ExecTiming>> {
+    time_plan_with(plan, jobs, trials, scratch, Default::default())
+}
+
+fn time_plan_with(
+    plan: &dipc_plan::Plan,
+    jobs: usize,
+    trials: usize,
+    scratch: Option<&Path>,
+    mcap: McapOptions,
+) -> Result<Vec<ExecTiming>> {
     let mut v = Vec::new();
     for _ in 0..trials {
-        let t = exp::time_execute(plan, jobs, scratch)?;
+        let t = exp::time_execute_with(plan, jobs, scratch, mcap)?;
         if let Some((run, why)) = t.failed.first() {
             bail!("run `{run}` of `{}` did not complete: {why}", plan.name);
         }
@@ -425,10 +436,40 @@ fn closed_loop(
         ),
         pm(&rt, "×RT", 0),
         format!(
-            "{:.1} MB MCAP, load + run + metrics + write",
+            "{:.1} MB MCAP (ROS 1 messages), load + run + metrics + write",
             runner[0].mcap_bytes as f64 / 1e6
         ),
     );
+    for (label, mcap) in [
+        (
+            "  same, uncompressed chunks (--mcap-compression none)",
+            McapOptions {
+                compression: ChunkCompression::None,
+                ..Default::default()
+            },
+        ),
+        (
+            "  same, lz4 chunks (--mcap-compression lz4)",
+            McapOptions {
+                compression: ChunkCompression::Lz4,
+                ..Default::default()
+            },
+        ),
+        (
+            "  same, JSON messages (--mcap-encoding json)",
+            McapOptions {
+                encoding: MessageEncoding::Json,
+                ..Default::default()
+            },
+        ),
+    ] {
+        let t = time_plan_with(&plan, 1, b.run_trials, Some(scratch), mcap)?;
+        r.row(
+            label,
+            pm(&rt_summary(&t), "×RT", 0),
+            format!("{:.1} MB MCAP", t[0].mcap_bytes as f64 / 1e6),
+        );
+    }
 
     // Where the runner's time goes: the same plan without MCAP, and the FMU loading alone.
     let bare = rt_summary(&time_plan(&plan, 1, b.run_trials, None)?);

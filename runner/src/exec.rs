@@ -9,8 +9,10 @@ use dipc_plan::{Plan, Run};
 use serde_json::json;
 
 use crate::import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
-use crate::master::{simulate, RunContext, SetupError, Trace};
-use crate::mcap_log::{write_mcap, FmuProvenance, RunMetadata};
+use crate::master::{simulate_with, RunContext, SetupError, Trace};
+use crate::mcap_log::{
+    BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
@@ -67,6 +69,8 @@ pub struct ExecOptions {
     /// Keep each run's trace in the report (tests, Python export).
     pub keep_traces: bool,
     pub instantiate: InstantiateOptions,
+    /// Message encoding and chunk compression of the MCAP files.
+    pub mcap: McapOptions,
 }
 
 /// How a run ended.
@@ -405,10 +409,33 @@ fn execute_run(
     opts: &ExecOptions,
     plan_json: &str,
 ) -> Result<RunReport, ExecError> {
-    let result = simulate(plan, run, ctx).map_err(|e| ExecError::Setup {
-        run: run.name.clone(),
-        source: e,
-    })?;
+    // The MCAP file is written while the run goes on, by a thread reading the trace's buffers.
+    let mcap_path = opts
+        .out_dir
+        .as_ref()
+        .map(|dir| dir.join(mcap_file_name(plan, run)));
+    let mut writer: Option<Result<BackgroundWriter, McapLogError>> = None;
+    let result = simulate_with(plan, run, ctx, |trace| {
+        writer = mcap_path.as_ref().map(|path| {
+            McapStream::create(path, trace, opts.mcap).and_then(BackgroundWriter::spawn)
+        });
+    });
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            // Setup failed after the file was created (not expected): no half-written file.
+            if let Some(Ok(w)) = writer.take() {
+                drop(w.stop());
+                if let Some(p) = &mcap_path {
+                    let _ = std::fs::remove_file(p);
+                }
+            }
+            return Err(ExecError::Setup {
+                run: run.name.clone(),
+                source: e,
+            });
+        }
+    };
     let trace = result.trace;
     let mut status = match (&result.failure, result.interrupted) {
         (Some(f), _) => RunStatus::Failed(f.to_string()),
@@ -434,8 +461,7 @@ fn execute_run(
             .collect()
     };
     let mut mcap = None;
-    if let Some(dir) = &opts.out_dir {
-        let path = dir.join(mcap_file_name(plan, run));
+    if let (Some(path), Some(writer)) = (mcap_path, writer) {
         let extra: Vec<LogRecord> = match &status {
             RunStatus::Completed => vec![],
             RunStatus::Failed(e) => vec![LogRecord {
@@ -479,7 +505,10 @@ fn execute_run(
                 .collect(),
             labels: run.labels.clone(),
         };
-        match write_mcap(&path, &trace, &meta, &extra) {
+        let written = writer
+            .and_then(BackgroundWriter::stop)
+            .and_then(|stream| stream.finish(&trace, &meta, &extra));
+        match written {
             Ok(()) => mcap = Some(path),
             // The simulation's results (metrics, trace) stay valid; the run is failed.
             Err(e) => {

@@ -9,6 +9,7 @@
 //! and merges the reports. [`validate`] checks an FMU (description rules plus binary). The `dipc`
 //! binary (`src/main.rs`) is a thin CLI over this library.
 
+pub mod column;
 pub mod exec;
 pub mod import;
 pub mod master;

@@ -1,5 +1,6 @@
 //! `dipc`: the command line over `dipc_runner` (argument parsing and printing only).
 
+use dipc_runner::mcap_log::McapOptions;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -37,6 +38,14 @@ enum Cmd {
         /// Extra directories searched for FMUs named in the script.
         #[arg(long = "fmu-path")]
         fmu_path: Vec<PathBuf>,
+        /// Message encoding of the /fmu and /stimulus channels: `ros1` (binary, Foxglove and
+        /// mcap-ros1-support decode it) or `json` (text, ~4x slower to write).
+        #[arg(long = "mcap-encoding", default_value = "ros1")]
+        mcap_encoding: dipc_runner::mcap_log::MessageEncoding,
+        /// Chunk compression of the MCAP files: `zstd` (level 1), `lz4` or `none` (fastest to
+        /// write, ~2.5x larger).
+        #[arg(long = "mcap-compression", default_value = "zstd")]
+        mcap_compression: dipc_runner::mcap_log::ChunkCompression,
     },
     /// Check an experiment without running it.
     Check {
@@ -126,7 +135,19 @@ fn real_main() -> Result<std::process::ExitCode> {
             quiet,
             jobs,
             fmu_path,
-        } => run(&exp, &out, quiet, jobs, &fmu_path),
+            mcap_encoding,
+            mcap_compression,
+        } => run(
+            &exp,
+            &out,
+            quiet,
+            jobs,
+            &fmu_path,
+            McapOptions {
+                encoding: mcap_encoding,
+                compression: mcap_compression,
+            },
+        ),
         Cmd::Check { exp, fmu_path } => {
             let plan = load_plan(&exp, &fmu_path)?;
             // Also resolve against the FMUs (variables, types, causalities) without running.
@@ -207,6 +228,7 @@ fn run(
     quiet: bool,
     jobs: usize,
     fmu_path: &[PathBuf],
+    mcap: McapOptions,
 ) -> Result<std::process::ExitCode> {
     let plan = load_plan(exp, fmu_path)?;
     print_timing_warnings(&plan);
@@ -226,6 +248,7 @@ fn run(
     let opts = ExecOptions {
         out_dir: Some(out.to_path_buf()),
         jobs,
+        mcap,
         ..Default::default()
     };
     let done = AtomicBool::new(false);

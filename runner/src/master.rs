@@ -8,10 +8,12 @@
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 
 use dipc_plan::{Algorithm, Connection, Plan, Run, StimulusMode, Value, VarRef};
 use fmi2_md::{BaseType, Causality, Initial, ModelDescription, ScalarVariable};
 
+use crate::column::Column;
 use crate::import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 use crate::stimuli::{EventSchedule, NoiseSource, SignalSource, StimulusError};
 
@@ -193,8 +195,9 @@ pub struct LoggedInstance {
     pub instance: String,
     pub model_name: String,
     pub vars: Vec<LoggedVar>,
-    /// Row-major, `vars.len()` values per logged point (integers and booleans stored as f64).
-    pub rows: Vec<f64>,
+    /// Row-major, `vars.len()` values per logged point (integers and booleans stored as f64);
+    /// shared with the MCAP writer thread while the run goes on.
+    pub rows: Arc<Column>,
 }
 
 /// A full-rate trajectory of one signal (metric inputs), points `0 ..= completed`.
@@ -210,9 +213,9 @@ pub struct SignalTrace {
 pub struct StimulusTrace {
     pub target: VarRef,
     /// The stimulus/noise part added by the master (see the algorithm document).
-    pub values: Vec<f64>,
-    /// The value passed to fmi2SetReal.
-    pub applied: Vec<f64>,
+    pub values: Arc<Column>,
+    /// The value passed to fmi2SetReal (pushed after `values`: its length is what is complete).
+    pub applied: Arc<Column>,
 }
 
 /// Everything a run produced, in memory.
@@ -225,8 +228,9 @@ pub struct Trace {
     /// did not complete).
     pub completed: Option<u64>,
     pub decimation: u32,
-    /// Indices k of the logged rows, shared by all instances.
-    pub logged_k: Vec<u64>,
+    /// Indices k of the logged rows, shared by all instances (as f64, exact below 2^53), pushed
+    /// after the rows' values: its length is the number of complete rows.
+    pub logged_k: Arc<Column>,
     pub instances: Vec<LoggedInstance>,
     pub signals: Vec<SignalTrace>,
     pub stimuli: Vec<StimulusTrace>,
@@ -256,7 +260,11 @@ impl Trace {
         let li = self.instances.iter().find(|i| i.instance == instance)?;
         let j = li.vars.iter().position(|v| v.name == variable)?;
         let w = li.vars.len();
-        Some(li.rows.chunks(w).map(|r| r[j]).collect())
+        Some(
+            (0..self.logged_k.len())
+                .map(|r| li.rows.get(r * w + j))
+                .collect(),
+        )
     }
 }
 
@@ -560,8 +568,8 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         if noisy || matches!(t.drive, Drive::SetStimulus(_)) || !t.adds.is_empty() {
             stimuli.push(StimulusTrace {
                 target: t.var.clone(),
-                values: Vec::new(),
-                applied: Vec::new(),
+                values: Default::default(),
+                applied: Default::default(),
             });
             t.record = Some(stimuli.len() - 1);
         }
@@ -609,7 +617,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         instances.push(LoggedInstance {
             instance: names[i].clone(),
             model_name: mds[i].model_name.clone(),
-            rows: Vec::new(),
+            rows: Default::default(),
             vars: lv,
         });
         log_slots.push(slots);
@@ -665,7 +673,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             n_steps,
             completed: None,
             decimation,
-            logged_k: Vec::new(),
+            logged_k: Default::default(),
             instances,
             signals,
             stimuli,
@@ -733,9 +741,14 @@ impl TraceCapacity {
         };
         let n = usize::try_from(self.n_steps).map_err(|_| oom(()))?;
         let rows = usize::try_from(self.n_rows).map_err(|_| oom(()))?;
+        let column = |len: usize| {
+            Column::with_capacity(len)
+                .map(Arc::new)
+                .ok_or_else(|| oom(()))
+        };
         for s in &mut trace.stimuli {
-            s.values.try_reserve_exact(n).map_err(|_| oom(()))?;
-            s.applied.try_reserve_exact(n).map_err(|_| oom(()))?;
+            s.values = column(n)?;
+            s.applied = column(n)?;
         }
         for s in &mut trace.signals {
             s.values
@@ -743,14 +756,9 @@ impl TraceCapacity {
                 .map_err(|_| oom(()))?;
         }
         for i in &mut trace.instances {
-            i.rows
-                .try_reserve_exact(rows.saturating_mul(i.vars.len()))
-                .map_err(|_| oom(()))?;
+            i.rows = column(rows.saturating_mul(i.vars.len()))?;
         }
-        trace
-            .logged_k
-            .try_reserve_exact(rows)
-            .map_err(|_| oom(()))?;
+        trace.logged_k = column(rows)?;
         Ok(())
     }
 }
@@ -928,7 +936,8 @@ impl Prepared {
             }
             if record {
                 if let Some(r) = t.record {
-                    let st = &mut self.trace.stimuli[r];
+                    // Capacity is the step count: a full column cannot happen here.
+                    let st = &self.trace.stimuli[r];
                     st.values.push(random);
                     st.applied.push(u);
                 }
@@ -981,12 +990,13 @@ impl Prepared {
                 .push(self.outs[s.slot.inst].get(s.slot.kind, s.slot.idx));
         }
         if k.is_multiple_of(self.trace.decimation as u64) {
-            self.trace.logged_k.push(k);
-            for (i, li) in self.trace.instances.iter_mut().enumerate() {
+            for (i, li) in self.trace.instances.iter().enumerate() {
                 for &(kind, slot) in &self.log_slots[i] {
                     li.rows.push(self.outs[i].get(kind, slot));
                 }
             }
+            // Last: publishes the complete row to the MCAP writer thread.
+            self.trace.logged_k.push(k as f64);
         }
         self.trace.completed = Some(k);
     }
@@ -1138,8 +1148,21 @@ pub fn check_run(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result
 /// Execute one run of the plan. `Err` means the plan does not fit the FMUs (nothing ran); a run
 /// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
 pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {
+    simulate_with(plan, run, ctx, |_| {})
+}
+
+/// [`simulate`], calling `on_start` once with the (empty, fully allocated) trace before the first
+/// FMI call: the hook through which the MCAP writer thread shares the trace's buffers while the
+/// loop fills them ([`crate::mcap_log::BackgroundWriter`]).
+pub fn simulate_with(
+    plan: &Plan,
+    run: &Run,
+    ctx: &RunContext<'_>,
+    on_start: impl FnOnce(&Trace),
+) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
     p.trace_capacity.reserve(&mut p.trace)?;
+    on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut failure = None;
     let mut interrupted = false;

@@ -1,9 +1,10 @@
 //! Writes a run's [`Trace`] as an MCAP file (zstd chunks) that Foxglove opens.
 //!
-//! Channels: `/fmu/<instance>` (JSON `{"t": s, "<var>": value, …}`, jsonschema derived from the
-//! modelDescription), `/stimulus/<instance>/<variable>` (JSON `{"t", "value", "applied"}`, full
-//! rate), `/log` (`foxglove.Log`). Metadata records: `dipc.run`, `dipc.experiment`,
-//! `dipc.fmu.<instance>`. `log_time` = `publish_time` = simulation time in ns.
+//! Channels: `/fmu/<instance>` (fields `t` and every logged variable, schema derived from the
+//! modelDescription), `/stimulus/<instance>/<variable>` (`t`, `value`, `applied`, full rate), both
+//! in the chosen [`MessageEncoding`] (binary ROS 1 by default, see [`ros1`]; or JSON with a
+//! jsonschema), and `/log` (JSON `foxglove.Log`). Metadata records: `dipc.run`,
+//! `dipc.experiment`, `dipc.fmu.<instance>`. `log_time` = `publish_time` = simulation time in ns.
 //!
 //! The file is written after the step loop from the in-memory trace, so a run that failed or was
 //! interrupted still gets a complete, finalized file with everything simulated until then.
@@ -11,11 +12,78 @@
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use serde_json::json;
 
+use crate::column::Column;
 use crate::import::{LogRecord, Status};
-use crate::master::{Kind, Trace};
+use crate::master::{Kind, LoggedInstance, StimulusTrace, Trace};
+
+pub mod ros1;
+
+/// How the `/fmu/*` and `/stimulus/*` messages are encoded (`/log` is always JSON foxglove.Log).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MessageEncoding {
+    /// ROS 1 serialization with `ros1msg` schemas: packed little-endian fields, no formatting.
+    #[default]
+    Ros1,
+    /// JSON objects with a jsonschema: human-readable, ~4× the writing cost.
+    Json,
+}
+
+impl std::str::FromStr for MessageEncoding {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "ros1" => Ok(MessageEncoding::Ros1),
+            "json" => Ok(MessageEncoding::Json),
+            other => Err(format!("unknown MCAP encoding `{other}` (ros1, json)")),
+        }
+    }
+}
+
+/// How the MCAP chunks are compressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChunkCompression {
+    /// zstd level 1: about 2.5× smaller than uncompressed for these messages; the default.
+    #[default]
+    Zstd,
+    Lz4,
+    /// Fastest to write, largest files.
+    None,
+}
+
+impl std::str::FromStr for ChunkCompression {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "zstd" => Ok(ChunkCompression::Zstd),
+            "lz4" => Ok(ChunkCompression::Lz4),
+            "none" => Ok(ChunkCompression::None),
+            other => Err(format!(
+                "unknown MCAP compression `{other}` (zstd, lz4, none)"
+            )),
+        }
+    }
+}
+
+/// How a run's MCAP file is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct McapOptions {
+    pub encoding: MessageEncoding,
+    pub compression: ChunkCompression,
+}
+
+impl std::fmt::Display for MessageEncoding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MessageEncoding::Ros1 => "ros1",
+            MessageEncoding::Json => "json",
+        })
+    }
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum McapLogError {
@@ -26,6 +94,8 @@ pub enum McapLogError {
     },
     #[error("writing the MCAP file failed")]
     Mcap(#[from] mcap::McapError),
+    #[error("the MCAP writer thread failed: {0}")]
+    Thread(String),
 }
 
 /// Provenance of one FMU instance, for the metadata.
@@ -115,30 +185,435 @@ fn push_number(buf: &mut Vec<u8>, x: f64) {
     serde_json::to_writer(&mut *buf, &x).expect("writing to a Vec cannot fail");
 }
 
-/// Write `trace` to `path`. `extra_log` lines (e.g. the failure) go to `/log` after the FMUs'.
-pub fn write_mcap(
-    path: &Path,
+type McapWriter = mcap::Writer<BufWriter<std::fs::File>>;
+
+/// One `/fmu/<instance>` channel being written.
+struct InstanceChannel {
+    logged: LoggedInstance,
+    channel_id: u16,
+    /// JSON only: the serialized keys, `"name"`.
+    json_keys: Vec<Vec<u8>>,
+}
+
+/// One `/stimulus/<instance>/<variable>` channel being written.
+struct StimulusChannel {
+    stimulus: StimulusTrace,
+    channel_id: u16,
+    /// Samples written so far.
+    done: usize,
+}
+
+/// An MCAP file being written from a trace that may still be growing: [`McapStream::create`]
+/// writes the schemas and channels, [`McapStream::drain`] (from any thread, as often as wanted)
+/// writes the rows and samples published since the last call, [`McapStream::finish`] drains,
+/// writes `/log` and the metadata records (status and point counts are only known at the end),
+/// and finalizes the file (summary, indexes, footer).
+pub struct McapStream {
+    w: McapWriter,
+    encoding: MessageEncoding,
+    buf: Vec<u8>,
+    start: f64,
+    step: f64,
+    logged_k: Arc<Column>,
+    instances: Vec<InstanceChannel>,
+    stimuli: Vec<StimulusChannel>,
+    /// Logged rows written so far (all instances).
+    rows_done: usize,
+}
+
+impl McapStream {
+    /// Create `path` and declare the channels of `trace` (its buffers are shared, not copied).
+    pub fn create(
+        path: &Path,
+        trace: &Trace,
+        options: McapOptions,
+    ) -> Result<McapStream, McapLogError> {
+        let encoding = options.encoding;
+        let file = std::fs::File::create(path).map_err(|e| McapLogError::Create {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let compression = match options.compression {
+            ChunkCompression::Zstd => Some(mcap::Compression::Zstd),
+            ChunkCompression::Lz4 => Some(mcap::Compression::Lz4),
+            ChunkCompression::None => None,
+        };
+        let opts = mcap::WriteOptions::new()
+            .compression(compression)
+            // zstd level 1 on the calling thread: several times faster than the default level
+            // with extra threads; runs already write on their own thread, sweeps parallelize
+            // across runs, so compressor threads would only compete with them
+            // (docs/performance.md).
+            .compression_level(1)
+            .compression_threads(0)
+            .profile("")
+            .library(format!("dipc {}", env!("CARGO_PKG_VERSION")));
+        let mut w = opts.create(BufWriter::new(file))?;
+        let mut instances = Vec::new();
+        for li in &trace.instances {
+            let (channel_id, json_keys) = match encoding {
+                MessageEncoding::Ros1 => (ros1_instance_channel(&mut w, li)?, Vec::new()),
+                MessageEncoding::Json => (
+                    json_instance_channel(&mut w, li)?,
+                    li.vars.iter().map(|v| json_key(&v.name)).collect(),
+                ),
+            };
+            instances.push(InstanceChannel {
+                logged: li.clone(),
+                channel_id,
+                json_keys,
+            });
+        }
+        let mut stimuli = Vec::new();
+        if !trace.stimuli.is_empty() {
+            let sid = stimulus_schema(&mut w, encoding)?;
+            for st in &trace.stimuli {
+                let channel_id = w.add_channel(
+                    sid,
+                    &format!("/stimulus/{}/{}", st.target.instance, st.target.variable),
+                    &encoding.to_string(),
+                    &BTreeMap::new(),
+                )?;
+                stimuli.push(StimulusChannel {
+                    stimulus: st.clone(),
+                    channel_id,
+                    done: 0,
+                });
+            }
+        }
+        Ok(McapStream {
+            w,
+            encoding,
+            buf: Vec::with_capacity(4096),
+            start: trace.start,
+            step: trace.step,
+            logged_k: Arc::clone(&trace.logged_k),
+            instances,
+            stimuli,
+            rows_done: 0,
+        })
+    }
+
+    fn time(&self, k: f64) -> f64 {
+        self.start + k * self.step
+    }
+
+    /// Write every row and stimulus sample published since the last call; returns how many
+    /// messages that was.
+    pub fn drain(&mut self) -> Result<usize, McapLogError> {
+        let mut written = 0;
+        let rows = self.logged_k.len();
+        for row_i in self.rows_done..rows {
+            let t = self.time(self.logged_k.get(row_i));
+            for ic in &self.instances {
+                let li = &ic.logged;
+                let width = li.vars.len();
+                let values = li.rows.range(row_i * width..(row_i + 1) * width);
+                self.buf.clear();
+                match self.encoding {
+                    MessageEncoding::Ros1 => {
+                        self.buf.extend_from_slice(&t.to_le_bytes());
+                        for (v, x) in li.vars.iter().zip(values) {
+                            ros1::push_value(&mut self.buf, v.kind, x);
+                        }
+                    }
+                    MessageEncoding::Json => {
+                        self.buf.extend_from_slice(b"{\"t\":");
+                        push_number(&mut self.buf, t);
+                        for ((v, key), x) in li.vars.iter().zip(&ic.json_keys).zip(values) {
+                            self.buf.push(b',');
+                            self.buf.extend_from_slice(key);
+                            self.buf.push(b':');
+                            match v.kind {
+                                Kind::Real => push_number(&mut self.buf, x),
+                                Kind::Int => {
+                                    let _ = write!(self.buf, "{}", x as i64);
+                                }
+                                Kind::Bool => self.buf.extend_from_slice(if x != 0.0 {
+                                    b"true"
+                                } else {
+                                    b"false"
+                                }),
+                            }
+                        }
+                        self.buf.push(b'}');
+                    }
+                }
+                write_message(&mut self.w, ic.channel_id, row_i, t, &self.buf)?;
+                written += 1;
+            }
+        }
+        self.rows_done = rows;
+        for sc in &mut self.stimuli {
+            let st = &sc.stimulus;
+            // `applied` is pushed after `values`: its length is what is complete.
+            let n = st.applied.len().min(st.values.len());
+            for k in sc.done..n {
+                let t = self.start + k as f64 * self.step;
+                let (v, a) = (st.values.get(k), st.applied.get(k));
+                self.buf.clear();
+                match self.encoding {
+                    MessageEncoding::Ros1 => {
+                        for x in [t, v, a] {
+                            self.buf.extend_from_slice(&x.to_le_bytes());
+                        }
+                    }
+                    MessageEncoding::Json => {
+                        self.buf.extend_from_slice(b"{\"t\":");
+                        push_number(&mut self.buf, t);
+                        self.buf.extend_from_slice(b",\"value\":");
+                        push_number(&mut self.buf, v);
+                        self.buf.extend_from_slice(b",\"applied\":");
+                        push_number(&mut self.buf, a);
+                        self.buf.push(b'}');
+                    }
+                }
+                write_message(&mut self.w, sc.channel_id, k, t, &self.buf)?;
+                written += 1;
+            }
+            sc.done = n;
+        }
+        Ok(written)
+    }
+
+    /// Drain, then write `/log` (the trace's FMU messages, then `extra_log`, e.g. the failure)
+    /// and the metadata records, and finalize the file.
+    pub fn finish(
+        mut self,
+        trace: &Trace,
+        meta: &RunMetadata,
+        extra_log: &[LogRecord],
+    ) -> Result<(), McapLogError> {
+        self.drain()?;
+        let w = &mut self.w;
+        // Log channel (always present, so readers find it).
+        let sid = w.add_schema(
+            "foxglove.Log",
+            "jsonschema",
+            &serde_json::to_vec(&foxglove_log_schema()).expect("schema serializes"),
+        )?;
+        let cid = w.add_channel(sid, "/log", "json", &BTreeMap::new())?;
+        for (seq, r) in trace.messages.iter().chain(extra_log).enumerate() {
+            let t = if r.time.is_finite() {
+                r.time
+            } else {
+                trace.start
+            };
+            let ns = time_ns(t);
+            let msg = json!({
+                "timestamp": {"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000},
+                "level": level(r.status),
+                "message": r.message,
+                "name": r.instance,
+                "file": r.category,
+                "line": 0
+            });
+            let data = serde_json::to_vec(&msg).expect("log serializes");
+            write_message(w, cid, seq, t, &data)?;
+        }
+        write_metadata(w, trace, meta)?;
+        self.w.finish()?;
+        Ok(())
+    }
+}
+
+/// An [`McapStream`] drained on its own thread while the master loop runs, so that encoding,
+/// compression and I/O overlap the simulation instead of following it. The master only pushes
+/// into the trace's [`Column`]s (atomic stores); this thread polls their lengths and sleeps
+/// briefly when it has caught up, so the step loop never waits, locks or makes a system call.
+pub struct BackgroundWriter {
+    done: Arc<AtomicBool>,
+    handle: std::thread::JoinHandle<Result<McapStream, McapLogError>>,
+}
+
+/// How long the writer thread sleeps once it has written everything published.
+const WRITER_IDLE: std::time::Duration = std::time::Duration::from_micros(500);
+
+impl BackgroundWriter {
+    pub fn spawn(mut stream: McapStream) -> Result<BackgroundWriter, McapLogError> {
+        let done = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&done);
+        let handle = std::thread::Builder::new()
+            .name("dipc-mcap".into())
+            .spawn(move || loop {
+                // Read the flag before draining: whatever was pushed before it was set is then
+                // visible to this (last) drain.
+                let finished = flag.load(Ordering::Acquire);
+                let written = stream.drain()?;
+                if finished {
+                    return Ok(stream);
+                }
+                if written == 0 {
+                    std::thread::sleep(WRITER_IDLE);
+                }
+            })
+            .map_err(|e| McapLogError::Thread(format!("cannot start it: {e}")))?;
+        Ok(BackgroundWriter { done, handle })
+    }
+
+    /// The simulation is over: let the thread write the rest and hand the stream back (for
+    /// [`McapStream::finish`]).
+    pub fn stop(self) -> Result<McapStream, McapLogError> {
+        self.done.store(true, Ordering::Release);
+        self.handle
+            .join()
+            .map_err(|_| McapLogError::Thread("it panicked".into()))?
+    }
+}
+
+/// One message at time `t` (sequence = index on the channel).
+fn write_message(
+    w: &mut McapWriter,
+    channel_id: u16,
+    sequence: usize,
+    t: f64,
+    data: &[u8],
+) -> Result<(), McapLogError> {
+    let ns = time_ns(t);
+    w.write_to_known_channel(
+        &mcap::records::MessageHeader {
+            channel_id,
+            sequence: sequence as u32,
+            log_time: ns,
+            publish_time: ns,
+        },
+        data,
+    )?;
+    Ok(())
+}
+
+/// `/fmu/<instance>` as ROS 1: `t` then every logged variable, packed (see [`ros1`]).
+fn ros1_instance_channel(w: &mut McapWriter, li: &LoggedInstance) -> Result<u16, McapLogError> {
+    let fields = ros1::field_names(li.vars.iter().map(|v| v.name.as_str()));
+    let mut schema = format!(
+        "# Variables of FMU instance `{}` ({}), one message per logged communication point.\n\
+         # The FMI names, in field order, are in the channel metadata `fmi_variables`.\n\
+         # simulation time [s]\nfloat64 {}\n",
+        ros1::comment(&li.instance),
+        ros1::comment(&li.model_name),
+        ros1::TIME_FIELD
+    );
+    for (v, f) in li.vars.iter().zip(&fields) {
+        let mut about = String::new();
+        if *f != v.name {
+            about = format!("FMI `{}`", v.name);
+        }
+        if let Some(d) = &v.description {
+            about = if about.is_empty() {
+                d.clone()
+            } else {
+                format!("{about}: {d}")
+            };
+        }
+        if let Some(u) = &v.unit {
+            about = format!("{about} [{u}]");
+        }
+        if !about.trim().is_empty() {
+            schema.push_str(&format!("# {}\n", ros1::comment(about.trim())));
+        }
+        schema.push_str(&format!("{} {f}\n", ros1::type_name(v.kind)));
+    }
+    let type_name = format!("dipc/{}", ros1::field_names([li.model_name.as_str()])[0]);
+    let sid = w.add_schema(&type_name, "ros1msg", schema.as_bytes())?;
+    let mut channel_meta = BTreeMap::new();
+    channel_meta.insert(
+        "fmi_variables".to_string(),
+        serde_json::to_string(&li.vars.iter().map(|v| &v.name).collect::<Vec<_>>())
+            .expect("names serialize"),
+    );
+    Ok(w.add_channel(sid, &format!("/fmu/{}", li.instance), "ros1", &channel_meta)?)
+}
+
+/// `/fmu/<instance>` as JSON `{"t": s, "<var>": value, …}` with a jsonschema.
+fn json_instance_channel(w: &mut McapWriter, li: &LoggedInstance) -> Result<u16, McapLogError> {
+    let mut props = serde_json::Map::new();
+    props.insert(
+        "t".into(),
+        json!({"type": "number", "description": "simulation time [s]", "unit": "s"}),
+    );
+    for v in &li.vars {
+        let ty = match v.kind {
+            Kind::Real => "number",
+            Kind::Int => "integer",
+            Kind::Bool => "boolean",
+        };
+        let mut desc = v.description.clone().unwrap_or_default();
+        if let Some(u) = &v.unit {
+            desc = if desc.is_empty() {
+                format!("[{u}]")
+            } else {
+                format!("{desc} [{u}]")
+            };
+        }
+        let mut p = serde_json::Map::new();
+        p.insert("type".into(), json!(ty));
+        if !desc.is_empty() {
+            p.insert("description".into(), json!(desc));
+        }
+        if let Some(u) = &v.unit {
+            p.insert("unit".into(), json!(u));
+        }
+        props.insert(v.name.clone(), serde_json::Value::Object(p));
+    }
+    let schema = json!({
+        "title": format!("dipc.fmu.{}", li.model_name),
+        "description": format!("Variables of FMU instance `{}` ({}), one message per logged communication point", li.instance, li.model_name),
+        "type": "object",
+        "properties": props,
+        "required": std::iter::once("t".to_string()).chain(li.vars.iter().map(|v| v.name.clone())).collect::<Vec<_>>(),
+    });
+    let sid = w.add_schema(
+        &format!("dipc.fmu.{}", li.model_name),
+        "jsonschema",
+        &serde_json::to_vec(&schema).expect("schema serializes"),
+    )?;
+    Ok(w.add_channel(
+        sid,
+        &format!("/fmu/{}", li.instance),
+        "json",
+        &BTreeMap::new(),
+    )?)
+}
+
+/// The schema shared by the `/stimulus/*` channels: `t`, `value` (the master's added part) and
+/// `applied` (what fmi2SetReal received).
+fn stimulus_schema(w: &mut McapWriter, encoding: MessageEncoding) -> Result<u16, McapLogError> {
+    Ok(match encoding {
+        MessageEncoding::Ros1 => {
+            let schema =
+                "# The exact sample the master applied to an input at one communication point.\n\
+                 # communication point t_k [s]\nfloat64 t\n\
+                 # stimulus and noise part added by the master at t_k\nfloat64 value\n\
+                 # the value passed to fmi2SetReal before the step from t_k\nfloat64 applied\n";
+            w.add_schema("dipc/Stimulus", "ros1msg", schema.as_bytes())?
+        }
+        MessageEncoding::Json => {
+            let schema = json!({
+                "title": "dipc.stimulus",
+                "description": "The exact sample the master applied to an input at one communication point",
+                "type": "object",
+                "properties": {
+                    "t": {"type": "number", "description": "communication point t_k [s]", "unit": "s"},
+                    "value": {"type": "number", "description": "stimulus and noise part added by the master at t_k"},
+                    "applied": {"type": "number", "description": "the value passed to fmi2SetReal before the step from t_k"}
+                },
+                "required": ["t", "value", "applied"]
+            });
+            w.add_schema(
+                "dipc.stimulus",
+                "jsonschema",
+                &serde_json::to_vec(&schema).expect("schema serializes"),
+            )?
+        }
+    })
+}
+
+/// The `dipc.run`, `dipc.experiment` and `dipc.fmu.<instance>` metadata records.
+fn write_metadata(
+    w: &mut McapWriter,
     trace: &Trace,
     meta: &RunMetadata,
-    extra_log: &[LogRecord],
 ) -> Result<(), McapLogError> {
-    let file = std::fs::File::create(path).map_err(|e| McapLogError::Create {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let opts = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        // Level 1 on the calling thread: several times faster than the default level with extra
-        // threads and, for these JSON messages, a smaller file; sweeps parallelize across runs,
-        // so compressor threads would only compete with them (docs/performance.md).
-        .compression_level(1)
-        .compression_threads(0)
-        .profile("")
-        .library(format!("dipc {}", env!("CARGO_PKG_VERSION")));
-    let mut w = opts.create(BufWriter::new(file))?;
-    let no_meta = BTreeMap::new();
-
-    // Metadata first: provenance survives even if a reader stops early.
     let mut run_md = BTreeMap::new();
     run_md.insert(
         "runner_version".into(),
@@ -189,168 +664,17 @@ pub fn write_mcap(
         })?;
     }
 
-    // Instance channels.
-    let mut buf: Vec<u8> = Vec::with_capacity(4096);
-    for li in &trace.instances {
-        let mut props = serde_json::Map::new();
-        props.insert(
-            "t".into(),
-            json!({"type": "number", "description": "simulation time [s]", "unit": "s"}),
-        );
-        for v in &li.vars {
-            let ty = match v.kind {
-                Kind::Real => "number",
-                Kind::Int => "integer",
-                Kind::Bool => "boolean",
-            };
-            let mut desc = v.description.clone().unwrap_or_default();
-            if let Some(u) = &v.unit {
-                desc = if desc.is_empty() {
-                    format!("[{u}]")
-                } else {
-                    format!("{desc} [{u}]")
-                };
-            }
-            let mut p = serde_json::Map::new();
-            p.insert("type".into(), json!(ty));
-            if !desc.is_empty() {
-                p.insert("description".into(), json!(desc));
-            }
-            if let Some(u) = &v.unit {
-                p.insert("unit".into(), json!(u));
-            }
-            props.insert(v.name.clone(), serde_json::Value::Object(p));
-        }
-        let schema = json!({
-            "title": format!("dipc.fmu.{}", li.model_name),
-            "description": format!("Variables of FMU instance `{}` ({}), one message per logged communication point", li.instance, li.model_name),
-            "type": "object",
-            "properties": props,
-            "required": std::iter::once("t".to_string()).chain(li.vars.iter().map(|v| v.name.clone())).collect::<Vec<_>>(),
-        });
-        let sid = w.add_schema(
-            &format!("dipc.fmu.{}", li.model_name),
-            "jsonschema",
-            &serde_json::to_vec(&schema).expect("schema serializes"),
-        )?;
-        let cid = w.add_channel(sid, &format!("/fmu/{}", li.instance), "json", &no_meta)?;
-        let keys: Vec<Vec<u8>> = li.vars.iter().map(|v| json_key(&v.name)).collect();
-        let width = li.vars.len();
-        for (row_i, &k) in trace.logged_k.iter().enumerate() {
-            let t = trace.time(k);
-            buf.clear();
-            buf.extend_from_slice(b"{\"t\":");
-            push_number(&mut buf, t);
-            let row = &li.rows[row_i * width..(row_i + 1) * width];
-            for (j, v) in li.vars.iter().enumerate() {
-                buf.push(b',');
-                buf.extend_from_slice(&keys[j]);
-                buf.push(b':');
-                match v.kind {
-                    Kind::Real => push_number(&mut buf, row[j]),
-                    Kind::Int => {
-                        let _ = write!(buf, "{}", row[j] as i64);
-                    }
-                    Kind::Bool => {
-                        buf.extend_from_slice(if row[j] != 0.0 { b"true" } else { b"false" })
-                    }
-                }
-            }
-            buf.push(b'}');
-            let ns = time_ns(t);
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: cid,
-                    sequence: row_i as u32,
-                    log_time: ns,
-                    publish_time: ns,
-                },
-                &buf,
-            )?;
-        }
-    }
-
-    // Stimulus channels, full rate.
-    if !trace.stimuli.is_empty() {
-        let schema = json!({
-            "title": "dipc.stimulus",
-            "description": "The exact sample the master applied to an input at one communication point",
-            "type": "object",
-            "properties": {
-                "t": {"type": "number", "description": "communication point t_k [s]", "unit": "s"},
-                "value": {"type": "number", "description": "stimulus and noise part added by the master at t_k"},
-                "applied": {"type": "number", "description": "the value passed to fmi2SetReal before the step from t_k"}
-            },
-            "required": ["t", "value", "applied"]
-        });
-        let sid = w.add_schema(
-            "dipc.stimulus",
-            "jsonschema",
-            &serde_json::to_vec(&schema).expect("schema serializes"),
-        )?;
-        for st in &trace.stimuli {
-            let cid = w.add_channel(
-                sid,
-                &format!("/stimulus/{}/{}", st.target.instance, st.target.variable),
-                "json",
-                &no_meta,
-            )?;
-            for (k, (v, a)) in st.values.iter().zip(&st.applied).enumerate() {
-                let t = trace.time(k as u64);
-                buf.clear();
-                buf.extend_from_slice(b"{\"t\":");
-                push_number(&mut buf, t);
-                buf.extend_from_slice(b",\"value\":");
-                push_number(&mut buf, *v);
-                buf.extend_from_slice(b",\"applied\":");
-                push_number(&mut buf, *a);
-                buf.push(b'}');
-                let ns = time_ns(t);
-                w.write_to_known_channel(
-                    &mcap::records::MessageHeader {
-                        channel_id: cid,
-                        sequence: k as u32,
-                        log_time: ns,
-                        publish_time: ns,
-                    },
-                    &buf,
-                )?;
-            }
-        }
-    }
-
-    // Log channel (always present, so readers find it).
-    let sid = w.add_schema(
-        "foxglove.Log",
-        "jsonschema",
-        &serde_json::to_vec(&foxglove_log_schema()).expect("schema serializes"),
-    )?;
-    let cid = w.add_channel(sid, "/log", "json", &no_meta)?;
-    for (seq, r) in trace.messages.iter().chain(extra_log).enumerate() {
-        let t = if r.time.is_finite() {
-            r.time
-        } else {
-            trace.start
-        };
-        let ns = time_ns(t);
-        let msg = json!({
-            "timestamp": {"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000},
-            "level": level(r.status),
-            "message": r.message,
-            "name": r.instance,
-            "file": r.category,
-            "line": 0
-        });
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: cid,
-                sequence: seq as u32,
-                log_time: ns,
-                publish_time: ns,
-            },
-            &serde_json::to_vec(&msg).expect("log serializes"),
-        )?;
-    }
-    w.finish()?;
     Ok(())
+}
+
+/// Write a finished `trace` to `path`. `extra_log` lines (e.g. the failure) go to `/log` after
+/// the FMUs'.
+pub fn write_mcap(
+    path: &Path,
+    trace: &Trace,
+    meta: &RunMetadata,
+    extra_log: &[LogRecord],
+    options: McapOptions,
+) -> Result<(), McapLogError> {
+    McapStream::create(path, trace, options)?.finish(trace, meta, extra_log)
 }

@@ -8,6 +8,7 @@ use dipc_plan::*;
 use dipc_runner::exec::{execute, ExecOptions, RunStatus};
 use dipc_runner::import::Fmu;
 use dipc_runner::master::{simulate, RunContext, RunFailure};
+use dipc_runner::mcap_log::{McapOptions, MessageEncoding};
 use std::collections::BTreeMap;
 
 fn fmus(plan: &Plan) -> BTreeMap<String, Fmu> {
@@ -139,9 +140,9 @@ fn stimuli_events_and_noise_are_applied_and_recorded() {
         let t = k as f64 * 0.1;
         let step = if t < 0.5 { 1.0 } else { 3.0 };
         let w = noise.next();
-        assert_eq!(st.values[k], step + w, "k={k}");
-        assert_eq!(st.applied[k], step + w, "k={k}");
-        assert_eq!(y[k + 1], y[k] + 0.1 * st.applied[k], "k={k}");
+        assert_eq!(st.values.get(k), step + w, "k={k}");
+        assert_eq!(st.applied.get(k), step + w, "k={k}");
+        assert_eq!(y[k + 1], y[k] + 0.1 * st.applied.get(k), "k={k}");
     }
 
     // Events on a held input: add 2 at t = 0.3, set -1 at t = 0.6.
@@ -610,4 +611,64 @@ fn timing_warnings_note_an_avoidable_one_step_delay_under_gauss_seidel() {
     // The two-integrator loop: unavoidable, not reported.
     let p = oscillator(Algorithm::GaussSeidel);
     assert_eq!(timing_warnings(&p, &ids), Vec::<String>::new());
+}
+
+#[test]
+fn ros1_and_json_mcap_files_carry_the_same_values_and_the_report_reader_reads_both() {
+    let mut p = lag_plan(&["plant"], 1.0, 0.1);
+    p.stimuli = vec![Stimulus {
+        target: var("plant", "u"),
+        signal: Signal::Constant { value: 0.75 },
+        mode: StimulusMode::Set,
+    }];
+    let mut files = Vec::new();
+    let dirs: Vec<_> = (0..2)
+        .map(|_| tempfile::tempdir_in(scratch_dir()).unwrap())
+        .collect();
+    for (encoding, dir) in [MessageEncoding::Ros1, MessageEncoding::Json]
+        .into_iter()
+        .zip(&dirs)
+    {
+        let opts = ExecOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            mcap: McapOptions {
+                encoding,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let report = execute(&p, &opts, None, None).unwrap();
+        assert!(report.success());
+        files.push(report.runs[0].mcap.clone().unwrap());
+    }
+    let encodings = |f: &std::path::Path| {
+        let bytes = std::fs::read(f).unwrap();
+        let mut e: Vec<(String, String)> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                (m.channel.topic.clone(), m.channel.message_encoding.clone())
+            })
+            .collect();
+        e.dedup();
+        e
+    };
+    assert!(encodings(&files[0]).contains(&("/fmu/plant".into(), "ros1".into())));
+    assert!(encodings(&files[1]).contains(&("/fmu/plant".into(), "json".into())));
+    // 11 communication points; a stimulus sample is applied before each of the 10 steps.
+    for (topic, n) in [("/fmu/plant", 11), ("/stimulus/plant/u", 10)] {
+        let (r, j) = (read_topic(&files[0], topic), read_topic(&files[1], topic));
+        assert_eq!(r.len(), n, "{topic}");
+        assert_eq!(r, j, "{topic}");
+    }
+    let wanted = ["y", "steps"];
+    let (r, j) = (
+        dipc_runner::report::load::read_trajectories(&files[0], &wanted).unwrap(),
+        dipc_runner::report::load::read_trajectories(&files[1], &wanted).unwrap(),
+    );
+    let (tr, tj) = (&r.instances["plant"], &j.instances["plant"]);
+    assert_eq!(tr.t, tj.t);
+    assert_eq!(tr.t.len(), 11);
+    assert_eq!(tr.columns, tj.columns);
+    assert!(tr.columns["y"].iter().skip(1).all(|y| *y > 0.0));
 }

@@ -76,7 +76,7 @@ fn plant_with_a_step_force_runs_and_the_mcap_equals_the_trajectory() {
         assert_eq!(m["t"].as_f64().unwrap(), t);
         assert_eq!(*log_time, (t * 1e9).round() as u64);
         for (j, v) in li.vars.iter().enumerate() {
-            let expect = li.rows[k * li.vars.len() + j];
+            let expect = li.rows.get(k * li.vars.len() + j);
             assert_eq!(m[&v.name].as_f64().unwrap(), expect, "{} at k={k}", v.name);
         }
     }

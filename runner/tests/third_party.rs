@@ -82,7 +82,7 @@ fn a_pythonfmu_fmu_validates_runs_and_fails_midway_cleanly() {
     let run = &report.runs[0];
     assert_eq!(run.status, RunStatus::Completed);
     let tr = run.trace.as_ref().unwrap();
-    let x = &tr.stimuli[0].applied;
+    let x = tr.stimuli[0].applied.to_vec();
     let y = tr.logged("gain", "y").unwrap();
     let z = tr.logged("gain", "z").unwrap();
     let mut zsum = 0.0;

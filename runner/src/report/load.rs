@@ -6,6 +6,7 @@
 //! experiment. A run's MCAP is the file its `mcap` field names (relative paths are taken against the
 //! JSON's directory, and a moved directory is tolerated by retrying the bare file name there).
 
+use crate::mcap_log::ros1;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -384,7 +385,40 @@ impl<'de> serde::de::Visitor<'de> for Num {
     }
 }
 
-/// Reads the `/fmu/<instance>` channels of an MCAP file, keeping only `wanted` variables (at most
+/// Where `t` and the wanted variables sit in the messages of one ROS 1 `/fmu/<instance>` channel.
+struct Ros1Picker {
+    layout: ros1::Layout,
+    /// Field index per slot: slot 0 is `t`, slot i + 1 is `wanted[i]` (`None`: not logged).
+    fields: Vec<Option<usize>>,
+}
+
+impl Ros1Picker {
+    /// `None` when the channel has no readable `ros1msg` schema. Variables are found by their FMI
+    /// name (the `fmi_variables` metadata, in field order after `t`), else by field name.
+    fn new(channel: &mcap::Channel, wanted: &[&str]) -> Option<Ros1Picker> {
+        let schema = channel.schema.as_ref()?;
+        if schema.encoding != "ros1msg" {
+            return None;
+        }
+        let layout = ros1::Layout::parse(std::str::from_utf8(&schema.data).ok()?).ok()?;
+        let fmi_names: Option<Vec<String>> = channel
+            .metadata
+            .get("fmi_variables")
+            .and_then(|s| serde_json::from_str(s).ok());
+        let mut fields = vec![layout.index_of(ros1::TIME_FIELD)];
+        for w in wanted {
+            let by_fmi = fmi_names
+                .as_ref()
+                .and_then(|n| n.iter().position(|n| n == w))
+                .map(|j| j + 1)
+                .filter(|&f| f < layout.fields.len());
+            fields.push(by_fmi.or_else(|| layout.index_of(w)));
+        }
+        Some(Ros1Picker { layout, fields })
+    }
+}
+
+/// Reads the `/fmu/<instance>` channels of an MCAP file (JSON or ROS 1 messages), keeping only `wanted` variables (at most
 /// [`MAX_WANTED`]; missing values become NaN so all columns stay aligned with `t`).
 pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapContent> {
     let bytes = std::fs::read(path)
@@ -395,6 +429,7 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
     };
     let stream = mcap::MessageStream::new(&bytes)
         .map_err(|e| anyhow::anyhow!("`{}` is not an MCAP file: {e}", path.display()))?;
+    let mut ros1_pickers: BTreeMap<u16, Option<Ros1Picker>> = BTreeMap::new();
     for msg in stream {
         let msg = match msg {
             Ok(m) => m,
@@ -406,19 +441,37 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
         let Some(instance) = msg.channel.topic.strip_prefix("/fmu/") else {
             continue;
         };
-        if instance.contains('/') || msg.channel.message_encoding != "json" {
+        if instance.contains('/') {
             continue;
         }
         let mut values = [f64::NAN; MAX_WANTED + 1];
         let mut present = [false; MAX_WANTED + 1];
-        let pick = Pick {
-            wanted: &wanted[..wanted.len().min(MAX_WANTED)],
-            values: &mut values,
-            present: &mut present,
-        };
-        let mut de = serde_json::Deserializer::from_slice(&msg.data);
-        if serde::de::DeserializeSeed::deserialize(pick, &mut de).is_err() {
-            continue;
+        let wanted_here = &wanted[..wanted.len().min(MAX_WANTED)];
+        match msg.channel.message_encoding.as_str() {
+            "json" => {
+                let pick = Pick {
+                    wanted: wanted_here,
+                    values: &mut values,
+                    present: &mut present,
+                };
+                let mut de = serde_json::Deserializer::from_slice(&msg.data);
+                if serde::de::DeserializeSeed::deserialize(pick, &mut de).is_err() {
+                    continue;
+                }
+            }
+            "ros1" => {
+                let picker = ros1_pickers
+                    .entry(msg.channel.id)
+                    .or_insert_with(|| Ros1Picker::new(&msg.channel, wanted_here));
+                let Some(p) = picker else { continue };
+                for (slot, field) in p.fields.iter().enumerate() {
+                    if let Some(x) = field.and_then(|f| p.layout.value(&msg.data, f)) {
+                        values[slot] = x;
+                        present[slot] = true;
+                    }
+                }
+            }
+            _ => continue,
         }
         let t = values[0];
         if !(present[0] && t.is_finite()) {

@@ -171,15 +171,53 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
     }
 }
 
-/// Read every JSON message of `topic` from an MCAP file, in file order.
+/// Read every message of `topic` from an MCAP file, in file order, as a JSON object: JSON
+/// messages as they are, ROS 1 messages decoded with their schema, keyed by the FMI names of the
+/// channel's `fmi_variables` metadata (else by field name).
 pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
     let bytes = std::fs::read(path).unwrap();
     let mut out = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        if m.channel.topic == topic {
-            out.push((m.log_time, serde_json::from_slice(&m.data).unwrap()));
+        if m.channel.topic != topic {
+            continue;
         }
+        let value = match m.channel.message_encoding.as_str() {
+            "json" => serde_json::from_slice(&m.data).unwrap(),
+            "ros1" => {
+                use dipc_runner::mcap_log::ros1::Layout;
+                let schema = m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .expect("a ros1 channel has a schema");
+                assert_eq!(schema.encoding, "ros1msg");
+                let layout = Layout::parse(std::str::from_utf8(&schema.data).unwrap()).unwrap();
+                assert_eq!(m.data.len(), layout.size, "message size of {topic}");
+                let fmi: Option<Vec<String>> = m
+                    .channel
+                    .metadata
+                    .get("fmi_variables")
+                    .map(|s| serde_json::from_str(s).unwrap());
+                let mut obj = serde_json::Map::new();
+                for (i, (field, kind, _)) in layout.fields.iter().enumerate() {
+                    let key = match (&fmi, i) {
+                        (Some(names), i) if i > 0 => names[i - 1].clone(),
+                        _ => field.clone(),
+                    };
+                    let x = layout.value(&m.data, i).unwrap();
+                    let v = match kind {
+                        dipc_runner::master::Kind::Real => serde_json::json!(x),
+                        dipc_runner::master::Kind::Int => serde_json::json!(x as i64),
+                        dipc_runner::master::Kind::Bool => serde_json::json!(x != 0.0),
+                    };
+                    obj.insert(key, v);
+                }
+                serde_json::Value::Object(obj)
+            }
+            other => panic!("unexpected message encoding {other} on {topic}"),
+        };
+        out.push((m.log_time, value));
     }
     out
 }

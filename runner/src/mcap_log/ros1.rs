@@ -1,0 +1,189 @@
+//! The binary message encoding of the `/fmu/*` and `/stimulus/*` channels: ROS 1 serialization
+//! (`message_encoding = "ros1"`, `schema_encoding = "ros1msg"`), one of the encodings Foxglove and
+//! the `mcap-ros1-support` Python decoder read natively.
+//!
+//! Why ROS 1: a message of primitive fields is just their little-endian bytes, packed, in the
+//! order of the schema text (no header, no alignment, no tags), so writing a row costs a copy, not
+//! a number formatting (JSON spends ~100 ns per number, docs/performance.md). The schema is plain
+//! text, `float64 theta1` per line, with `#` comment lines carrying descriptions and units.
+//!
+//! ROS field names must match `[A-Za-z][A-Za-z0-9_]*`; FMI names may be anything (`der(x)`,
+//! `a.b[1]`). [`field_names`] maps them injectively; the channel's metadata `fmi_variables` lists
+//! the original names in field order, so nothing is lost.
+
+use crate::master::Kind;
+
+/// Field name of the communication time in every instance and stimulus message.
+pub const TIME_FIELD: &str = "t";
+
+/// Names Python's genpy (behind the ROS 1 decoders) cannot use as attributes, plus our time field.
+const RESERVED: &[&str] = &[
+    TIME_FIELD, "False", "None", "True", "and", "as", "assert", "async", "await", "break", "class",
+    "continue", "def", "del", "elif", "else", "except", "finally", "for", "from", "global", "if",
+    "import", "in", "is", "lambda", "nonlocal", "not", "or", "pass", "raise", "return", "try",
+    "while", "with", "yield",
+];
+
+/// Legal, unique ROS 1 field names for `names`, in order: other characters become `_`, a name not
+/// starting with a letter gets a `v_` prefix, reserved words get a `_` suffix, and repeats get
+/// `_2`, `_3`, ….
+pub fn field_names<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for name in names {
+        let mut s: String = name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        if !s.starts_with(|c: char| c.is_ascii_alphabetic()) {
+            s.insert_str(0, "v_");
+        }
+        if RESERVED.contains(&s.as_str()) {
+            s.push('_');
+        }
+        let base = s.clone();
+        let mut n = 2;
+        while out.contains(&s) {
+            s = format!("{base}_{n}");
+            n += 1;
+        }
+        out.push(s);
+    }
+    out
+}
+
+/// The ROS 1 type of a logged variable: FMI Integer is 32-bit, Boolean one byte.
+pub fn type_name(kind: Kind) -> &'static str {
+    match kind {
+        Kind::Real => "float64",
+        Kind::Int => "int32",
+        Kind::Bool => "bool",
+    }
+}
+
+/// One line of comment text (`#` lines end at a newline).
+pub fn comment(text: &str) -> String {
+    text.replace(['\r', '\n'], " ")
+}
+
+/// Append one value of `kind` (stored as f64 in the trace) in ROS 1 serialization.
+#[inline]
+pub fn push_value(buf: &mut Vec<u8>, kind: Kind, x: f64) {
+    match kind {
+        Kind::Real => buf.extend_from_slice(&x.to_le_bytes()),
+        Kind::Int => buf.extend_from_slice(&(x as i32).to_le_bytes()),
+        Kind::Bool => buf.push(u8::from(x != 0.0)),
+    }
+}
+
+/// A parsed schema of primitive fields: what a reader needs to pick values out of a message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    /// (field name, kind, byte offset), in schema order.
+    pub fields: Vec<(String, Kind, usize)>,
+    /// Bytes of one message.
+    pub size: usize,
+}
+
+impl Layout {
+    /// Parse a `ros1msg` schema made of `float64`/`int32`/`bool` fields (what this module
+    /// writes); comment and blank lines are skipped. Anything else is an error, not a guess.
+    pub fn parse(schema: &str) -> Result<Layout, String> {
+        let mut fields = Vec::new();
+        let mut offset = 0;
+        for (i, line) in schema.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let mut parts = line.split_whitespace();
+            let (Some(ty), Some(name), None) = (parts.next(), parts.next(), parts.next()) else {
+                return Err(format!("schema line {}: expected `type name`", i + 1));
+            };
+            let (kind, size) = match ty {
+                "float64" => (Kind::Real, 8),
+                "int32" => (Kind::Int, 4),
+                "bool" => (Kind::Bool, 1),
+                other => return Err(format!("schema line {}: unsupported type `{other}`", i + 1)),
+            };
+            fields.push((name.to_string(), kind, offset));
+            offset += size;
+        }
+        Ok(Layout {
+            fields,
+            size: offset,
+        })
+    }
+
+    /// Field `i` of `msg` as f64 (`None` if the message is too short).
+    pub fn value(&self, msg: &[u8], i: usize) -> Option<f64> {
+        let (_, kind, off) = self.fields.get(i)?;
+        Some(match kind {
+            Kind::Real => f64::from_le_bytes(msg.get(*off..off + 8)?.try_into().ok()?),
+            Kind::Int => i32::from_le_bytes(msg.get(*off..off + 4)?.try_into().ok()?) as f64,
+            Kind::Bool => f64::from(*msg.get(*off)? != 0),
+        })
+    }
+
+    pub fn index_of(&self, field: &str) -> Option<usize> {
+        self.fields.iter().position(|(n, _, _)| n == field)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn field_names_are_legal_unique_and_keep_legal_names() {
+        let names = field_names([
+            "theta1", "der(x)", "a.b[1]", "a_b_1_", "t", "1st", "class", "K_E", "", "a.b[1]",
+        ]);
+        assert_eq!(
+            names,
+            [
+                "theta1", "der_x_", "a_b_1_", "a_b_1__2", "t_", "v_1st", "class_", "K_E", "v_",
+                "a_b_1__3"
+            ]
+        );
+        for n in &names {
+            assert!(n.starts_with(|c: char| c.is_ascii_alphabetic()), "{n}");
+            assert!(
+                n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'),
+                "{n}"
+            );
+        }
+    }
+
+    #[test]
+    fn layout_round_trips_every_kind_and_rejects_what_it_cannot_read() {
+        let schema =
+            "# cart position [m]\nfloat64 t\nfloat64 x\n\nint32 n  # count\nbool b\nfloat64 y\n";
+        let l = Layout::parse(schema).unwrap();
+        assert_eq!(l.size, 8 + 8 + 4 + 1 + 8);
+        let mut buf = Vec::new();
+        for (kind, x) in [
+            (Kind::Real, 0.25),
+            (Kind::Real, -1e-300),
+            (Kind::Int, -7.0),
+            (Kind::Bool, 1.0),
+            (Kind::Real, f64::INFINITY),
+        ] {
+            push_value(&mut buf, kind, x);
+        }
+        assert_eq!(buf.len(), l.size);
+        let got: Vec<f64> = (0..5).map(|i| l.value(&buf, i).unwrap()).collect();
+        assert_eq!(got, [0.25, -1e-300, -7.0, 1.0, f64::INFINITY]);
+        assert_eq!(l.index_of("n"), Some(2));
+        assert_eq!(l.value(&buf[..20], 4), None, "short message");
+        assert!(Layout::parse("string s")
+            .unwrap_err()
+            .contains("unsupported type"));
+        assert!(Layout::parse("float64").unwrap_err().contains("line 1"));
+    }
+}
