@@ -1,8 +1,13 @@
 """Read a `dipc run` MCAP file with the `mcap` package (an independent reader of our writer).
 
-Layout (docs/runner.md): topic `/fmu/<instance>` carries JSON `{"t": s, "<var>": value, ...}` per
-logged point; `/stimulus/<instance>/<variable>` carries `{"t": t, "value": v, "applied": u}` at every
-communication point; `/log` carries foxglove.Log. `log_time` is the simulation time in ns.
+Layout (docs/runner.md): topic `/fmu/<instance>` carries `t` and every logged variable per logged
+point; `/stimulus/<instance>/<variable>` carries `t`, `value`, `applied` at every communication
+point; both are ROS 1 binary messages (`ros1msg` schema: packed little-endian fields, FMI names in the
+channel metadata `fmi_variables`) or, with `dipc run --mcap-encoding json`, JSON objects. `/log`
+carries JSON foxglove.Log. `log_time` is the simulation time in ns.
+
+The ROS 1 messages are decoded here with numpy from the schema text (fast, whole columns at once);
+`test_mcap.py` checks this decoder against `mcap_ros1`'s genpy-based one.
 """
 
 from __future__ import annotations
@@ -53,14 +58,57 @@ def _series(rows: list[tuple[int, dict]]) -> Series:
     )
 
 
+_ROS1_TYPES = {"float64": "<f8", "int32": "<i4", "bool": "u1"}
+
+
+def ros1_dtype(schema_text: str, names: list[str] | None = None) -> np.dtype:
+    """The packed numpy dtype of a `ros1msg` schema of float64/int32/bool fields. Field 0 keeps
+    its name (`t`); fields 1.. are renamed to `names` (the channel's FMI names) when given."""
+    fields = []
+    for line in schema_text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        ty, name = line.split()
+        if ty not in _ROS1_TYPES:
+            raise ValueError(f"unsupported ros1 field type {ty!r}")
+        fields.append((name, _ROS1_TYPES[ty]))
+    if names is not None:
+        if len(names) != len(fields) - 1:
+            raise ValueError(f"{len(names)} FMI names for {len(fields) - 1} fields")
+        fields = [fields[0]] + [(n, ty) for n, (_, ty) in zip(names, fields[1:])]
+    return np.dtype(fields)  # packed: numpy adds no padding to a list of fields
+
+
+def _ros1_series(dtype: np.dtype, rows: list[tuple[int, bytes]]) -> Series:
+    if any(len(data) != dtype.itemsize for _, data in rows):
+        raise ValueError(f"a message is not {dtype.itemsize} bytes long")
+    arr = np.frombuffer(b"".join(data for _, data in rows), dtype=dtype)
+    return Series(
+        t=arr["t"].astype(float),
+        log_time=np.array([lt for lt, _ in rows], dtype=np.int64),
+        columns={n: arr[n].astype(float) for n in dtype.names if n != "t"},
+    )
+
+
 def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
     """Parse every message of the file; raises if the file is not a readable MCAP."""
     raw: dict[str, list[tuple[int, dict]]] = {}
+    raw_ros1: dict[str, tuple[np.dtype, list[tuple[int, bytes]]]] = {}
     out = RunLog()
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=validate_crcs)
-        for _schema, channel, message in reader.iter_messages(log_time_order=True):
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
             out.topics.add(channel.topic)
+            if channel.message_encoding == "ros1":
+                if channel.topic not in raw_ros1:
+                    names = channel.metadata.get("fmi_variables")
+                    dtype = ros1_dtype(
+                        schema.data.decode(), json.loads(names) if names is not None else None
+                    )
+                    raw_ros1[channel.topic] = (dtype, [])
+                raw_ros1[channel.topic][1].append((message.log_time, message.data))
+                continue
             if channel.message_encoding != "json":
                 continue
             msg = json.loads(message.data)
@@ -70,10 +118,12 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
                 raw.setdefault(channel.topic, []).append((message.log_time, msg))
         for md in reader.iter_metadata():
             out.metadata[md.name] = dict(md.metadata)
-    for topic, rows in raw.items():
+    series = {topic: _series(rows) for topic, rows in raw.items()}
+    series.update({topic: _ros1_series(dt, rows) for topic, (dt, rows) in raw_ros1.items()})
+    for topic, ser in series.items():
         parts = topic.strip("/").split("/")
         if parts[0] == "fmu" and len(parts) == 2:
-            out.fmu[parts[1]] = _series(rows)
+            out.fmu[parts[1]] = ser
         elif parts[0] == "stimulus" and len(parts) == 3:
-            out.stimulus[(parts[1], parts[2])] = _series(rows)
+            out.stimulus[(parts[1], parts[2])] = ser
     return out

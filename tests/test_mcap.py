@@ -37,3 +37,54 @@ def test_mcap_layout_times_and_decimation(plant_fmu, dipc, tmp_path):
     u = log.stimulus[("plant", "u")]
     assert len(u.t) == n
     assert {"value", "applied"} <= set(u.columns)
+
+
+def _run_plant(dipc, plant_fmu, tmp_path, name, *extra):
+    plan = plant_plan(plant_fmu, stop=0.3)
+    out = tmp_path / name
+    dipc.call("run", write_plan(tmp_path / f"{name}.json", plan), "--out", out, *extra)
+    mcap, _ = run_files(out, plan, "main")
+    return mcap
+
+
+def test_ros1_messages_decode_the_same_with_mcap_ros1_support(plant_fmu, dipc, tmp_path):
+    """The default binary encoding, read by the independent genpy-based decoder Foxglove's
+    Python tooling ships (mcap-ros1-support), gives exactly what our numpy decoder gives."""
+    from mcap_ros1.decoder import DecoderFactory
+
+    mcap = _run_plant(dipc, plant_fmu, tmp_path, "ros1")
+    ours = read_run(mcap)
+    decoded: dict[str, list] = {}
+    names: dict[str, list[str]] = {}
+    with open(mcap, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, _message, msg in reader.iter_decoded_messages():
+            if channel.topic == "/log":
+                continue
+            assert channel.message_encoding == "ros1" and schema.encoding == "ros1msg"
+            decoded.setdefault(channel.topic, []).append(msg)
+            names.setdefault(channel.topic, msg.__slots__)
+    assert {"/fmu/plant", "/stimulus/plant/u"} <= set(decoded)
+    assert set(decoded) - {"/fmu/plant"} == {f"/stimulus/{i}/{v}" for i, v in ours.stimulus}
+    plant, fields = decoded["/fmu/plant"], names["/fmu/plant"]
+    assert fields[0] == "t" and len(plant) == len(ours.fmu["plant"].t) == 301
+    np.testing.assert_array_equal([m.t for m in plant], ours.fmu["plant"].t)
+    # Our FMUs' names are legal ROS field names, so field i is FMI variable i.
+    fmi = list(ours.fmu["plant"].columns)
+    assert fields[1:] == fmi
+    for name in fmi:
+        np.testing.assert_array_equal([getattr(m, name) for m in plant], ours.fmu["plant"][name])
+    u = ours.stimulus[("plant", "u")]
+    np.testing.assert_array_equal([m.applied for m in decoded["/stimulus/plant/u"]], u["applied"])
+
+
+def test_json_encoding_carries_bit_identical_values(plant_fmu, dipc, tmp_path):
+    binary = read_run(_run_plant(dipc, plant_fmu, tmp_path, "ros1"))
+    text = read_run(_run_plant(dipc, plant_fmu, tmp_path, "json", "--mcap-encoding", "json"))
+    assert set(text.fmu["plant"].columns) == set(binary.fmu["plant"].columns)
+    np.testing.assert_array_equal(text.fmu["plant"].t, binary.fmu["plant"].t)
+    for name, col in binary.fmu["plant"].columns.items():
+        np.testing.assert_array_equal(text.fmu["plant"][name], col, err_msg=name)
+    for key, ser in binary.stimulus.items():
+        for name, col in ser.columns.items():
+            np.testing.assert_array_equal(text.stimulus[key][name], col, err_msg=f"{key} {name}")
