@@ -6,8 +6,9 @@
 //! [`exp`] times whole plans through `dipc_runner::exec` (MCAP included) and counts the master's
 //! allocations with the counting allocator of [`alloc`]; [`fmpy`] runs the Python/fmpy loop
 //! (`bench/fmpy_loop.py`); [`plans`] defines the experiments; [`stats`] reduces repeated trials to
-//! a median and a spread. Nothing here asserts on time: the binary prints PASS/MISS against targets.
+//! a median and a spread; [`affinity`] confines a measurement to one core. Nothing here asserts on time: the binary prints PASS/MISS against targets.
 
+pub mod affinity;
 pub mod alloc;
 pub mod codec;
 pub mod direct;

@@ -659,14 +659,26 @@ fn sweep(
         }
     }
     let runs = plan.runs.len();
-    let one = time_plan(&plan, 1, b.sweep_trials, Some(scratch))?;
+    // "1 core" is one CPU: jobs = 1 alone would still let each run's MCAP writer thread use
+    // the other core.
+    let (one, pinned) =
+        dipc_bench::affinity::on_one_cpu(0, || time_plan(&plan, 1, b.sweep_trials, Some(scratch)));
+    let one = one?;
     let all = time_plan(&plan, 0, b.sweep_trials, Some(scratch))?;
     let wall = |t: &[ExecTiming]| {
         Summary::of(&t.iter().map(|x| x.wall_s).collect::<Vec<_>>()).expect("trials")
     };
     let (w1, wn) = (wall(&one), wall(&all));
     r.row(
-        &format!("{runs} runs × {} s, jobs = 1 [wall]", b.sweep_stop),
+        &format!(
+            "{runs} runs × {} s, jobs = 1, {} [wall]",
+            b.sweep_stop,
+            if pinned {
+                "pinned to CPU 0"
+            } else {
+                "NOT pinned"
+            }
+        ),
         pm(&w1, "s", 2),
         source,
     );
