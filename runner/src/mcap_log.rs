@@ -423,7 +423,7 @@ impl McapStream {
 /// briefly when it has caught up, so the step loop never waits, locks or makes a system call.
 pub struct BackgroundWriter {
     done: Arc<AtomicBool>,
-    handle: std::thread::JoinHandle<Result<McapStream, McapLogError>>,
+    handle: Option<std::thread::JoinHandle<Result<McapStream, McapLogError>>>,
 }
 
 /// How long the writer thread sleeps once it has written everything published.
@@ -448,16 +448,28 @@ impl BackgroundWriter {
                 }
             })
             .map_err(|e| McapLogError::Thread(format!("cannot start it: {e}")))?;
-        Ok(BackgroundWriter { done, handle })
+        Ok(BackgroundWriter {
+            done,
+            handle: Some(handle),
+        })
     }
 
     /// The simulation is over: let the thread write the rest and hand the stream back (for
     /// [`McapStream::finish`]).
-    pub fn stop(self) -> Result<McapStream, McapLogError> {
+    pub fn stop(mut self) -> Result<McapStream, McapLogError> {
         self.done.store(true, Ordering::Release);
-        self.handle
+        let handle = self.handle.take().expect("joined only here");
+        handle
             .join()
             .map_err(|_| McapLogError::Thread("it panicked".into()))?
+    }
+}
+
+impl Drop for BackgroundWriter {
+    /// Dropped without [`BackgroundWriter::stop`] (an unwinding caller): the thread still ends,
+    /// after a last drain, instead of polling forever. Its file is left unfinalized.
+    fn drop(&mut self) {
+        self.done.store(true, Ordering::Release);
     }
 }
 
@@ -677,4 +689,121 @@ pub fn write_mcap(
     options: McapOptions,
 ) -> Result<(), McapLogError> {
     McapStream::create(path, trace, options)?.finish(trace, meta, extra_log)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::master::LoggedVar;
+
+    /// A trace being filled row by row from this thread while the writer thread drains it.
+    fn growing_trace(rows: usize) -> Trace {
+        let var = |name: &str, kind| LoggedVar {
+            name: name.into(),
+            kind,
+            unit: None,
+            description: None,
+        };
+        Trace {
+            start: 1.0,
+            step: 0.5,
+            n_steps: rows as u64 - 1,
+            completed: None,
+            decimation: 1,
+            logged_k: Arc::new(Column::with_capacity(rows).unwrap()),
+            instances: vec![LoggedInstance {
+                instance: "a".into(),
+                model_name: "M".into(),
+                vars: vec![var("x", Kind::Real), var("n", Kind::Int)],
+                rows: Arc::new(Column::with_capacity(2 * rows).unwrap()),
+            }],
+            signals: vec![],
+            stimuli: vec![],
+            messages: vec![],
+        }
+    }
+
+    fn meta() -> RunMetadata {
+        RunMetadata {
+            run_name: "r".into(),
+            status: "ok".into(),
+            plan_json: "{}".into(),
+            experiment_path: None,
+            experiment_text: None,
+            fmus: vec![],
+            labels: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn the_writer_thread_writes_every_row_published_while_it_runs_in_order() {
+        const ROWS: usize = 20_000;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("live.mcap");
+        let mut trace = growing_trace(ROWS);
+        let writer = BackgroundWriter::spawn(
+            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+        )
+        .unwrap();
+        let li = &trace.instances[0];
+        for k in 0..ROWS {
+            li.rows.push(k as f64 * 0.25);
+            li.rows.push((k % 1000) as f64);
+            trace.logged_k.push(k as f64);
+            if k % 5000 == 0 {
+                // Let the writer catch up and go idle at least once.
+                std::thread::sleep(std::time::Duration::from_millis(3));
+            }
+        }
+        trace.completed = Some(ROWS as u64 - 1);
+        let stream = writer.stop().unwrap();
+        stream.finish(&trace, &meta(), &[]).unwrap();
+
+        let bytes = std::fs::read(&path).unwrap();
+        let layout = ros1::Layout::parse("float64 t\nfloat64 x\nint32 n\n").unwrap();
+        let mut k = 0;
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic != "/fmu/a" {
+                continue;
+            }
+            assert_eq!(m.sequence, k as u32);
+            assert_eq!(layout.value(&m.data, 0), Some(1.0 + 0.5 * k as f64));
+            assert_eq!(layout.value(&m.data, 1), Some(k as f64 * 0.25));
+            assert_eq!(layout.value(&m.data, 2), Some((k % 1000) as f64));
+            k += 1;
+        }
+        assert_eq!(k, ROWS, "every row, once");
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("finalized");
+        assert!(summary
+            .metadata_indexes
+            .iter()
+            .any(|i| i.name == "dipc.run"));
+    }
+
+    #[test]
+    fn a_writer_dropped_without_stop_ends_its_thread() {
+        let dir = tempfile::tempdir().unwrap();
+        let trace = growing_trace(4);
+        let path = dir.path().join("dropped.mcap");
+        let writer = BackgroundWriter::spawn(
+            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+        )
+        .unwrap();
+        let handle = writer.handle.as_ref().unwrap().thread().clone();
+        drop(writer);
+        // The thread sees the flag within one idle period; a hung thread would fail this wait.
+        for _ in 0..2000 {
+            if Arc::strong_count(&trace.logged_k) == 1 {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        assert_eq!(
+            Arc::strong_count(&trace.logged_k),
+            1,
+            "thread {:?} still holds the trace",
+            handle.name()
+        );
+    }
 }
