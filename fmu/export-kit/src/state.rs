@@ -20,7 +20,9 @@
 //! ```
 //!
 //! A model's dynamic state is restored by running `Model::initialize` on the saved values (which
-//! recomputes everything derived from parameters) and then `Model::restore_state`.
+//! recomputes everything derived from parameters) and then `Model::restore_state`; a state saved
+//! with parameters changed since the model was built (dirty, initialization mode only) comes back
+//! without a model, which the next call that needs it builds from those parameters.
 
 use crate::instance::{Snapshot, State, Tag, SNAPSHOT_MAGIC};
 use crate::model::{Model, Values};
@@ -227,7 +229,11 @@ pub(crate) fn decode<M: Model>(
         )));
     }
 
-    let model = if flags & 1 != 0 {
+    // A dirty state's model is rebuilt from the values before it is used again, exactly as in
+    // the live instance (`ensure_initialized`), so it is not rebuilt here: building it from
+    // parameters it was never built with could fail (the parameters are checked when they are
+    // applied, not when a state is read back) and its dynamic state would be discarded anyway.
+    let model = if flags & 1 != 0 && flags & 2 == 0 {
         // initialize() writes initial outputs into the store it is given; keep the saved ones.
         let mut scratch = values.clone();
         let mut m = M::initialize(&mut scratch).map_err(StateError::Model)?;

@@ -90,6 +90,9 @@ impl Model for Toy {
             k: v.real(vr::K),
             x: v.real(vr::X0),
         };
+        if t.k == 7.5 {
+            return Err("the toy refuses k = 7.5".into());
+        }
         v.set_real(vr::X, t.x);
         v.set_real(vr::Y, v.real(vr::U) + t.x);
         Ok(t)
@@ -603,6 +606,56 @@ fn serialized_states_carry_magic_version_hash_and_checksum() {
         crate::state::decode::<Toy>(&bytes[..10], &inst.interface_hash),
         Err(E::TooShort(10))
     ));
+}
+
+/// Serialize `st` of instance `c` and read it back through the C ABI.
+unsafe fn serialize_round_trip(c: fmi2Component, st: fmi2FMUstate) -> (fmi2Status, fmi2FMUstate) {
+    unsafe {
+        let mut size = 0usize;
+        assert_eq!(
+            abi::serialized_fmu_state_size::<Toy>(c, st, &mut size),
+            fmi2OK
+        );
+        let mut bytes = vec![0 as fmi2Byte; size];
+        assert_eq!(
+            abi::serialize_fmu_state::<Toy>(c, st, bytes.as_mut_ptr(), size),
+            fmi2OK
+        );
+        let mut back: fmi2FMUstate = std::ptr::null_mut();
+        let s = abi::deserialize_fmu_state::<Toy>(c, bytes.as_ptr(), size, &mut back);
+        (s, back)
+    }
+}
+
+#[test]
+fn a_state_saved_with_changed_parameters_reads_back_and_applies_them_when_used() {
+    // In initialization mode a getter builds the model; a parameter set after that makes the
+    // instance dirty. The serialized state must read back even when the new value is one the
+    // model will refuse, and refuse it where the live instance would: at the next use.
+    for (k, accepted) in [(3.0, true), (7.5, false)] {
+        let t = Toyi::new();
+        unsafe {
+            assert_eq!(abi::enter_initialization_mode::<Toy>(t.c), fmi2OK);
+            let _ = t.get(vr::Y);
+            assert_eq!(t.set(&[vr::K], &[k]), fmi2OK);
+            let mut st: fmi2FMUstate = std::ptr::null_mut();
+            assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
+            let (status, back) = serialize_round_trip(t.c, st);
+            assert_eq!(status, fmi2OK, "k = {k}: the dirty state deserializes");
+            assert_eq!(abi::set_fmu_state::<Toy>(t.c, back), fmi2OK);
+            let exit = abi::exit_initialization_mode::<Toy>(t.c);
+            if accepted {
+                assert_eq!(exit, fmi2OK);
+                assert_eq!(t.step(0.0, 0.1), fmi2OK);
+                // The rebuilt model uses the new k: x' = u - k x from x0.
+                let inst = &*(t.c as *const crate::instance::Instance<Toy>);
+                assert_eq!(inst.snapshot().model.unwrap().k, k);
+            } else {
+                assert_eq!(exit, fmi2Error, "k = 7.5 is refused when applied");
+                assert!(t.log.text().contains("refuses k = 7.5"), "{}", t.log.text());
+            }
+        }
+    }
 }
 
 fn decode_err(bytes: &[u8], hash: &[u8; 32]) -> crate::state::StateError {
