@@ -6,8 +6,9 @@
 //! jsonschema), and `/log` (JSON `foxglove.Log`). Metadata records: `dipc.run`,
 //! `dipc.experiment`, `dipc.fmu.<instance>`. `log_time` = `publish_time` = simulation time in ns.
 //!
-//! The file is written after the step loop from the in-memory trace, so a run that failed or was
-//! interrupted still gets a complete, finalized file with everything simulated until then.
+//! The file is written while the step loop runs, by [`BackgroundWriter`] reading the trace's
+//! append-only buffers, and finalized when the loop ends, so a run that failed or was interrupted
+//! still gets a complete, finalized file with everything simulated until then.
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
@@ -253,10 +254,13 @@ impl McapStream {
         for li in &trace.instances {
             let (channel_id, json_keys) = match encoding {
                 MessageEncoding::Ros1 => (ros1_instance_channel(&mut w, li)?, Vec::new()),
-                MessageEncoding::Json => (
-                    json_instance_channel(&mut w, li)?,
-                    li.vars.iter().map(|v| json_key(&v.name)).collect(),
-                ),
+                MessageEncoding::Json => {
+                    let keys = ros1::json_keys(li.vars.iter().map(|v| v.name.as_str()));
+                    (
+                        json_instance_channel(&mut w, li, &keys)?,
+                        keys.iter().map(|k| json_key(k)).collect(),
+                    )
+                }
             };
             instances.push(InstanceChannel {
                 logged: li.clone(),
@@ -426,8 +430,10 @@ pub struct BackgroundWriter {
     handle: Option<std::thread::JoinHandle<Result<McapStream, McapLogError>>>,
 }
 
-/// How long the writer thread sleeps once it has written everything published.
+/// How long the writer thread sleeps once it has (nearly) caught up with the loop.
 const WRITER_IDLE: std::time::Duration = std::time::Duration::from_micros(500);
+/// Fewer messages than this in one drain count as caught up.
+const WRITER_BATCH: usize = 1024;
 
 impl BackgroundWriter {
     pub fn spawn(mut stream: McapStream) -> Result<BackgroundWriter, McapLogError> {
@@ -443,7 +449,9 @@ impl BackgroundWriter {
                 if finished {
                     return Ok(stream);
                 }
-                if written == 0 {
+                // Caught up (or nearly): wait for a batch instead of following the loop row by
+                // row, which would bounce the newest rows' cache lines between the two cores.
+                if written < WRITER_BATCH {
                     std::thread::sleep(WRITER_IDLE);
                 }
             })
@@ -459,9 +467,14 @@ impl BackgroundWriter {
     pub fn stop(mut self) -> Result<McapStream, McapLogError> {
         self.done.store(true, Ordering::Release);
         let handle = self.handle.take().expect("joined only here");
-        handle
-            .join()
-            .map_err(|_| McapLogError::Thread("it panicked".into()))?
+        handle.join().map_err(|p| {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            McapLogError::Thread(format!("it panicked: {what}"))
+        })?
     }
 }
 
@@ -525,31 +538,55 @@ fn ros1_instance_channel(w: &mut McapWriter, li: &LoggedInstance) -> Result<u16,
         }
         schema.push_str(&format!("{} {f}\n", ros1::type_name(v.kind)));
     }
-    let type_name = format!("dipc/{}", ros1::field_names([li.model_name.as_str()])[0]);
-    let sid = w.add_schema(&type_name, "ros1msg", schema.as_bytes())?;
-    let mut channel_meta = BTreeMap::new();
-    channel_meta.insert(
-        "fmi_variables".to_string(),
-        serde_json::to_string(&li.vars.iter().map(|v| &v.name).collect::<Vec<_>>())
-            .expect("names serialize"),
+    // One schema per instance: instances of one model may log different variables, and
+    // Foxglove knows message types by name.
+    let type_name = format!(
+        "dipc/{}",
+        ros1::field_names([format!("{}_{}", li.model_name, li.instance).as_str()])[0]
     );
+    let sid = w.add_schema(&type_name, "ros1msg", schema.as_bytes())?;
+    let channel_meta = channel_metadata(li, &fields);
     Ok(w.add_channel(sid, &format!("/fmu/{}", li.instance), "ros1", &channel_meta)?)
 }
 
+/// Metadata of an `/fmu/<instance>` channel: `fmi_variables`, the FMI names of the logged
+/// variables, and `fields`, their field (ROS 1) or key (JSON) names in the messages, in the same
+/// order, after `t`.
+fn channel_metadata(li: &LoggedInstance, fields: &[String]) -> BTreeMap<String, String> {
+    let names: Vec<&String> = li.vars.iter().map(|v| &v.name).collect();
+    BTreeMap::from([
+        (
+            "fmi_variables".to_string(),
+            serde_json::to_string(&names).expect("names serialize"),
+        ),
+        (
+            "fields".to_string(),
+            serde_json::to_string(fields).expect("names serialize"),
+        ),
+    ])
+}
+
 /// `/fmu/<instance>` as JSON `{"t": s, "<var>": value, …}` with a jsonschema.
-fn json_instance_channel(w: &mut McapWriter, li: &LoggedInstance) -> Result<u16, McapLogError> {
+fn json_instance_channel(
+    w: &mut McapWriter,
+    li: &LoggedInstance,
+    keys: &[String],
+) -> Result<u16, McapLogError> {
     let mut props = serde_json::Map::new();
     props.insert(
         "t".into(),
         json!({"type": "number", "description": "simulation time [s]", "unit": "s"}),
     );
-    for v in &li.vars {
+    for (v, key) in li.vars.iter().zip(keys) {
         let ty = match v.kind {
             Kind::Real => "number",
             Kind::Int => "integer",
             Kind::Bool => "boolean",
         };
         let mut desc = v.description.clone().unwrap_or_default();
+        if *key != v.name {
+            desc = format!("FMI `{}`: {desc}", v.name);
+        }
         if let Some(u) = &v.unit {
             desc = if desc.is_empty() {
                 format!("[{u}]")
@@ -565,26 +602,22 @@ fn json_instance_channel(w: &mut McapWriter, li: &LoggedInstance) -> Result<u16,
         if let Some(u) = &v.unit {
             p.insert("unit".into(), json!(u));
         }
-        props.insert(v.name.clone(), serde_json::Value::Object(p));
+        props.insert(key.clone(), serde_json::Value::Object(p));
     }
     let schema = json!({
         "title": format!("dipc.fmu.{}", li.model_name),
         "description": format!("Variables of FMU instance `{}` ({}), one message per logged communication point", li.instance, li.model_name),
         "type": "object",
         "properties": props,
-        "required": std::iter::once("t".to_string()).chain(li.vars.iter().map(|v| v.name.clone())).collect::<Vec<_>>(),
+        "required": std::iter::once("t".to_string()).chain(keys.iter().cloned()).collect::<Vec<_>>(),
     });
     let sid = w.add_schema(
         &format!("dipc.fmu.{}", li.model_name),
         "jsonschema",
         &serde_json::to_vec(&schema).expect("schema serializes"),
     )?;
-    Ok(w.add_channel(
-        sid,
-        &format!("/fmu/{}", li.instance),
-        "json",
-        &BTreeMap::new(),
-    )?)
+    let channel_meta = channel_metadata(li, keys);
+    Ok(w.add_channel(sid, &format!("/fmu/{}", li.instance), "json", &channel_meta)?)
 }
 
 /// The schema shared by the `/stimulus/*` channels: `t`, `value` (the master's added part) and
@@ -747,9 +780,9 @@ mod tests {
         .unwrap();
         let li = &trace.instances[0];
         for k in 0..ROWS {
-            li.rows.push(k as f64 * 0.25);
-            li.rows.push((k % 1000) as f64);
-            trace.logged_k.push(k as f64);
+            assert!(li.rows.push(k as f64 * 0.25));
+            assert!(li.rows.push((k % 1000) as f64));
+            assert!(trace.logged_k.push(k as f64));
             if k % 5000 == 0 {
                 // Let the writer catch up and go idle at least once.
                 std::thread::sleep(std::time::Duration::from_millis(3));

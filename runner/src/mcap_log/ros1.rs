@@ -16,12 +16,50 @@ use crate::master::Kind;
 /// Field name of the communication time in every instance and stimulus message.
 pub const TIME_FIELD: &str = "t";
 
-/// Names Python's genpy (behind the ROS 1 decoders) cannot use as attributes, plus our time field.
+/// Names a ROS 1 field must not have: our time field; Python keywords; and what genpy (behind
+/// `mcap-ros1-support` and rospy) defines on every message class or renames silently (`self`).
 const RESERVED: &[&str] = &[
-    TIME_FIELD, "False", "None", "True", "and", "as", "assert", "async", "await", "break", "class",
-    "continue", "def", "del", "elif", "else", "except", "finally", "for", "from", "global", "if",
-    "import", "in", "is", "lambda", "nonlocal", "not", "or", "pass", "raise", "return", "try",
-    "while", "with", "yield",
+    TIME_FIELD,
+    "self",
+    "serialize",
+    "deserialize",
+    "serialize_numpy",
+    "deserialize_numpy",
+    "False",
+    "None",
+    "True",
+    "and",
+    "as",
+    "assert",
+    "async",
+    "await",
+    "break",
+    "class",
+    "continue",
+    "def",
+    "del",
+    "elif",
+    "else",
+    "except",
+    "finally",
+    "for",
+    "from",
+    "global",
+    "if",
+    "import",
+    "in",
+    "is",
+    "lambda",
+    "nonlocal",
+    "not",
+    "or",
+    "pass",
+    "raise",
+    "return",
+    "try",
+    "while",
+    "with",
+    "yield",
 ];
 
 /// Legal, unique ROS 1 field names for `names`, in order: other characters become `_`, a name not
@@ -55,6 +93,25 @@ pub fn field_names<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<String> 
         out.push(s);
     }
     out
+}
+
+/// JSON keys for `names`: the FMI names themselves, except that a name equal to the time key
+/// `t` (and nothing else) gets a `_` suffix, repeated until it is unique.
+pub fn json_keys<'a>(names: impl IntoIterator<Item = &'a str> + Clone) -> Vec<String> {
+    let taken: Vec<&str> = names.clone().into_iter().collect();
+    names
+        .into_iter()
+        .map(|n| {
+            if n != TIME_FIELD {
+                return n.to_string();
+            }
+            let mut k = format!("{n}_");
+            while taken.contains(&k.as_str()) {
+                k.push('_');
+            }
+            k
+        })
+        .collect()
 }
 
 /// The ROS 1 type of a logged variable: FMI Integer is 32-bit, Boolean one byte.
@@ -142,13 +199,34 @@ mod tests {
     #[test]
     fn field_names_are_legal_unique_and_keep_legal_names() {
         let names = field_names([
-            "theta1", "der(x)", "a.b[1]", "a_b_1_", "t", "1st", "class", "K_E", "", "a.b[1]",
+            "theta1",
+            "der(x)",
+            "a.b[1]",
+            "a_b_1_",
+            "t",
+            "1st",
+            "class",
+            "K_E",
+            "",
+            "a.b[1]",
+            "self",
+            "serialize",
         ]);
         assert_eq!(
             names,
             [
-                "theta1", "der_x_", "a_b_1_", "a_b_1__2", "t_", "v_1st", "class_", "K_E", "v_",
-                "a_b_1__3"
+                "theta1",
+                "der_x_",
+                "a_b_1_",
+                "a_b_1__2",
+                "t_",
+                "v_1st",
+                "class_",
+                "K_E",
+                "v_",
+                "a_b_1__3",
+                "self_",
+                "serialize_"
             ]
         );
         for n in &names {
@@ -158,6 +236,15 @@ mod tests {
                 "{n}"
             );
         }
+    }
+
+    #[test]
+    fn json_keys_keep_fmi_names_and_only_move_a_variable_called_t() {
+        assert_eq!(
+            json_keys(["x", "der(x)", "t", "t_"]),
+            ["x", "der(x)", "t__", "t_"]
+        );
+        assert_eq!(json_keys(["t"]), ["t_"]);
     }
 
     #[test]

@@ -393,28 +393,51 @@ struct Ros1Picker {
 }
 
 impl Ros1Picker {
-    /// `None` when the channel has no readable `ros1msg` schema. Variables are found by their FMI
-    /// name (the `fmi_variables` metadata, in field order after `t`), else by field name.
+    /// `None` when the channel has no readable `ros1msg` schema. Field 0 is the time; variables
+    /// are found by their FMI name in the `fmi_variables` metadata (field order after `t`), or by
+    /// field name only when a channel has no such metadata.
     fn new(channel: &mcap::Channel, wanted: &[&str]) -> Option<Ros1Picker> {
         let schema = channel.schema.as_ref()?;
         if schema.encoding != "ros1msg" {
             return None;
         }
         let layout = ros1::Layout::parse(std::str::from_utf8(&schema.data).ok()?).ok()?;
-        let fmi_names: Option<Vec<String>> = channel
-            .metadata
-            .get("fmi_variables")
-            .and_then(|s| serde_json::from_str(s).ok());
-        let mut fields = vec![layout.index_of(ros1::TIME_FIELD)];
+        let fmi_names = metadata_list(channel, "fmi_variables");
+        let mut fields = vec![layout.index_of(ros1::TIME_FIELD).filter(|&f| f == 0)];
         for w in wanted {
-            let by_fmi = fmi_names
-                .as_ref()
-                .and_then(|n| n.iter().position(|n| n == w))
-                .map(|j| j + 1)
-                .filter(|&f| f < layout.fields.len());
-            fields.push(by_fmi.or_else(|| layout.index_of(w)));
+            let field = match &fmi_names {
+                Some(names) => names.iter().position(|n| n == w).map(|j| j + 1),
+                None => layout.index_of(w).filter(|&f| f > 0),
+            };
+            fields.push(field.filter(|&f| f < layout.fields.len()));
         }
         Some(Ros1Picker { layout, fields })
+    }
+}
+
+/// A JSON array of strings in a channel's metadata.
+fn metadata_list(channel: &mcap::Channel, key: &str) -> Option<Vec<String>> {
+    serde_json::from_str(channel.metadata.get(key)?).ok()
+}
+
+/// The JSON keys of `wanted` FMI names on a channel: through its `fmi_variables`/`fields`
+/// metadata when present (a variable called `t` is written under another key), else the names.
+fn json_wanted_keys(channel: &mcap::Channel, wanted: &[&str]) -> Vec<String> {
+    match (
+        metadata_list(channel, "fmi_variables"),
+        metadata_list(channel, "fields"),
+    ) {
+        (Some(names), Some(keys)) if names.len() == keys.len() => wanted
+            .iter()
+            .map(|w| {
+                // Not logged on this channel: a key no message has (NUL never appears in ours).
+                names
+                    .iter()
+                    .position(|n| n == w)
+                    .map_or_else(|| format!("\u{0}not logged: {w}"), |j| keys[j].clone())
+            })
+            .collect(),
+        _ => wanted.iter().map(|w| w.to_string()).collect(),
     }
 }
 
@@ -430,6 +453,7 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
     let stream = mcap::MessageStream::new(&bytes)
         .map_err(|e| anyhow::anyhow!("`{}` is not an MCAP file: {e}", path.display()))?;
     let mut ros1_pickers: BTreeMap<u16, Option<Ros1Picker>> = BTreeMap::new();
+    let mut json_keys: BTreeMap<u16, Vec<String>> = BTreeMap::new();
     for msg in stream {
         let msg = match msg {
             Ok(m) => m,
@@ -449,8 +473,12 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
         let wanted_here = &wanted[..wanted.len().min(MAX_WANTED)];
         match msg.channel.message_encoding.as_str() {
             "json" => {
+                let keys = json_keys
+                    .entry(msg.channel.id)
+                    .or_insert_with(|| json_wanted_keys(&msg.channel, wanted_here));
+                let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
                 let pick = Pick {
-                    wanted: wanted_here,
+                    wanted: &keys,
                     values: &mut values,
                     present: &mut present,
                 };

@@ -2,6 +2,7 @@
 //! zip builders for broken archives, and a plan builder.
 #![allow(dead_code)]
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -171,9 +172,10 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
     }
 }
 
-/// Read every message of `topic` from an MCAP file, in file order, as a JSON object: JSON
-/// messages as they are, ROS 1 messages decoded with their schema, keyed by the FMI names of the
-/// channel's `fmi_variables` metadata (else by field name).
+/// Read every message of `topic` from an MCAP file, in file order, as a JSON object keyed `t`
+/// (time) and by FMI name (through the channel's `fmi_variables`/`fields` metadata): JSON
+/// messages re-keyed, ROS 1 messages decoded with their schema. The fixtures have no variable
+/// named `t`, which this map could not hold next to the time (the runner itself can).
 pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
     let bytes = std::fs::read(path).unwrap();
     let mut out = Vec::new();
@@ -182,8 +184,35 @@ pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
         if m.channel.topic != topic {
             continue;
         }
+        let list = |key: &str| -> Option<Vec<String>> {
+            m.channel
+                .metadata
+                .get(key)
+                .map(|s| serde_json::from_str(s).unwrap())
+        };
+        let fmi = list("fmi_variables");
+        if let Some(names) = &fmi {
+            assert!(
+                !names.iter().any(|n| n == "t"),
+                "read_topic: a variable named t"
+            );
+        }
         let value = match m.channel.message_encoding.as_str() {
-            "json" => serde_json::from_slice(&m.data).unwrap(),
+            "json" => {
+                let serde_json::Value::Object(obj) = serde_json::from_slice(&m.data).unwrap()
+                else {
+                    panic!("a JSON object on {topic}")
+                };
+                let rename: BTreeMap<String, String> = match (list("fields"), &fmi) {
+                    (Some(keys), Some(names)) => keys.into_iter().zip(names.clone()).collect(),
+                    _ => BTreeMap::new(),
+                };
+                let obj = obj
+                    .into_iter()
+                    .map(|(k, v)| (rename.get(&k).cloned().unwrap_or(k), v))
+                    .collect();
+                serde_json::Value::Object(obj)
+            }
             "ros1" => {
                 use dipc_runner::mcap_log::ros1::Layout;
                 let schema = m
@@ -194,11 +223,6 @@ pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
                 assert_eq!(schema.encoding, "ros1msg");
                 let layout = Layout::parse(std::str::from_utf8(&schema.data).unwrap()).unwrap();
                 assert_eq!(m.data.len(), layout.size, "message size of {topic}");
-                let fmi: Option<Vec<String>> = m
-                    .channel
-                    .metadata
-                    .get("fmi_variables")
-                    .map(|s| serde_json::from_str(s).unwrap());
                 let mut obj = serde_json::Map::new();
                 for (i, (field, kind, _)) in layout.fields.iter().enumerate() {
                     let key = match (&fmi, i) {
