@@ -38,6 +38,7 @@ impl Column {
 
     /// Append `x` (the single writer); `false` when the column is full.
     #[inline]
+    #[must_use = "a full column drops the value"]
     pub fn push(&self, x: f64) -> bool {
         let n = self.len.load(Ordering::Relaxed);
         let Some(slot) = self.values.get(n) else {

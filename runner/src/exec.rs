@@ -512,7 +512,18 @@ fn execute_run(
             Ok(()) => mcap = Some(path),
             // The simulation's results (metrics, trace) stay valid; the run is failed.
             Err(e) => {
-                let why = format!("the MCAP file was not written: {}", error_chain(&e));
+                // No half-written file is left to look like a result (the mcap crate finalizes
+                // what it has when its writer is dropped, without /log and metadata).
+                let removed = std::fs::remove_file(&path).is_ok();
+                let why = format!(
+                    "the MCAP file was not written{}: {}",
+                    if removed {
+                        " (the partial file was removed)"
+                    } else {
+                        ""
+                    },
+                    error_chain(&e)
+                );
                 status = match status {
                     RunStatus::Failed(f) => RunStatus::Failed(format!("{f}; {why}")),
                     _ => RunStatus::Failed(why),

@@ -312,7 +312,7 @@ fn run(
         println!(
             "wrote {} and {} MCAP file(s) in {}",
             json_path.display(),
-            report.runs.len(),
+            report.runs.iter().filter(|r| r.mcap.is_some()).count(),
             out.display()
         );
     }

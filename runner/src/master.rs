@@ -938,8 +938,8 @@ impl Prepared {
                 if let Some(r) = t.record {
                     // Capacity is the step count: a full column cannot happen here.
                     let st = &self.trace.stimuli[r];
-                    st.values.push(random);
-                    st.applied.push(u);
+                    let pushed = st.values.push(random) & st.applied.push(u);
+                    debug_assert!(pushed, "stimulus columns sized for the run");
                 }
             }
         }
@@ -992,11 +992,13 @@ impl Prepared {
         if k.is_multiple_of(self.trace.decimation as u64) {
             for (i, li) in self.trace.instances.iter().enumerate() {
                 for &(kind, slot) in &self.log_slots[i] {
-                    li.rows.push(self.outs[i].get(kind, slot));
+                    let pushed = li.rows.push(self.outs[i].get(kind, slot));
+                    debug_assert!(pushed, "row columns sized for the run");
                 }
             }
             // Last: publishes the complete row to the MCAP writer thread.
-            self.trace.logged_k.push(k as f64);
+            let pushed = self.trace.logged_k.push(k as f64);
+            debug_assert!(pushed, "logged_k sized for the run");
         }
         self.trace.completed = Some(k);
     }

@@ -672,3 +672,45 @@ fn ros1_and_json_mcap_files_carry_the_same_values_and_the_report_reader_reads_bo
     assert_eq!(tr.columns, tj.columns);
     assert!(tr.columns["y"].iter().skip(1).all(|y| *y > 0.0));
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn an_mcap_that_cannot_be_written_fails_the_run_keeps_its_metrics_and_leaves_no_partial_file() {
+    // The run's file is a symlink to /dev/full: it opens, and every write fails with ENOSPC.
+    let mut p = lag_plan(&["plant"], 20.0, 0.01);
+    p.stimuli = vec![Stimulus {
+        target: var("plant", "u"),
+        signal: Signal::Constant { value: 1.0 },
+        mode: StimulusMode::Set,
+    }];
+    p.metrics = vec![Metric {
+        name: "rmse_y".into(),
+        kind: MetricKind::Rmse,
+        signal: var("plant", "y"),
+        reference: 0.0,
+        window: None,
+    }];
+    let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+    let file = out.path().join("main.mcap");
+    std::os::unix::fs::symlink("/dev/full", &file).unwrap();
+    let opts = ExecOptions {
+        out_dir: Some(out.path().to_path_buf()),
+        ..Default::default()
+    };
+    let report = execute(&p, &opts, None, None).unwrap();
+    let run = &report.runs[0];
+    let RunStatus::Failed(msg) = &run.status else {
+        panic!("expected a failure, got {:?}", run.status)
+    };
+    assert!(msg.contains("MCAP file was not written"), "{msg}");
+    assert!(msg.contains("partial file was removed"), "{msg}");
+    assert!(run.mcap.is_none());
+    assert!(
+        std::fs::symlink_metadata(&file).is_err(),
+        "nothing left at {file:?}"
+    );
+    let rmse = run
+        .metric("rmse_y")
+        .expect("the simulation's metrics are kept");
+    assert!(rmse > 0.0, "{rmse}");
+}
