@@ -41,14 +41,15 @@ class RunLog:
     topics: set[str] = field(default_factory=set)
 
 
-def _series(rows: list[tuple[int, dict]]) -> Series:
+def _series(rows: list[tuple[int, dict]], rename: dict[str, str]) -> Series:
     keys: list[str] = []
     for _, msg in rows:
         for k in msg:
             if k != "t" and k not in keys:
                 keys.append(k)
     cols = {
-        k: np.array([float(m[k]) if m.get(k) is not None else np.nan for _, m in rows])
+        rename.get(k, k): np.array([float(m[k]) if m.get(k) is not None else np.nan
+                                    for _, m in rows])
         for k in keys
     }
     return Series(
@@ -61,9 +62,9 @@ def _series(rows: list[tuple[int, dict]]) -> Series:
 _ROS1_TYPES = {"float64": "<f8", "int32": "<i4", "bool": "u1"}
 
 
-def ros1_dtype(schema_text: str, names: list[str] | None = None) -> np.dtype:
-    """The packed numpy dtype of a `ros1msg` schema of float64/int32/bool fields. Field 0 keeps
-    its name (`t`); fields 1.. are renamed to `names` (the channel's FMI names) when given."""
+def ros1_dtype(schema_text: str) -> np.dtype:
+    """The packed numpy dtype of a `ros1msg` schema of float64/int32/bool fields, field names as
+    in the schema (legal and unique; the FMI names are in the channel metadata)."""
     fields = []
     for line in schema_text.splitlines():
         line = line.split("#", 1)[0].strip()
@@ -73,21 +74,29 @@ def ros1_dtype(schema_text: str, names: list[str] | None = None) -> np.dtype:
         if ty not in _ROS1_TYPES:
             raise ValueError(f"unsupported ros1 field type {ty!r}")
         fields.append((name, _ROS1_TYPES[ty]))
-    if names is not None:
-        if len(names) != len(fields) - 1:
-            raise ValueError(f"{len(names)} FMI names for {len(fields) - 1} fields")
-        fields = [fields[0]] + [(n, ty) for n, (_, ty) in zip(names, fields[1:])]
     return np.dtype(fields)  # packed: numpy adds no padding to a list of fields
 
 
-def _ros1_series(dtype: np.dtype, rows: list[tuple[int, bytes]]) -> Series:
+def _fmi_names(channel) -> tuple[list[str], list[str]] | None:
+    """(fields, FMI names) of an `/fmu/*` channel from its metadata, if it has them."""
+    names, fields = channel.metadata.get("fmi_variables"), channel.metadata.get("fields")
+    if names is None or fields is None:
+        return None
+    names, fields = json.loads(names), json.loads(fields)
+    if len(names) != len(fields):
+        raise ValueError(f"{channel.topic}: {len(names)} FMI names for {len(fields)} fields")
+    return fields, names
+
+
+def _ros1_series(dtype: np.dtype, rename: dict[str, str], rows: list[tuple[int, bytes]]) -> Series:
     if any(len(data) != dtype.itemsize for _, data in rows):
         raise ValueError(f"a message is not {dtype.itemsize} bytes long")
     arr = np.frombuffer(b"".join(data for _, data in rows), dtype=dtype)
+    time, *fields = dtype.names
     return Series(
-        t=arr["t"].astype(float),
+        t=arr[time].astype(float),
         log_time=np.array([lt for lt, _ in rows], dtype=np.int64),
-        columns={n: arr[n].astype(float) for n in dtype.names if n != "t"},
+        columns={rename.get(f, f): arr[f].astype(float) for f in fields},
     )
 
 
@@ -95,18 +104,18 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
     """Parse every message of the file; raises if the file is not a readable MCAP."""
     raw: dict[str, list[tuple[int, dict]]] = {}
     raw_ros1: dict[str, tuple[np.dtype, list[tuple[int, bytes]]]] = {}
+    renames: dict[str, dict[str, str]] = {}  # per topic: field/key -> FMI name
     out = RunLog()
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=validate_crcs)
         for schema, channel, message in reader.iter_messages(log_time_order=True):
             out.topics.add(channel.topic)
+            if channel.topic not in renames:
+                mapping = _fmi_names(channel)
+                renames[channel.topic] = dict(zip(*mapping)) if mapping else {}
             if channel.message_encoding == "ros1":
                 if channel.topic not in raw_ros1:
-                    names = channel.metadata.get("fmi_variables")
-                    dtype = ros1_dtype(
-                        schema.data.decode(), json.loads(names) if names is not None else None
-                    )
-                    raw_ros1[channel.topic] = (dtype, [])
+                    raw_ros1[channel.topic] = (ros1_dtype(schema.data.decode()), [])
                 raw_ros1[channel.topic][1].append((message.log_time, message.data))
                 continue
             if channel.message_encoding != "json":
@@ -118,8 +127,9 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
                 raw.setdefault(channel.topic, []).append((message.log_time, msg))
         for md in reader.iter_metadata():
             out.metadata[md.name] = dict(md.metadata)
-    series = {topic: _series(rows) for topic, rows in raw.items()}
-    series.update({topic: _ros1_series(dt, rows) for topic, (dt, rows) in raw_ros1.items()})
+    series = {topic: _series(rows, renames[topic]) for topic, rows in raw.items()}
+    series.update({topic: _ros1_series(dt, renames[topic], rows)
+                   for topic, (dt, rows) in raw_ros1.items()})
     for topic, ser in series.items():
         parts = topic.strip("/").split("/")
         if parts[0] == "fmu" and len(parts) == 2:

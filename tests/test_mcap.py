@@ -74,8 +74,11 @@ def test_ros1_messages_decode_the_same_with_mcap_ros1_support(plant_fmu, dipc, t
     assert fields[1:] == fmi
     for name in fmi:
         np.testing.assert_array_equal([getattr(m, name) for m in plant], ours.fmu["plant"][name])
-    u = ours.stimulus[("plant", "u")]
-    np.testing.assert_array_equal([m.applied for m in decoded["/stimulus/plant/u"]], u["applied"])
+    for (inst, var), ser in ours.stimulus.items():
+        msgs = decoded[f"/stimulus/{inst}/{var}"]
+        np.testing.assert_array_equal([m.t for m in msgs], ser.t)
+        np.testing.assert_array_equal([m.value for m in msgs], ser["value"])
+        np.testing.assert_array_equal([m.applied for m in msgs], ser["applied"])
 
 
 def test_json_encoding_carries_bit_identical_values(plant_fmu, dipc, tmp_path):
@@ -85,6 +88,7 @@ def test_json_encoding_carries_bit_identical_values(plant_fmu, dipc, tmp_path):
     np.testing.assert_array_equal(text.fmu["plant"].t, binary.fmu["plant"].t)
     for name, col in binary.fmu["plant"].columns.items():
         np.testing.assert_array_equal(text.fmu["plant"][name], col, err_msg=name)
+    assert set(text.stimulus) == set(binary.stimulus) != set()
     for key, ser in binary.stimulus.items():
         for name, col in ser.columns.items():
             np.testing.assert_array_equal(text.stimulus[key][name], col, err_msg=f"{key} {name}")

@@ -8,6 +8,7 @@ readable MCAP holding the trajectory up to the last completed point.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -59,3 +60,44 @@ def test_run_failing_midway_leaves_a_readable_mcap(gain_fmu, dipc, tmp_path):
     # points 0 .. 50 completed (the step starting at t = 0.5 failed)
     np.testing.assert_allclose(series.t, np.arange(51) * 0.01, rtol=0, atol=1e-12)
     assert series["z"][-1] > 0
+
+
+def test_fmi_names_that_are_not_ros_identifiers_survive_both_encodings(gain_fmu, dipc, tmp_path):
+    """`der(z)`, `t`, `self`, `serialize`, `class`: the ROS 1 fields are renamed legally (and
+    decodable by genpy), the FMI names come back through the channel metadata, and JSON and ROS 1
+    files agree value for value."""
+    from mcap.reader import make_reader
+    from mcap_ros1.decoder import DecoderFactory
+
+    plan = gain_plan(gain_fmu, stop=0.3)
+    files = {}
+    for enc in ["ros1", "json"]:
+        out = tmp_path / enc
+        dipc.call("run", write_plan(tmp_path / f"{enc}.json", plan), "--out", out,
+                  "--mcap-encoding", enc, env=preload_env())
+        files[enc] = run_files(out, plan, "main")[0]
+    ros, js = (read_run(files[e]).fmu["gain"] for e in ["ros1", "json"])
+    awkward = ["der(z)", "t", "self", "serialize", "class"]
+    assert set(awkward + ["y", "z"]) <= set(ros.columns), sorted(ros.columns)
+    assert set(ros.columns) == set(js.columns)
+    np.testing.assert_array_equal(ros.t, js.t)
+    for name in ros.columns:
+        np.testing.assert_array_equal(ros[name], js[name], err_msg=name)
+    # The values are the right variables, not shifted or swapped.
+    np.testing.assert_allclose(ros["t"][1:], ros.t[1:], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(ros["self"], ros["y"])
+    np.testing.assert_array_equal(ros["class"], 2.0 * ros["z"])
+    assert np.all(ros["serialize"][1:] == 3.0)
+
+    with open(files["ros1"], "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        decoded = [(ch, msg) for _s, ch, _m, msg in reader.iter_decoded_messages(topics=["/fmu/gain"])]
+    channel = decoded[0][0]
+    fields = json.loads(channel.metadata["fields"])
+    names = json.loads(channel.metadata["fmi_variables"])
+    assert decoded[0][1].__slots__ == ["t", *fields], "genpy kept every field name"
+    for field, name in zip(fields, names):
+        if name in awkward:
+            assert field != name
+        np.testing.assert_array_equal([getattr(m, field) for _c, m in decoded], ros[name],
+                                      err_msg=f"{field} ({name})")
