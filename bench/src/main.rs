@@ -660,27 +660,39 @@ fn sweep(
     }
     let runs = plan.runs.len();
     // "1 core" is one CPU: jobs = 1 alone would still let each run's MCAP writer thread use
-    // the other core.
+    // the other core. Both are shown; the target is judged against the pinned one.
     let (one, pinned) =
-        dipc_bench::affinity::on_one_cpu(0, || time_plan(&plan, 1, b.sweep_trials, Some(scratch)));
+        dipc_bench::affinity::on_one_cpu(|| time_plan(&plan, 1, b.sweep_trials, Some(scratch)));
     let one = one?;
+    let one_free = time_plan(&plan, 1, b.sweep_trials, Some(scratch))?;
     let all = time_plan(&plan, 0, b.sweep_trials, Some(scratch))?;
     let wall = |t: &[ExecTiming]| {
         Summary::of(&t.iter().map(|x| x.wall_s).collect::<Vec<_>>()).expect("trials")
     };
-    let (w1, wn) = (wall(&one), wall(&all));
+    let (w1, w1_free, wn) = (wall(&one), wall(&one_free), wall(&all));
     r.row(
         &format!(
             "{runs} runs × {} s, jobs = 1, {} [wall]",
             b.sweep_stop,
             if pinned {
-                "pinned to CPU 0"
+                "pinned to one CPU"
             } else {
-                "NOT pinned"
+                "NOT pinned (no affinity control)"
             }
         ),
         pm(&w1, "s", 2),
         source,
+    );
+    r.row(
+        &format!(
+            "{runs} runs × {} s, jobs = 1, unpinned (writer threads on the other core) [wall]",
+            b.sweep_stop
+        ),
+        pm(&w1_free, "s", 2),
+        format!(
+            "speed-up of all cores over this: {:.2}×",
+            w1_free.median / wn.median
+        ),
     );
     r.row(
         &format!(
