@@ -4,9 +4,10 @@
 //! CS functions) and wraps it in a safe API whose instances cannot outlive their library.
 //! [`master`] runs one [`dipc_plan::Run`] exactly as `docs/master-algorithm.md` specifies
 //! (Gauss–Seidel or Jacobi, fixed integer-counted step, allocation-free step loop), driving inputs
-//! from [`stimuli`] and recording the trajectory in memory. [`mcap_log`] writes that trajectory as
-//! MCAP; [`metrics`] evaluates the plan's metrics on it; [`exec`] runs all runs of a plan in parallel
-//! and merges the reports. [`validate`] checks an FMU (description rules plus binary). The `dipc`
+//! from [`stimuli`] and recording the trajectory in memory: the logged rows and stimulus samples go
+//! into append-only [`column::Column`]s, which [`mcap_log`]'s writer thread encodes (ROS 1 or JSON
+//! messages) into an MCAP file while the loop runs. [`metrics`] evaluates the plan's metrics on
+//! the trajectory; [`exec`] runs all runs of a plan in parallel and merges the reports. [`validate`] checks an FMU (description rules plus binary). The `dipc`
 //! binary (`src/main.rs`) is a thin CLI over this library.
 
 pub mod column;
