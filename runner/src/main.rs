@@ -39,11 +39,11 @@ enum Cmd {
         #[arg(long = "fmu-path")]
         fmu_path: Vec<PathBuf>,
         /// Message encoding of the /fmu and /stimulus channels: `ros1` (binary, Foxglove and
-        /// mcap-ros1-support decode it) or `json` (text, ~4x slower to write).
+        /// mcap-ros1-support decode it) or `json` (text, about twice the writing cost).
         #[arg(long = "mcap-encoding", default_value = "ros1")]
         mcap_encoding: dipc_runner::mcap_log::MessageEncoding,
         /// Chunk compression of the MCAP files: `zstd` (level 1), `lz4` or `none` (fastest to
-        /// write, ~2.5x larger).
+        /// write, ~1.4x larger for float data).
         #[arg(long = "mcap-compression", default_value = "zstd")]
         mcap_compression: dipc_runner::mcap_log::ChunkCompression,
     },

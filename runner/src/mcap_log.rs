@@ -30,7 +30,7 @@ pub enum MessageEncoding {
     /// ROS 1 serialization with `ros1msg` schemas: packed little-endian fields, no formatting.
     #[default]
     Ros1,
-    /// JSON objects with a jsonschema: human-readable, ~4× the writing cost.
+    /// JSON objects with a jsonschema: human-readable, about twice the writing cost.
     Json,
 }
 
@@ -48,7 +48,7 @@ impl std::str::FromStr for MessageEncoding {
 /// How the MCAP chunks are compressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ChunkCompression {
-    /// zstd level 1: about 2.5× smaller than uncompressed for these messages; the default.
+    /// zstd level 1: ~30 % smaller than uncompressed for these float messages; the default.
     #[default]
     Zstd,
     Lz4,
