@@ -370,7 +370,7 @@ pub fn check(md: &ModelDescription) -> Vec<Problem> {
         }
     }
     for &idx in &listed {
-        if let Some(v) = vars.get(idx as usize - 1).filter(|_| idx >= 1) {
+        if let Some(v) = (idx as usize).checked_sub(1).and_then(|i| vars.get(i)) {
             if v.causality() != Causality::Output {
                 p(format!(
                     "ModelStructure/Outputs lists `{}` (index {idx}), which is not an output",
@@ -380,7 +380,7 @@ pub fn check(md: &ModelDescription) -> Vec<Problem> {
         }
     }
     for u in ms.derivatives.iter().flat_map(|d| d.unknowns.iter()) {
-        if let Some(v) = vars.get((u.index as usize).wrapping_sub(1)) {
+        if let Some(v) = (u.index as usize).checked_sub(1).and_then(|i| vars.get(i)) {
             if v.real.as_ref().and_then(|r| r.derivative).is_none() {
                 p(format!(
                     "ModelStructure/Derivatives lists `{}`, which has no derivative attribute",
@@ -502,6 +502,26 @@ mod tests {
                 r#"<Unknown index="9"/>"#,
             ),
             "index 9 is not a variable",
+        );
+    }
+
+    #[test]
+    fn index_zero_in_model_structure_is_reported_not_a_panic() {
+        // Indices are 1-based; 0 must be a rule violation (and must not underflow when the
+        // listed outputs and derivatives are looked up).
+        one_problem_containing(
+            &GOOD.replace(
+                r#"<Unknown index="1" dependencies=""/>"#,
+                r#"<Unknown index="1" dependencies=""/><Unknown index="0"/>"#,
+            ),
+            "ModelStructure/Outputs: index 0 is not a variable (1..=4)",
+        );
+        one_problem_containing(
+            &GOOD.replace(
+                r#"</Outputs>"#,
+                r#"</Outputs><Derivatives><Unknown index="0"/></Derivatives>"#,
+            ),
+            "ModelStructure/Derivatives: index 0 is not a variable (1..=4)",
         );
     }
 
