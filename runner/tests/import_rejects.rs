@@ -145,6 +145,56 @@ fn missing_binary_is_an_error_naming_the_expected_path() {
 }
 
 #[test]
+fn a_model_identifier_that_is_not_a_c_identifier_is_refused_before_any_path_is_built() {
+    let so = std::fs::read(lag_so()).unwrap();
+    // `../../Lag` would resolve to `<unpacked>/Lag.so`, which this archive provides: without the
+    // check the binary outside `binaries/linux64` would be loaded.
+    for id in [
+        "../../Lag",
+        "/tmp/Lag",
+        "Lag/x",
+        "1Lag",
+        "",
+        "Lag-2",
+        "Lag.so",
+    ] {
+        let sb = Sandbox::new();
+        let xml = LAG_XML.replace(
+            r#"modelIdentifier="Lag""#,
+            &format!(r#"modelIdentifier="{id}""#),
+        );
+        write_zip(
+            &sb.archive(),
+            &[
+                Entry::File("modelDescription.xml", xml.as_bytes()),
+                Entry::File("Lag.so", &so),
+                Entry::File("binaries/linux64/Lag.so", &so),
+            ],
+        );
+        let e = Fmu::open(&sb.archive()).unwrap_err();
+        assert!(
+            matches!(&e, ImportError::BadModelIdentifier { identifier, .. } if identifier == id),
+            "{id:?}: {e}"
+        );
+        assert!(e.to_string().contains("C identifier"), "{e}");
+    }
+    // Identifiers that are C identifiers pass the check (and then need their binary).
+    for id in ["_Lag", "Lag_2", "L"] {
+        let sb = Sandbox::new();
+        let xml = LAG_XML.replace(
+            r#"modelIdentifier="Lag""#,
+            &format!(r#"modelIdentifier="{id}""#),
+        );
+        write_zip(
+            &sb.archive(),
+            &[Entry::File("modelDescription.xml", xml.as_bytes())],
+        );
+        let e = Fmu::open(&sb.archive()).unwrap_err();
+        assert!(matches!(e, ImportError::MissingBinary { .. }), "{id}: {e}");
+    }
+}
+
+#[test]
 fn malformed_model_description_is_a_parse_error() {
     let sb = Sandbox::new();
     write_zip(

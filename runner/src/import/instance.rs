@@ -325,6 +325,16 @@ pub struct InstantiateOptions {
     pub logging_on: bool,
 }
 
+/// `[A-Za-z_][A-Za-z0-9_]*`: FMI 2.0 requires the modelIdentifier to be a C identifier (it names
+/// the binary and prefixes its functions), so it can never name a path outside `binaries/`.
+fn is_c_identifier(s: &str) -> bool {
+    let mut bytes = s.bytes();
+    bytes
+        .next()
+        .is_some_and(|b| b.is_ascii_alphabetic() || b == b'_')
+        && bytes.all(|b| b.is_ascii_alphanumeric() || b == b'_')
+}
+
 impl Fmu {
     /// Unpack, parse, require Co-Simulation, load `binaries/linux64/<id>.so`, resolve all functions.
     pub fn open(path: &Path) -> Result<Fmu, ImportError> {
@@ -340,6 +350,12 @@ impl Fmu {
             .ok_or_else(|| ImportError::NotCoSimulation {
                 path: path.to_path_buf(),
             })?;
+        if !is_c_identifier(&cs.model_identifier) {
+            return Err(ImportError::BadModelIdentifier {
+                path: path.to_path_buf(),
+                identifier: cs.model_identifier.clone(),
+            });
+        }
         let binary = unpacked
             .dir()
             .join("binaries")

@@ -40,6 +40,8 @@ pub enum ImportError {
     BadDescription { path: PathBuf, message: String },
     #[error("`{}` does not support Co-Simulation (no <CoSimulation> element); the runner only runs CS FMUs", path.display())]
     NotCoSimulation { path: PathBuf },
+    #[error("refusing `{}`: its modelIdentifier `{identifier}` is not a C identifier ([A-Za-z_][A-Za-z0-9_]*, as FMI 2.0 requires; it names the binary)", path.display())]
+    BadModelIdentifier { path: PathBuf, identifier: String },
     #[error("`{}` has no binary `{binary}` for this platform (linux64)", path.display())]
     MissingBinary { path: PathBuf, binary: String },
     #[error("cannot load `{}`: {message}", binary.display())]
