@@ -240,13 +240,7 @@ fn a_binary_missing_required_functions_is_refused_with_their_names() {
     let so = sb.root.join("empty.so");
     let src = sb.root.join("empty.c");
     std::fs::write(&src, "int not_fmi(void) { return 1; }\n").unwrap();
-    let st = std::process::Command::new("cc")
-        .args(["-shared", "-fPIC", "-o"])
-        .arg(&so)
-        .arg(&src)
-        .status()
-        .unwrap();
-    assert!(st.success());
+    compile_so(&src, &so);
     write_zip(
         &sb.archive(),
         &[

@@ -36,6 +36,32 @@ pub fn scratch_dir() -> PathBuf {
     d
 }
 
+/// Compile the C file `src` into the shared object `out` with `$CC` (default `cc`); panics with
+/// the compiler's output on failure.
+pub fn compile_so(src: &Path, out: &Path) {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let res = Command::new(&cc)
+        .args([
+            "-shared",
+            "-fPIC",
+            "-O2",
+            "-ffp-contract=off",
+            "-fvisibility=hidden",
+            "-o",
+        ])
+        .arg(out)
+        .arg(src)
+        .arg("-lm")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
+    assert!(
+        res.status.success(),
+        "compiling `{}` failed:\n{}",
+        src.display(),
+        String::from_utf8_lossy(&res.stderr)
+    );
+}
+
 /// Compile `fixtures/lag_fmu.c` into a shared object (once per test binary).
 pub fn lag_so() -> &'static Path {
     static SO: OnceLock<PathBuf> = OnceLock::new();
@@ -47,26 +73,7 @@ pub fn lag_so() -> &'static Path {
             .keep();
         let so = dir.join("Lag.so");
         let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lag_fmu.c");
-        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-        let out = Command::new(&cc)
-            .args([
-                "-shared",
-                "-fPIC",
-                "-O2",
-                "-ffp-contract=off",
-                "-fvisibility=hidden",
-                "-o",
-            ])
-            .arg(&so)
-            .arg(&src)
-            .arg("-lm")
-            .output()
-            .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
-        assert!(
-            out.status.success(),
-            "compiling the test FMU failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        compile_so(&src, &so);
         so
     })
 }
