@@ -28,6 +28,12 @@ pub enum ExecError {
         path: PathBuf,
         source: std::io::Error,
     },
+    #[error(
+        "`{fmu}` sets canBeInstantiatedOnlyOncePerProcess, but the plan instantiates it as {}: \
+         such an FMU allows one instance per process (simulate the others in another process)",
+        instances.iter().map(|i| format!("`{i}`")).collect::<Vec<_>>().join(", ")
+    )]
+    OncePerProcess { fmu: String, instances: Vec<String> },
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
 }
@@ -254,7 +260,16 @@ pub fn format_metric(v: f64) -> String {
     }
 }
 
+fn once_per_process(fmu: &Fmu) -> bool {
+    fmu.description()
+        .co_simulation
+        .as_ref()
+        .and_then(|c| c.can_be_instantiated_only_once_per_process)
+        .unwrap_or(false)
+}
+
 /// Load each distinct FMU file of the plan once; instances of the same file share the binary.
+/// An FMU that can be instantiated only once per process must serve a single instance.
 pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
     let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
     let mut out = BTreeMap::new();
@@ -271,6 +286,23 @@ pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
             }
         };
         out.insert(inst.name.clone(), fmu);
+    }
+    for (path, fmu) in &by_path {
+        if !once_per_process(fmu) {
+            continue;
+        }
+        let users: Vec<String> = plan
+            .instances
+            .iter()
+            .filter(|i| i.fmu == *path)
+            .map(|i| i.name.clone())
+            .collect();
+        if users.len() > 1 {
+            return Err(ExecError::OncePerProcess {
+                fmu: path.to_string(),
+                instances: users,
+            });
+        }
     }
     Ok(out)
 }
@@ -334,13 +366,8 @@ pub fn execute(
             source: e,
         })?;
     }
-    let once_only = fmus.values().any(|f| {
-        f.description()
-            .co_simulation
-            .as_ref()
-            .and_then(|c| c.can_be_instantiated_only_once_per_process)
-            .unwrap_or(false)
-    });
+    // One instance of such an FMU per run (load_fmus checked), so runs go one at a time.
+    let once_only = fmus.values().any(once_per_process);
     let jobs = if once_only { 1 } else { opts.jobs };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)

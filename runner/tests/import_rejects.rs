@@ -311,3 +311,46 @@ fn a_failed_instantiate_carries_the_fmus_formatted_message() {
     assert_eq!(e.messages.len(), 1);
     assert_eq!(e.messages[0].message, "bad type 1 or guid \"{wrong}\"");
 }
+
+#[test]
+fn an_fmu_instantiable_once_per_process_may_serve_only_one_instance_of_a_plan() {
+    let sb = Sandbox::new();
+    let xml = LAG_XML.replace(
+        r#"<CoSimulation modelIdentifier="Lag""#,
+        r#"<CoSimulation modelIdentifier="Lag" canBeInstantiatedOnlyOncePerProcess="true""#,
+    );
+    write_zip(
+        &sb.archive(),
+        &[
+            Entry::File("modelDescription.xml", xml.as_bytes()),
+            Entry::File("binaries/linux64/Lag.so", &std::fs::read(lag_so()).unwrap()),
+        ],
+    );
+    let once = sb.archive().display().to_string();
+    let with_fmus = |names: &[&str], fmus: &[&str]| {
+        let mut p = lag_plan(names, 0.1, 0.05);
+        for (i, f) in p.instances.iter_mut().zip(fmus) {
+            i.fmu = f.to_string();
+        }
+        p
+    };
+    let other = lag_fmu().display().to_string();
+    // Two instances of it: refused before anything is instantiated, by load and by execute.
+    let plan = with_fmus(&["a", "b", "c"], &[&once, &other, &once]);
+    let e = dipc_runner::exec::load_fmus(&plan).unwrap_err();
+    assert!(
+        matches!(&e, dipc_runner::exec::ExecError::OncePerProcess { fmu, instances }
+            if *fmu == once && *instances == ["a", "c"]),
+        "{e}"
+    );
+    assert!(e.to_string().contains("`a`, `c`"), "{e}");
+    let e = dipc_runner::exec::execute(&plan, &Default::default(), None, None).unwrap_err();
+    assert!(
+        matches!(e, dipc_runner::exec::ExecError::OncePerProcess { .. }),
+        "{e}"
+    );
+    // One instance of it next to instances of an ordinary FMU runs.
+    let plan = with_fmus(&["a", "b", "c"], &[&once, &other, &other]);
+    let report = dipc_runner::exec::execute(&plan, &Default::default(), None, None).unwrap();
+    assert!(report.success(), "{:?}", report.runs[0].status);
+}
