@@ -256,7 +256,8 @@ impl Simulation {
                 format!("stop = {} or {}", near(lo), near(hi))
             };
             return Err(format!(
-                "simulation stop − start = {span} s is not a whole number of steps of {h} s                  ({steps} steps); use {hint}, or a step that divides the duration"
+                "simulation stop − start = {span} s is not a whole number of steps of {h} s \
+                 ({steps} steps); use {hint}, or a step that divides the duration"
             ));
         }
         Ok(n as u64)
@@ -578,6 +579,7 @@ mod tests {
         let err = p.check().unwrap_err().to_string();
         assert!(err.contains("not a whole number of steps"), "{err}");
         assert!(err.contains("stop = 1 or 1.001"), "{err}");
+        assert!(!err.contains("  "), "no runs of spaces in the message: {err}");
         // a step larger than the span is not one step
         p.simulation.stop = 0.0004;
         let err = p.check().unwrap_err().to_string();
