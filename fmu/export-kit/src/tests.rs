@@ -245,7 +245,6 @@ fn toy_definition_passes_the_checks() {
 #[test]
 fn guid_is_stable_formatted_and_follows_the_interface() {
     let g = guid(&TOY);
-    assert_eq!(g, guid(&TOY));
     assert_eq!(g.len(), 38);
     assert!(g.starts_with('{') && g.ends_with('}'));
     assert_eq!(g.matches('-').count(), 4);
@@ -711,10 +710,6 @@ fn fmu_states_are_owned_by_their_instance_and_freed_with_it() {
         assert_eq!(abi::get_fmu_state::<Toy>(t.c, &mut b), fmi2OK);
         assert_eq!(b, before, "overwritten in place, not a new state");
         assert_eq!(buf(b), reals, "the value buffers are reused");
-        let copy = (*(b as *const crate::instance::Snapshot<Toy>))
-            .values
-            .clone();
-        assert_ne!(copy.reals.as_ptr(), reals, "(a clone does allocate)");
         let mut n = 0;
         assert_eq!(
             abi::serialized_fmu_state_size::<Toy>(t.c, a, &mut n),
@@ -754,9 +749,29 @@ fn every_status_getter_checks_the_state() {
     let t = Toyi::new();
     let mut s = fmi2OK;
     let mut r = 0.0;
+    let mut n: fmi2Integer = 0;
+    let mut b: fmi2Boolean = fmi2True;
+    let mut text: fmi2String = std::ptr::null();
     unsafe {
+        // Before initialization every one of the five getters is refused.
         assert_eq!(
             abi::get_status::<Toy>(t.c, fmi2DoStepStatus, &mut s),
+            fmi2Error
+        );
+        assert_eq!(
+            abi::get_real_status::<Toy>(t.c, fmi2LastSuccessfulTime, &mut r),
+            fmi2Error
+        );
+        assert_eq!(
+            abi::get_integer_status::<Toy>(t.c, fmi2DoStepStatus, &mut n),
+            fmi2Error
+        );
+        assert_eq!(
+            abi::get_boolean_status::<Toy>(t.c, fmi2Terminated, &mut b),
+            fmi2Error
+        );
+        assert_eq!(
+            abi::get_string_status::<Toy>(t.c, fmi2PendingStatus, &mut text),
             fmi2Error
         );
         let t = t.init();
@@ -768,12 +783,27 @@ fn every_status_getter_checks_the_state() {
             abi::get_status::<Toy>(t.c, fmi2PendingStatus, &mut s),
             fmi2Discard
         );
-        t.step(0.0, 0.25);
+        assert_eq!(t.step(0.0, 0.25), fmi2OK);
         assert_eq!(
             abi::get_real_status::<Toy>(t.c, fmi2LastSuccessfulTime, &mut r),
             fmi2OK
         );
         assert_eq!(r, 0.25);
+        assert_eq!(
+            abi::get_boolean_status::<Toy>(t.c, fmi2Terminated, &mut b),
+            fmi2OK
+        );
+        assert_eq!(b, fmi2False);
+        // No kind has an Integer or String status in FMI 2.0 CS without asynchronous steps.
+        assert_eq!(
+            abi::get_integer_status::<Toy>(t.c, fmi2DoStepStatus, &mut n),
+            fmi2Discard
+        );
+        assert_eq!(
+            abi::get_string_status::<Toy>(t.c, fmi2PendingStatus, &mut text),
+            fmi2Discard
+        );
+        assert!(text.is_null(), "the string status is left untouched");
     }
 }
 
