@@ -401,6 +401,23 @@ pub struct Run {
     pub labels: std::collections::BTreeMap<String, String>,
 }
 
+impl Run {
+    /// The run name as it appears in output file names (the runner's MCAP files): `/`, `\` and
+    /// NUL become `_`. [`Plan::check`] refuses plans in which two runs share this form.
+    pub fn file_safe_name(&self) -> String {
+        self.name
+            .chars()
+            .map(|c| {
+                if matches!(c, '/' | '\\' | '\0') {
+                    '_'
+                } else {
+                    c
+                }
+            })
+            .collect()
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum PlanError {
     #[error("plan JSON is invalid")]
@@ -471,9 +488,17 @@ impl Plan {
             }
         }
         let mut run_names = std::collections::BTreeSet::new();
+        let mut file_names = std::collections::BTreeMap::new();
         for r in &self.runs {
             if !run_names.insert(&r.name) {
                 return bad(format!("run `{}` appears twice", r.name));
+            }
+            if let Some(other) = file_names.insert(r.file_safe_name(), &r.name) {
+                return bad(format!(
+                    "runs `{other}` and `{}` would write the same files (`{}`): rename one",
+                    r.name,
+                    r.file_safe_name()
+                ));
             }
         }
         let metric_names: std::collections::BTreeSet<_> =
@@ -579,7 +604,10 @@ mod tests {
         let err = p.check().unwrap_err().to_string();
         assert!(err.contains("not a whole number of steps"), "{err}");
         assert!(err.contains("stop = 1 or 1.001"), "{err}");
-        assert!(!err.contains("  "), "no runs of spaces in the message: {err}");
+        assert!(
+            !err.contains("  "),
+            "no runs of spaces in the message: {err}"
+        );
         // a step larger than the span is not one step
         p.simulation.stop = 0.0004;
         let err = p.check().unwrap_err().to_string();
@@ -617,6 +645,24 @@ mod tests {
         });
         let err = p.check().unwrap_err().to_string();
         assert!(err.contains("ctrl.Ts"), "{err}");
+    }
+
+    #[test]
+    fn run_names_that_collide_as_file_names_are_rejected() {
+        let mut p = minimal();
+        let template = p.runs[0].clone();
+        let run = |name: &str| Run {
+            name: name.into(),
+            ..template.clone()
+        };
+        p.runs = vec![run("a/b"), run("a-b")];
+        p.check().unwrap();
+        p.runs.push(run("a_b"));
+        let err = p.check().unwrap_err().to_string();
+        assert!(err.contains("`a/b` and `a_b`"), "{err}");
+        p.runs = vec![run("x\\y"), run("x\0y")];
+        assert!(p.check().is_err());
+        assert_eq!(run("p/q\\r\0s").file_safe_name(), "p_q_r_s");
     }
 
     #[test]
