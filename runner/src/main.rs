@@ -9,6 +9,7 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use dipc_runner::exec::{execute, ExecOptions, Progress};
+use dipc_runner::import::InstantiateOptions;
 
 #[derive(Parser)]
 #[command(
@@ -46,6 +47,10 @@ enum Cmd {
         /// write, ~1.4x larger for float data).
         #[arg(long = "mcap-compression", default_value = "zstd")]
         mcap_compression: dipc_runner::mcap_log::ChunkCompression,
+        /// Instantiate the FMUs with `loggingOn = true`: their debug messages go to each run's
+        /// `/log` channel and into the message of a failed call (the last 1024 per instance).
+        #[arg(long = "fmu-logging")]
+        fmu_logging: bool,
     },
     /// Check an experiment without running it.
     Check {
@@ -137,15 +142,24 @@ fn real_main() -> Result<std::process::ExitCode> {
             fmu_path,
             mcap_encoding,
             mcap_compression,
+            fmu_logging,
         } => run(
             &exp,
             &out,
             quiet,
-            jobs,
             &fmu_path,
-            McapOptions {
-                encoding: mcap_encoding,
-                compression: mcap_compression,
+            ExecOptions {
+                out_dir: Some(out.clone()),
+                jobs,
+                mcap: McapOptions {
+                    encoding: mcap_encoding,
+                    compression: mcap_compression,
+                },
+                instantiate: InstantiateOptions {
+                    logging_on: fmu_logging,
+                    ..Default::default()
+                },
+                ..Default::default()
             },
         ),
         Cmd::Check { exp, fmu_path } => {
@@ -226,9 +240,8 @@ fn run(
     exp: &Path,
     out: &Path,
     quiet: bool,
-    jobs: usize,
     fmu_path: &[PathBuf],
-    mcap: McapOptions,
+    opts: ExecOptions,
 ) -> Result<std::process::ExitCode> {
     let plan = load_plan(exp, fmu_path)?;
     print_timing_warnings(&plan);
@@ -245,12 +258,6 @@ fn run(
     }
     let progress = Progress::new(&plan);
     let show = !quiet && std::io::stdout().is_terminal();
-    let opts = ExecOptions {
-        out_dir: Some(out.to_path_buf()),
-        jobs,
-        mcap,
-        ..Default::default()
-    };
     let done = AtomicBool::new(false);
     let report = std::thread::scope(|s| {
         if show {

@@ -54,7 +54,8 @@ fn time_text(t: Option<f64>) -> String {
 
 fn messages_text(m: &[LogRecord]) -> String {
     if m.is_empty() {
-        return "; the FMU logged no message (try again with its logging on)".into();
+        return "; the FMU logged no message (`dipc run --fmu-logging` turns its debug logging on)"
+            .into();
     }
     let mut s = String::from("; the FMU said:");
     for r in m {
