@@ -65,54 +65,8 @@ pub mod vr {
     pub const FUZZY_AUTO_SCALE: u32 = 1;
 }
 
-const D: ControllerConfig = defaults();
-
-const fn defaults() -> ControllerConfig {
-    // Mirrors `ControllerConfig::default()` (checked by a test) in a const context.
-    ControllerConfig {
-        law: Law::Lqr,
-        estimator: Estimator::None,
-        ts: 1e-3,
-        design: PlantParams {
-            m0: 0.8,
-            m1: 0.5,
-            m2: 0.3,
-            l1_len: 0.3,
-            l2_len: 0.2,
-            j1: 0.015,
-            j2: 0.009,
-            g: 9.8,
-        },
-        q: [2.0, 1.0, 1.0, 0.5, 0.1, 0.1],
-        r: 1.0,
-        gain_source: GainSource::Design,
-        k_explicit: dipc_model::control::controller::PAPER_K,
-        fuzzy: FuzzyConfig {
-            k_e: 0.2,
-            k_ec: 0.3,
-            k_u: 32.0,
-            auto_scale: true,
-            universe: 1.0,
-            width: 1.0,
-        },
-        hgo: HgoConfig {
-            alpha1: 9.0,
-            alpha2: 6.0,
-            eps: 0.01,
-        },
-        kalman: KalmanConfig {
-            q_force: 1.0,
-            q_state: [1e-4, 1e-4, 1e-4, 1e-2, 1e-1, 1e-1],
-            r: [1e-6, 1e-6, 1e-6, 1e-2, 1e-1, 1e-1],
-        },
-        force_limit: 0.0,
-    }
-}
-
-/// The FMU parameter defaults as a configuration (equal to `ControllerConfig::default()`, tested).
-pub fn default_config() -> ControllerConfig {
-    D
-}
+/// The parameters' start values: the library's defaults.
+const D: ControllerConfig = ControllerConfig::DEFAULT;
 
 const fn calculated(v: Var) -> Var {
     Var {
@@ -219,13 +173,13 @@ static VARIABLES: &[Var] = &[
     calculated(Var::real("K_EC_used", vr::K_EC_USED).describe("FLC input scaling of ec in use (derived when fuzzy_auto_scale)")),
     calculated(Var::real("K_U_used", vr::K_U_USED).describe("FLC output scaling in use (derived when fuzzy_auto_scale)")),
     // structure
-    Var::enumeration("law", vr::LAW, "ControlLaw").parameter().start_int(1)
+    Var::enumeration("law", vr::LAW, "ControlLaw").parameter().start_int(D.law as i32)
         .describe("Control law: LQR (u = -K (xhat - xref)) or FLQR (u = -K_U FLC(K_E e, K_EC ec))"),
-    Var::enumeration("estimator", vr::ESTIMATOR, "Estimator").parameter().start_int(1)
+    Var::enumeration("estimator", vr::ESTIMATOR, "Estimator").parameter().start_int(D.estimator as i32)
         .describe("State estimator: none (measurements used directly), kalman (all six measured), hgo (positions only), hgo_kalman (HGO then Kalman, Fig. 5)"),
-    Var::boolean("use_explicit_gain", vr::USE_EXPLICIT_GAIN).parameter().start_bool(false)
+    Var::boolean("use_explicit_gain", vr::USE_EXPLICIT_GAIN).parameter().start_bool(matches!(D.gain_source, GainSource::Explicit))
         .describe("Use K1..K6 instead of the LQR design from Q1..Q6, R"),
-    Var::boolean("fuzzy_auto_scale", vr::FUZZY_AUTO_SCALE).parameter().start_bool(true)
+    Var::boolean("fuzzy_auto_scale", vr::FUZZY_AUTO_SCALE).parameter().start_bool(D.fuzzy.auto_scale)
         .describe("Derive K_EC = K_E K6/K3 and K_U = K3/(g0 K_E), g0 the FLC slope at 0 along an axis, so the FLQR has the LQR's slope along each input axis at the origin (min-max inference is not additive off the axes); false uses K_EC and K_U as set"),
 ];
 
@@ -475,7 +429,6 @@ mod tests {
 
     #[test]
     fn fmu_defaults_equal_the_library_defaults() {
-        assert_eq!(default_config(), ControllerConfig::default());
         let v = Values::from_start(definition());
         assert_eq!(config_from(&v).unwrap(), ControllerConfig::default());
     }

@@ -27,18 +27,24 @@ pub struct PlantParams {
     pub g: f64,
 }
 
+impl PlantParams {
+    /// The paper's Section 2 values with L2 = 0.2 m (ERRATA 8): the default, and the start values
+    /// of the plant FMU's parameters and the controller FMU's design model.
+    pub const PAPER: PlantParams = PlantParams {
+        m0: 0.8,
+        m1: 0.5,
+        m2: 0.3,
+        l1_len: 0.3,
+        l2_len: 0.2,
+        j1: 0.015,
+        j2: 0.009,
+        g: 9.8,
+    };
+}
+
 impl Default for PlantParams {
     fn default() -> Self {
-        PlantParams {
-            m0: 0.8,
-            m1: 0.5,
-            m2: 0.3,
-            l1_len: 0.3,
-            l2_len: 0.2,
-            j1: 0.015,
-            j2: 0.009,
-            g: 9.8,
-        }
+        PlantParams::PAPER
     }
 }
 

@@ -72,16 +72,8 @@ pub const DEFAULT_SUBSTEPS: i32 = 1;
 /// integration on stiffer parameter sets (tests/test_control_math.py); two keep them near 1e-10.
 pub const DEFAULT_MAX_STEP: f64 = 5e-4;
 
-const P: PlantParams = PlantParams {
-    m0: 0.8,
-    m1: 0.5,
-    m2: 0.3,
-    l1_len: 0.3,
-    l2_len: 0.2,
-    j1: 0.015,
-    j2: 0.009,
-    g: 9.8,
-};
+/// The parameters' start values: the library's defaults.
+const P: PlantParams = PlantParams::PAPER;
 
 #[rustfmt::skip]
 static VARIABLES: &[Var] = &[
@@ -177,6 +169,20 @@ static DEFINITION: ModelDef = ModelDef {
     documentation_html: include_str!("documentation.html"),
 };
 
+/// The physical parameters as set.
+fn params_from(v: &Values) -> PlantParams {
+    PlantParams {
+        m0: v.real(vr::M0),
+        m1: v.real(vr::M1),
+        m2: v.real(vr::M2),
+        l1_len: v.real(vr::L1),
+        l2_len: v.real(vr::L2),
+        j1: v.real(vr::J1),
+        j2: v.real(vr::J2),
+        g: v.real(vr::G),
+    }
+}
+
 /// The run-time state of one plant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DipcPlant {
@@ -216,16 +222,7 @@ impl Model for DipcPlant {
     const DEFINITION: &'static ModelDef = &DEFINITION;
 
     fn initialize(v: &mut Values) -> Result<Self, String> {
-        let p = PlantParams {
-            m0: v.real(vr::M0),
-            m1: v.real(vr::M1),
-            m2: v.real(vr::M2),
-            l1_len: v.real(vr::L1),
-            l2_len: v.real(vr::L2),
-            j1: v.real(vr::J1),
-            j2: v.real(vr::J2),
-            g: v.real(vr::G),
-        };
+        let p = params_from(v);
         p.validate()?;
         let x = Vector6::from_fn(|i, _| v.real(vr::START + i as u32));
         let plant = DipcPlant {
@@ -292,3 +289,14 @@ pub const STATE_NAMES: [&str; 6] = [
 ];
 /// Names of the six initial-state parameters, in state order.
 pub const START_NAMES: &[&str] = STARTS;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameter_start_values_are_the_library_defaults() {
+        let v = Values::from_start(definition());
+        assert_eq!(params_from(&v), PlantParams::default());
+    }
+}

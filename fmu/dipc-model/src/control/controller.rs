@@ -76,16 +76,21 @@ pub struct FuzzyConfig {
     pub width: f64,
 }
 
+impl FuzzyConfig {
+    /// The defaults (see docs/controller.md), usable in const contexts.
+    pub const DEFAULT: FuzzyConfig = FuzzyConfig {
+        k_e: 0.2,
+        k_ec: 0.3,
+        k_u: 32.0,
+        auto_scale: true,
+        universe: 1.0,
+        width: 1.0,
+    };
+}
+
 impl Default for FuzzyConfig {
     fn default() -> Self {
-        FuzzyConfig {
-            k_e: 0.2,
-            k_ec: 0.3,
-            k_u: 32.0,
-            auto_scale: true,
-            universe: 1.0,
-            width: 1.0,
-        }
+        FuzzyConfig::DEFAULT
     }
 }
 
@@ -97,13 +102,18 @@ pub struct HgoConfig {
     pub eps: f64,
 }
 
+impl HgoConfig {
+    /// The paper's values (Section 3.3), usable in const contexts.
+    pub const DEFAULT: HgoConfig = HgoConfig {
+        alpha1: 9.0,
+        alpha2: 6.0,
+        eps: 0.01,
+    };
+}
+
 impl Default for HgoConfig {
     fn default() -> Self {
-        HgoConfig {
-            alpha1: 9.0,
-            alpha2: 6.0,
-            eps: 0.01,
-        }
+        HgoConfig::DEFAULT
     }
 }
 
@@ -119,13 +129,18 @@ pub struct KalmanConfig {
     pub r: [f64; 6],
 }
 
+impl KalmanConfig {
+    /// The defaults (see docs/controller.md), usable in const contexts.
+    pub const DEFAULT: KalmanConfig = KalmanConfig {
+        q_force: 1.0,
+        q_state: [1e-4, 1e-4, 1e-4, 1e-2, 1e-1, 1e-1],
+        r: [1e-6, 1e-6, 1e-6, 1e-2, 1e-1, 1e-1],
+    };
+}
+
 impl Default for KalmanConfig {
     fn default() -> Self {
-        KalmanConfig {
-            q_force: 1.0,
-            q_state: [1e-4, 1e-4, 1e-4, 1e-2, 1e-1, 1e-1],
-            r: [1e-6, 1e-6, 1e-6, 1e-2, 1e-1, 1e-1],
-        }
+        KalmanConfig::DEFAULT
     }
 }
 
@@ -155,22 +170,28 @@ pub struct ControllerConfig {
 /// The paper's printed gain (Section 4.1).
 pub const PAPER_K: [f64; 6] = [3.16, -125.95, 145.03, 4.84, -1.08, 12.63];
 
+impl ControllerConfig {
+    /// The defaults (see docs/controller.md), usable in const contexts: the controller FMU's
+    /// parameter start values are read from it.
+    pub const DEFAULT: ControllerConfig = ControllerConfig {
+        law: Law::Lqr,
+        estimator: Estimator::None,
+        ts: 1e-3,
+        design: PlantParams::PAPER,
+        q: [2.0, 1.0, 1.0, 0.5, 0.1, 0.1],
+        r: 1.0,
+        gain_source: GainSource::Design,
+        k_explicit: PAPER_K,
+        fuzzy: FuzzyConfig::DEFAULT,
+        hgo: HgoConfig::DEFAULT,
+        kalman: KalmanConfig::DEFAULT,
+        force_limit: 0.0,
+    };
+}
+
 impl Default for ControllerConfig {
     fn default() -> Self {
-        ControllerConfig {
-            law: Law::Lqr,
-            estimator: Estimator::None,
-            ts: 1e-3,
-            design: PlantParams::default(),
-            q: [2.0, 1.0, 1.0, 0.5, 0.1, 0.1],
-            r: 1.0,
-            gain_source: GainSource::Design,
-            k_explicit: PAPER_K,
-            fuzzy: FuzzyConfig::default(),
-            hgo: HgoConfig::default(),
-            kalman: KalmanConfig::default(),
-            force_limit: 0.0,
-        }
+        ControllerConfig::DEFAULT
     }
 }
 
