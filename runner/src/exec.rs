@@ -359,7 +359,17 @@ pub fn execute(
     interrupt: Option<&AtomicBool>,
     progress: Option<&Progress>,
 ) -> Result<PlanReport, ExecError> {
-    let fmus = load_fmus(plan)?;
+    execute_loaded(plan, &load_fmus(plan)?, opts, interrupt, progress)
+}
+
+/// [`execute`] over FMUs already loaded by [`load_fmus`] for this plan.
+pub fn execute_loaded(
+    plan: &Plan,
+    fmus: &BTreeMap<String, Fmu>,
+    opts: &ExecOptions,
+    interrupt: Option<&AtomicBool>,
+    progress: Option<&Progress>,
+) -> Result<PlanReport, ExecError> {
     if let Some(dir) = &opts.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| ExecError::OutDir {
             path: dir.clone(),
@@ -381,7 +391,7 @@ pub fn execute(
             .enumerate()
             .map(|(ri, run)| {
                 let ctx = RunContext {
-                    fmus: &fmus,
+                    fmus,
                     interrupt,
                     progress: progress.map(|p| &p.steps[ri]),
                     instantiate: opts.instantiate,

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use dipc_runner::exec::{execute, ExecOptions, Progress};
+use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use dipc_runner::import::InstantiateOptions;
 
 #[derive(Parser)]
@@ -106,17 +106,16 @@ fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
     }
 }
 
-/// Timing warnings (stderr; not errors), from the FMUs' modelDescriptions.
-fn print_timing_warnings(plan: &dipc_plan::Plan) {
-    let ids: std::collections::BTreeMap<&str, String> = plan
-        .instances
-        .iter()
-        .filter_map(|i| {
-            let md = dipc_runner::read_model_description(Path::new(&i.fmu)).ok()?;
-            Some((i.name.as_str(), md.co_simulation?.model_identifier))
-        })
-        .collect();
-    for w in dipc_runner::master::timing_warnings(plan, &|n| ids.get(n).cloned()) {
+/// Timing warnings (stderr; not errors), from the loaded FMUs' modelDescriptions.
+fn print_timing_warnings(
+    plan: &dipc_plan::Plan,
+    fmus: &std::collections::BTreeMap<String, dipc_runner::import::Fmu>,
+) {
+    let model_identifier = |n: &str| {
+        let cs = fmus.get(n)?.description().co_simulation.as_ref()?;
+        Some(cs.model_identifier.clone())
+    };
+    for w in dipc_runner::master::timing_warnings(plan, &model_identifier) {
         eprintln!("warning: {w}");
     }
 }
@@ -170,7 +169,7 @@ fn real_main() -> Result<std::process::ExitCode> {
                 dipc_runner::master::check_run(&plan, run, &fmus)
                     .with_context(|| format!("run `{}`", run.name))?;
             }
-            print_timing_warnings(&plan);
+            print_timing_warnings(&plan, &fmus);
             println!(
                 "{}: ok ({} instances, {} runs, {} steps each)",
                 exp.display(),
@@ -244,7 +243,8 @@ fn run(
     opts: ExecOptions,
 ) -> Result<std::process::ExitCode> {
     let plan = load_plan(exp, fmu_path)?;
-    print_timing_warnings(&plan);
+    let fmus = dipc_runner::exec::load_fmus(&plan)?;
+    print_timing_warnings(&plan, &fmus);
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();
@@ -283,7 +283,7 @@ fn run(
                 bar.finish_and_clear();
             });
         }
-        let r = execute(&plan, &opts, Some(&interrupt), Some(&progress));
+        let r = execute_loaded(&plan, &fmus, &opts, Some(&interrupt), Some(&progress));
         done.store(true, Ordering::Relaxed);
         r
     })?;

@@ -97,23 +97,24 @@ const S_IFDIR: u32 = 0o040000;
 
 type MemZip = zip::ZipArchive<std::io::Cursor<Vec<u8>>>;
 
-fn open_archive(path: &Path) -> Result<(Vec<u8>, MemZip), ImportError> {
-    let bytes = std::fs::read(path).map_err(|e| ImportError::Io {
+fn read_archive(path: &Path) -> Result<Vec<u8>, ImportError> {
+    std::fs::read(path).map_err(|e| ImportError::Io {
         path: path.to_path_buf(),
         source: e,
-    })?;
-    let archive = zip::ZipArchive::new(std::io::Cursor::new(bytes.clone())).map_err(|e| {
-        ImportError::NotAZip {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        }
-    })?;
-    Ok((bytes, archive))
+    })
+}
+
+/// The zip reader over an archive's bytes (moved in, not copied).
+fn zip_of(path: &Path, bytes: Vec<u8>) -> Result<MemZip, ImportError> {
+    zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| ImportError::NotAZip {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 /// Read only `modelDescription.xml` from the archive (no unpacking, no binary loaded).
 pub fn read_model_description(path: &Path) -> Result<fmi2_md::ModelDescription, ImportError> {
-    let (_, mut archive) = open_archive(path)?;
+    let mut archive = zip_of(path, read_archive(path)?)?;
     let xml = read_description_text(path, &mut archive, ExtractLimits::default())?;
     parse_description(path, &xml)
 }
@@ -169,7 +170,9 @@ pub fn unpack_in(
         path: path.to_path_buf(),
         message,
     };
-    let (bytes, mut archive) = open_archive(path)?;
+    let bytes = read_archive(path)?;
+    let sha256 = sha256_hex(&bytes);
+    let mut archive = zip_of(path, bytes)?;
     if archive.len() > limits.max_entries {
         return Err(bad(format!(
             "has {} entries, more than the limit of {}",
@@ -272,7 +275,7 @@ pub fn unpack_in(
     let description = parse_description(path, &xml)?;
     Ok(UnpackedFmu {
         archive_path: path.to_path_buf(),
-        sha256: sha256_hex(&bytes),
+        sha256,
         description,
         description_xml: xml,
         dir,
