@@ -35,23 +35,34 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         &args.profile
     });
-    let mut written = 0;
-    let mut wanted = 0;
+    if let Some(unknown) = args
+        .only
+        .iter()
+        .find(|o| !FMUS.iter().any(|&(_, _, id)| id == o.as_str()))
+    {
+        bail!("--only {unknown}: no such FMU in this workspace");
+    }
+    // Every wanted FMU is attempted (so one run reports every failure), and any failure fails
+    // the command: callers (tests, demo, bench) rely on all of them being fresh.
+    let mut failed = Vec::new();
     for &(krate, stem, id) in FMUS {
         if !args.only.is_empty() && !args.only.iter().any(|o| o == id) {
             continue;
         }
-        wanted += 1;
         match package_one(krate, stem, id, &args.profile, &profile_dir, &out_dir) {
-            Ok(path) => {
-                eprintln!("xtask fmu: wrote {}", path.display());
-                written += 1;
+            Ok(path) => eprintln!("xtask fmu: wrote {}", path.display()),
+            Err(e) => {
+                eprintln!("xtask fmu: FAILED {id} ({krate}): {e:#}");
+                failed.push(id);
             }
-            Err(e) => eprintln!("xtask fmu: skipping {id} ({krate}): {e:#}"),
         }
     }
-    if written == 0 && wanted > 0 {
-        bail!("no FMU was written");
+    if !failed.is_empty() {
+        bail!(
+            "{} FMU(s) not written: {} (see the errors above)",
+            failed.len(),
+            failed.join(", ")
+        );
     }
     Ok(())
 }
