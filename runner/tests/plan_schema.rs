@@ -13,14 +13,60 @@ fn schema() -> J {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The keywords `validate` implements or (annotations) may ignore; any other keyword in the schema
+/// is a test failure rather than a constraint silently not checked.
+const KEYWORDS: &[&str] = &[
+    "$schema",
+    "$id",
+    "$defs",
+    "$ref",
+    "title",
+    "description",
+    "type",
+    "const",
+    "enum",
+    "minimum",
+    "maximum",
+    "exclusiveMinimum",
+    "minLength",
+    "minItems",
+    "items",
+    "properties",
+    "required",
+    "additionalProperties",
+    "oneOf",
+];
+
+/// `x` compared with the bound `m`, exactly when both are integers (`u64::MAX` bounds do not
+/// round through f64).
+fn compare(x: &J, m: &J) -> Option<std::cmp::Ordering> {
+    let int = |v: &J| {
+        v.as_u64()
+            .map(i128::from)
+            .or_else(|| v.as_i64().map(i128::from))
+    };
+    match (int(x), int(m)) {
+        (Some(a), Some(b)) => Some(a.cmp(&b)),
+        _ => x.as_f64()?.partial_cmp(&m.as_f64()?),
+    }
+}
+
 /// Errors of `v` against `s` (empty = valid).
 fn validate(root: &J, s: &J, v: &J, at: &str, errs: &mut Vec<String>) {
-    let Some(s) = s.as_object() else { return };
+    let Some(s) = s.as_object() else {
+        panic!("schema at {at} is not an object: {s}")
+    };
+    if let Some(k) = s.keys().find(|k| !KEYWORDS.contains(&k.as_str())) {
+        panic!("schema keyword `{k}` (at {at}) is not implemented by this validator");
+    }
     if let Some(r) = s.get("$ref").and_then(J::as_str) {
         let name = r.strip_prefix("#/$defs/").expect("only local refs");
         validate(root, &root["$defs"][name], v, at, errs);
     }
-    if let Some(t) = s.get("type").and_then(J::as_str) {
+    if let Some(t) = s.get("type") {
+        let t = t
+            .as_str()
+            .unwrap_or_else(|| panic!("`type` at {at} is not a single type name: {t}"));
         let ok = match t {
             "object" => v.is_object(),
             "array" => v.is_array(),
@@ -46,15 +92,28 @@ fn validate(root: &J, s: &J, v: &J, at: &str, errs: &mut Vec<String>) {
             errs.push(format!("{at}: {v} not in {e:?}"));
         }
     }
-    if let Some(x) = v.as_f64() {
-        if s.get("minimum").and_then(J::as_f64).is_some_and(|m| x < m) {
-            errs.push(format!("{at}: {x} below minimum"));
+    if v.is_number() {
+        use std::cmp::Ordering::*;
+        let bound = |key: &str| {
+            s.get(key).map(|m| {
+                assert!(m.is_number(), "`{key}` at {at} is not a number");
+                compare(v, m)
+            })
+        };
+        if let Some(o) = bound("minimum") {
+            if !matches!(o, Some(Greater | Equal)) {
+                errs.push(format!("{at}: {v} below minimum"));
+            }
         }
-        if s.get("exclusiveMinimum")
-            .and_then(J::as_f64)
-            .is_some_and(|m| x <= m)
-        {
-            errs.push(format!("{at}: {x} not above exclusiveMinimum"));
+        if let Some(o) = bound("maximum") {
+            if !matches!(o, Some(Less | Equal)) {
+                errs.push(format!("{at}: {v} above maximum"));
+            }
+        }
+        if let Some(o) = bound("exclusiveMinimum") {
+            if o != Some(Greater) {
+                errs.push(format!("{at}: {v} not above exclusiveMinimum"));
+            }
         }
     }
     if let (Some(m), Some(st)) = (s.get("minLength").and_then(J::as_u64), v.as_str()) {
@@ -290,7 +349,32 @@ fn the_schema_rejects_unknown_fields_wrong_variants_and_missing_fields() {
     v["runs"] = json!([]);
     assert!(errors(&v).iter().any(|e| e.contains("too few items")));
 
-    let mut v = good;
+    let mut v = good.clone();
     v["parameters"][0]["value"] = json!({"real": "1.0"});
     assert!(!errors(&v).is_empty());
+
+    // `maximum`: the largest decimation a u32 holds passes, one more does not.
+    let mut v = good.clone();
+    v["logging"]["decimation"] = json!(u32::MAX);
+    assert_eq!(errors(&v), Vec::<String>::new());
+    v["logging"]["decimation"] = json!(u64::from(u32::MAX) + 1);
+    assert!(errors(&v).iter().any(|e| e.contains("above maximum")));
+
+    let mut v = good;
+    v["parameters"][1]["value"]["integer"] = json!(i64::from(i32::MAX) + 1);
+    assert!(!errors(&v).is_empty());
+}
+
+#[test]
+fn the_validator_refuses_keywords_it_does_not_implement() {
+    let root = json!({"type": "string", "pattern": "^a"});
+    let r = std::panic::catch_unwind(|| validate(&root, &root, &json!("b"), "$", &mut vec![]));
+    assert!(r.is_err(), "an unsupported keyword must not be ignored");
+    let root = json!({"type": "integer", "maximum": 3});
+    let mut e = vec![];
+    validate(&root, &root, &json!(4), "$", &mut e);
+    assert_eq!(e.len(), 1, "{e:?}");
+    e.clear();
+    validate(&root, &root, &json!(3), "$", &mut e);
+    assert!(e.is_empty(), "{e:?}");
 }
