@@ -53,23 +53,30 @@ pub fn write_fmu(out: &Path, contents: &FmuContents<'_>) -> Result<(), PackageEr
     // Write to a temporary name first so a half-written archive never carries the final name;
     // the process id keeps concurrent packagers (several engineers, CI jobs) apart.
     let tmp = out.with_extension(format!("fmu.{}.partial", std::process::id()));
-    let file = std::fs::File::create(&tmp).map_err(io)?;
-    let mut zip = zip::ZipWriter::new(file);
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .unix_permissions(0o644);
-    zip.start_file("modelDescription.xml", opts)?;
-    zip.write_all(contents.model_description_xml.as_bytes())
-        .map_err(io)?;
-    zip.start_file(
-        format!("binaries/linux64/{id}.so"),
-        opts.unix_permissions(0o755),
-    )?;
-    zip.write_all(&so).map_err(io)?;
-    zip.start_file("documentation/index.html", opts)?;
-    zip.write_all(contents.documentation_html.as_bytes())
-        .map_err(io)?;
-    zip.finish()?;
-    std::fs::rename(&tmp, out).map_err(io)?;
-    Ok(())
+    // On any failure after the temporary file exists (zip, write or rename), remove it so no
+    // `.partial` file is left behind.
+    let written = (|| -> Result<(), PackageError> {
+        let file = std::fs::File::create(&tmp).map_err(io)?;
+        let mut zip = zip::ZipWriter::new(file);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        zip.start_file("modelDescription.xml", opts)?;
+        zip.write_all(contents.model_description_xml.as_bytes())
+            .map_err(io)?;
+        zip.start_file(
+            format!("binaries/linux64/{id}.so"),
+            opts.unix_permissions(0o755),
+        )?;
+        zip.write_all(&so).map_err(io)?;
+        zip.start_file("documentation/index.html", opts)?;
+        zip.write_all(contents.documentation_html.as_bytes())
+            .map_err(io)?;
+        zip.finish()?;
+        std::fs::rename(&tmp, out).map_err(io)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }

@@ -851,3 +851,36 @@ fn package_writes_the_three_archive_members() {
     )
     .is_err());
 }
+
+#[cfg(feature = "package")]
+#[test]
+fn a_failed_package_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let so = dir.path().join("libtoy.so");
+    std::fs::write(&so, b"\x7fELF fake").unwrap();
+    // The final name is a non-empty directory, so the last step (the rename) fails after the
+    // temporary archive has been written completely.
+    let out = dir.path().join("Toy.fmu");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep"), b"").unwrap();
+    let xml = model_description_xml(&TOY).unwrap();
+    let r = crate::package::write_fmu(
+        &out,
+        &crate::package::FmuContents {
+            model_description_xml: &xml,
+            documentation_html: "",
+            binary: &so,
+        },
+    );
+    assert!(
+        matches!(r, Err(crate::package::PackageError::Io { .. })),
+        "{r:?}"
+    );
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["Toy.fmu", "libtoy.so"]);
+    assert!(out.join("keep").exists());
+}
