@@ -343,7 +343,9 @@ struct Prepared {
     noise_samples: Vec<f64>,
     event_target: Vec<usize>,
     schedule: EventSchedule,
-    /// Connections in initialization order: (source slot, target index); passes.
+    /// Target index of each connection, plan order.
+    conn_targets: Vec<usize>,
+    /// Connections in initialization order (indices into `plan.connections`); passes.
     init_order: Vec<usize>,
     init_passes: usize,
     assignments: Vec<(usize, u32, BaseType, Value)>,
@@ -664,6 +666,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         targets_of,
         event_target,
         schedule,
+        conn_targets,
         init_order,
         init_passes,
         assignments,
@@ -1003,17 +1006,8 @@ impl Prepared {
         self.trace.completed = Some(k);
     }
 
-    fn propagate_connection(
-        &mut self,
-        c: usize,
-        insts: &mut [Instance],
-        plan: &Plan,
-    ) -> Result<(), FmiError> {
-        // The target of connection c: find by its `to`.
-        let to = &plan.connections[c].to;
-        let Some(ti) = self.targets.iter().position(|t| &t.var == to) else {
-            return Ok(());
-        };
+    fn propagate_connection(&mut self, c: usize, insts: &mut [Instance]) -> Result<(), FmiError> {
+        let ti = self.conn_targets[c];
         let (src, kind) = match self.targets[ti].drive {
             Drive::Connection { src, .. } => (src, self.targets[ti].kind),
             _ => return Ok(()),
@@ -1237,7 +1231,7 @@ fn run_instances(
     for _ in 0..p.init_passes {
         for oi in 0..p.init_order.len() {
             let c = p.init_order[oi];
-            p.propagate_connection(c, insts, plan)?;
+            p.propagate_connection(c, insts)?;
         }
     }
     for inst in insts.iter_mut() {
