@@ -2,6 +2,7 @@
 //! cargo built next to this test (or `$DIPC_PLANT_SO`, e.g. the one extracted from the `.fmu`),
 //! read the modelDescription.xml out of it, and exercise every robustness rule of the kit.
 
+use dipc_plant::model::MAX_RK4_STEPS_PER_STEP;
 use fmi2_md::ModelDescription;
 use fmi2_test_support::harness::{so_path, Api, Callbacks, Comp, Fmu, Status, DISCARD, ERROR, OK};
 use fmi2_test_support::Log;
@@ -403,18 +404,30 @@ fn bad_step_size_or_communication_point_is_an_error() {
 fn a_step_of_more_than_a_million_rk4_steps_is_refused_and_harmless() {
     let i = Inst::initialized("long", 0.1);
     let before = i.states().map(f64::to_bits);
-    // Default max_step = 1 ms: 1001 s would take 1.001e6 RK4 steps.
-    assert_eq!(i.step(0.0, 1001.0), ERROR);
+    // The longest step accepted is MAX_RK4_STEPS_PER_STEP RK4 steps of max_step (at the default
+    // max_step of 0.5 ms: 500 s); one RK4 step more is refused.
+    let max_step = i.get("max_step");
+    let longest = MAX_RK4_STEPS_PER_STEP as f64 * max_step;
+    let too_long = longest + max_step;
+    assert_eq!(i.step(0.0, too_long), ERROR);
     assert!(
-        i.log
-            .any("instance `long`: fmi2DoStep: communicationStepSize 1001 refused")
-            && i.log.any("more than the 1000000"),
+        i.log.any(&format!(
+            "instance `long`: fmi2DoStep: communicationStepSize {too_long} refused"
+        )) && i
+            .log
+            .any(&format!("more than the {MAX_RK4_STEPS_PER_STEP}")),
         "{:?}",
         i.log.take()
     );
     assert_eq!(i.states().map(f64::to_bits), before, "nothing changed");
-    assert_eq!(i.step(0.0, H), OK, "the instance is still usable");
-    assert_eq!(i.step(H, H), OK);
+    // Exactly the limit is accepted, and the instance was not harmed by the refusal.
+    assert_eq!(i.step(0.0, longest), OK, "{:?}", i.log.take());
+    assert_ne!(
+        i.states().map(f64::to_bits),
+        before,
+        "the long step was taken"
+    );
+    assert_eq!(i.step(longest, H), OK);
 }
 
 #[test]
