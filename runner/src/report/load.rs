@@ -52,6 +52,16 @@ pub struct Experiment {
 }
 
 impl Experiment {
+    /// The plan's metric names, else (an older metrics file) the union of the runs' keys.
+    pub fn metric_names_or_keys(&self) -> Vec<String> {
+        if !self.metric_names.is_empty() {
+            return self.metric_names.clone();
+        }
+        let keys: std::collections::BTreeSet<&String> =
+            self.runs.iter().flat_map(|r| r.metrics.keys()).collect();
+        keys.into_iter().cloned().collect()
+    }
+
     /// The run called `name`, else the run whose `variant` label is `name`.
     pub fn run(&self, name: &str) -> Option<&RunRecord> {
         self.runs.iter().find(|r| r.name == name).or_else(|| {

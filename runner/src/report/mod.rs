@@ -38,6 +38,17 @@ pub enum SectionStatus {
     NotRun,
 }
 
+impl SectionStatus {
+    /// Complete without gaps, else partial with them.
+    pub fn from_gaps(gaps: Vec<String>) -> Self {
+        if gaps.is_empty() {
+            SectionStatus::Complete
+        } else {
+            SectionStatus::Partial(gaps)
+        }
+    }
+}
+
 /// What [`generate`] wrote.
 #[derive(Debug, Clone)]
 pub struct ReportSummary {
@@ -96,7 +107,7 @@ pub fn generate(out_dir: &Path) -> anyhow::Result<ReportSummary> {
     let paper = paper::load()?;
     let (experiments, warnings) = load::discover(out_dir);
     let mut ctx = tables::Ctx::new(out_dir, paper, experiments, warnings);
-    let md = ctx.render()?;
+    let md = ctx.render();
     let report = out_dir.join("report.md");
     std::fs::write(&report, md)
         .map_err(|e| anyhow::anyhow!("cannot write `{}`: {e}", report.display()))?;

@@ -16,6 +16,9 @@ use super::stats::{self, Interval};
 use super::{decimate, SectionStatus};
 use super::{CONSTANTS, HGO_SCAN, IDEAL, MAX_PLOT_POINTS, MONTE_CARLO, REALISTIC};
 
+/// The experiments the report has sections for; any other is listed under "Other".
+const PAPER_EXPERIMENTS: [&str; 5] = [IDEAL, REALISTIC, MONTE_CARLO, HGO_SCAN, CONSTANTS];
+
 /// Relative difference below which two metric values count as equal.
 pub const TIE_TOLERANCE: f64 = 0.01;
 
@@ -143,12 +146,24 @@ fn cmp_symbol(c: Option<Cmp>) -> &'static str {
     }
 }
 
+/// "mean ± half-width (n)", or "mean (n)" when the interval is undefined (n = 1).
+fn interval_text(iv: Option<stats::Interval>) -> String {
+    match iv {
+        Some(i) if i.half_width.is_finite() => {
+            format!("{} ± {} ({})", fmt(i.mean), fmt(i.half_width), i.n)
+        }
+        Some(i) => format!("{} ({})", fmt(i.mean), i.n),
+        None => "—".into(),
+    }
+}
+
 /// A table cell of "ours": the value, or why there is none.
 #[derive(Debug, Clone)]
 enum Ours {
     Value(f64),
     NotRun,
-    Failed,
+    /// The run did not complete: its status ("failed", "interrupted").
+    Failed(String),
     Missing,
 }
 
@@ -157,7 +172,7 @@ impl Ours {
         match self {
             Ours::Value(v) => fmt(*v),
             Ours::NotRun => "not run".into(),
-            Ours::Failed => "failed".into(),
+            Ours::Failed(status) => status.clone(),
             Ours::Missing => "—".into(),
         }
     }
@@ -175,7 +190,7 @@ fn ours(exp: Option<&Experiment>, run: &str, metric: &str) -> Ours {
         return Ours::NotRun;
     };
     if !r.ok() {
-        return Ours::Failed;
+        return Ours::Failed(r.status.clone());
     }
     r.metric(metric).map_or(Ours::Missing, Ours::Value)
 }
@@ -215,8 +230,8 @@ pub fn fell_over(r: &RunRecord) -> Option<bool> {
     (!po.is_empty()).then(|| po.iter().any(|v| *v >= std::f64::consts::FRAC_PI_2))
 }
 
-/// "stays upright" / "falls" for one run, from its logged states.
-fn upright_line(label: &str, tr: &load::Trajectory) -> String {
+/// "stays upright" / "falls" for one run, from its logged states, and whether it fell.
+fn upright_line(label: &str, tr: &load::Trajectory) -> (String, bool) {
     let limit = std::f64::consts::FRAC_PI_2;
     let mut peak = 0.0f64;
     let mut fell_at: Option<f64> = None;
@@ -244,7 +259,7 @@ fn upright_line(label: &str, tr: &load::Trajectory) -> String {
         last("theta2"),
         tr.t.last().map_or("—".to_string(), |t| fmt(*t))
     );
-    match fell_at {
+    let line = match fell_at {
         Some(t) => format!(
             "- {label}: **falls** — a link passes ±π/2 at t = {} s (largest |θ1|, |θ2| = {} rad; {finals}).",
             fmt(t),
@@ -254,7 +269,8 @@ fn upright_line(label: &str, tr: &load::Trajectory) -> String {
             "- {label}: **stays upright** (largest |θ1|, |θ2| = {} rad; {finals}).",
             fmt(peak)
         ),
-    }
+    };
+    (line, fell_at.is_some())
 }
 
 /// The report under construction.
@@ -269,6 +285,26 @@ pub struct Ctx {
 }
 
 impl Ctx {
+    /// The experiment called `name`, or `None` after writing "not run" and recording the section
+    /// `title` as not run.
+    fn experiment_or_not_run(
+        &mut self,
+        md: &mut String,
+        name: &str,
+        title: &str,
+    ) -> Option<Experiment> {
+        let e = self.experiments.get(name).cloned();
+        if e.is_none() {
+            let _ = writeln!(
+                md,
+                "**not run** — no results of experiment `{name}` in this directory.\n"
+            );
+            self.sections
+                .push((title.to_string(), SectionStatus::NotRun));
+        }
+        e
+    }
+
     pub fn new(
         out_dir: &Path,
         paper: PaperNumbers,
@@ -302,7 +338,7 @@ impl Ctx {
         }
     }
 
-    pub fn render(&mut self) -> anyhow::Result<String> {
+    pub fn render(&mut self) -> String {
         let mut md = String::new();
         md.push_str("# Reproduction report: Fuzzy LQG with high-gain observer for a DIPC\n\n");
         let _ = writeln!(
@@ -311,10 +347,12 @@ impl Ctx {
              columns comes from those files (the runner's metrics JSON and MCAP logs); every value \
              in the \"paper\" columns comes from `{PAPER_NUMBERS_PATH}`, the hand transcription of \
              the paper's printed numbers. Lower is better for Ts, PO, Ess and RMSE; values within \
-             {:.0} % of each other count as a tie. `∞`: the signal never settled; `failed`: the run \
-             stopped with an error; `not run`: the experiment or run is not in the directory.\n",
+             {:.0} % of each other count as a tie. `∞`: the signal never settled; `failed` or \
+             `interrupted`: the run stopped before its end (the reason is listed under the table); \
+             `—`: a completed run without that metric (the reason, when the runner gave one, is \
+             listed under the table); `not run`: the experiment or run is not in the directory.\n",
             self.out_dir.display(),
-            super::tables::TIE_TOLERANCE * 100.0
+            TIE_TOLERANCE * 100.0
         );
         self.experiments_section(&mut md);
         self.comparison(&mut md, "table2", IDEAL, "fig6_ideal", "Fig. 6");
@@ -331,7 +369,7 @@ impl Ctx {
             }
             md.push('\n');
         }
-        Ok(md)
+        md
     }
 
     fn experiments_section(&mut self, md: &mut String) {
@@ -339,7 +377,7 @@ impl Ctx {
         md.push_str(
             "| experiment | result file | runs | completed | failed |\n|---|---|---|---|---|\n",
         );
-        let known = [IDEAL, REALISTIC, MONTE_CARLO, HGO_SCAN, CONSTANTS];
+        let known = PAPER_EXPERIMENTS;
         let mut names: Vec<&str> = known.to_vec();
         for k in self.experiments.keys() {
             if !known.contains(&k.as_str()) {
@@ -371,7 +409,10 @@ impl Ctx {
         md.push('\n');
     }
 
+    /// The runs that did not complete, and the metrics a completed run could not compute, with
+    /// their reasons (a table cell shows only "—" or the status).
     fn failed_runs(md: &mut String, runs: &[&RunRecord]) {
+        let before = md.len();
         for r in runs {
             if !r.ok() {
                 let _ = writeln!(
@@ -382,6 +423,17 @@ impl Ctx {
                     md_escape(r.error.as_deref().unwrap_or("no message"))
                 );
             }
+            for (metric, why) in &r.metric_errors {
+                let _ = writeln!(
+                    md,
+                    "- run `{}`: metric `{metric}` not computed: {}",
+                    r.name,
+                    md_escape(why)
+                );
+            }
+        }
+        if md.len() > before {
+            md.push('\n');
         }
     }
 
@@ -543,7 +595,7 @@ impl Ctx {
                 ));
             }
             let (pv, ov) = (verdict(&pc), verdict(&oc));
-            let agreement = if ov == "not available" {
+            let agreement = if oc.iter().all(Option::is_none) {
                 String::new()
             } else if pc == oc {
                 " — **agree**".into()
@@ -601,10 +653,8 @@ impl Ctx {
         md.push_str(&figure_md);
         let status = if exp.is_none() {
             SectionStatus::NotRun
-        } else if gaps.is_empty() {
-            SectionStatus::Complete
         } else {
-            SectionStatus::Partial(gaps)
+            SectionStatus::from_gaps(gaps)
         };
         self.sections.push((title, status));
     }
@@ -641,7 +691,18 @@ impl Ctx {
                     .push(format!("run `{c}` of `{}` has no MCAP file", e.name));
                 continue;
             };
-            let content = load::read_trajectories(path, &wanted).map_err(|e| format!("{e:#}"))?;
+            // One unreadable file costs only its own curves, not the other run's.
+            let content = match load::read_trajectories(path, &wanted) {
+                Ok(content) => content,
+                Err(err) => {
+                    self.warnings.push(format!(
+                        "run `{c}` of `{}`: cannot read {}: {err:#}",
+                        e.name,
+                        path.display()
+                    ));
+                    continue;
+                }
+            };
             if let Some(p) = content.problem {
                 self.warnings.push(p);
             }
@@ -660,8 +721,8 @@ impl Ctx {
                 .values()
                 .find(|tr| tr.column("theta1").is_some())
             {
-                let line = upright_line(&label, tr);
-                if line.contains("**falls**") {
+                let (line, fell) = upright_line(&label, tr);
+                if fell {
                     fallen.push(c.clone());
                 }
                 upright.push(line);
@@ -729,12 +790,7 @@ impl Ctx {
     fn monte_carlo(&mut self, md: &mut String) {
         let title = "Monte Carlo over noise seeds (realistic case)".to_string();
         let _ = writeln!(md, "## {title}\n");
-        let Some(e) = self.experiments.get(MONTE_CARLO).cloned() else {
-            let _ = writeln!(
-                md,
-                "**not run** — no results of experiment `{MONTE_CARLO}` in this directory.\n"
-            );
-            self.sections.push((title, SectionStatus::NotRun));
+        let Some(e) = self.experiment_or_not_run(md, MONTE_CARLO, &title) else {
             return;
         };
         let t = self.paper.tables["table3"].clone();
@@ -798,16 +854,7 @@ impl Ctx {
                 counts.join(", ")
             );
         }
-        let metric_names: Vec<String> = if e.metric_names.is_empty() {
-            let s: BTreeSet<String> = e
-                .runs
-                .iter()
-                .flat_map(|r| r.metrics.keys().cloned())
-                .collect();
-            s.into_iter().collect()
-        } else {
-            e.metric_names.clone()
-        };
+        let metric_names = e.metric_names_or_keys();
         let _ = writeln!(
             md,
             "| metric | {b} mean ± 95 % (n) | {p} mean ± 95 % (n) | paper {b} | paper {p} | {p} − {b} paired mean ± 95 % (pairs) | {p} lower in | intervals overlap | verdict |\n|---|---:|---:|---:|---:|---:|---:|---|---|",
@@ -827,13 +874,7 @@ impl Ctx {
                 let vals: Vec<f64> = ok.iter().filter_map(|r| r.metric(m)).collect();
                 let inf = vals.iter().filter(|v| v.is_infinite()).count();
                 let iv = stats::mean_ci95(&vals);
-                let mut text = match iv {
-                    Some(i) if i.half_width.is_finite() => {
-                        format!("{} ± {} ({})", fmt(i.mean), fmt(i.half_width), i.n)
-                    }
-                    Some(i) => format!("{} ({})", fmt(i.mean), i.n),
-                    None => "—".into(),
-                };
+                let mut text = interval_text(iv);
                 if inf > 0 {
                     let _ = write!(text, ", {inf} × ∞");
                 }
@@ -856,13 +897,9 @@ impl Ctx {
                 .filter(|(b, p)| compare(*p, *b) == Some(Cmp::Better))
                 .count();
             let paired = stats::mean_ci95(&diffs);
-            let paired_text = match paired {
-                Some(i) if i.half_width.is_finite() => {
-                    format!("{} ± {} ({})", fmt(i.mean), fmt(i.half_width), i.n)
-                }
-                Some(i) => format!("{} ({})", fmt(i.mean), i.n),
-                None => "—".into(),
-            };
+            let paired_text = interval_text(paired);
+            let significant_better =
+                matches!(paired, Some(i) if i.half_width.is_finite() && i.hi() < 0.0);
             let verdict = match paired {
                 Some(i) if i.half_width.is_finite() && i.hi() < 0.0 => {
                     survive.0 += 1;
@@ -894,7 +931,6 @@ impl Ctx {
                 (Some(pp), Some(pb)) => compare(pp, pb),
                 _ => None,
             };
-            let significant_better = verdict == format!("{} better", t.proposed);
             if paper_says == Some(Cmp::Better) {
                 claims.0 += 1;
                 claims.1 += significant_better as usize;
@@ -985,23 +1021,14 @@ impl Ctx {
                 md.push_str(&link);
             }
         }
-        let status = if gaps.is_empty() {
-            SectionStatus::Complete
-        } else {
-            SectionStatus::Partial(gaps)
-        };
+        let status = SectionStatus::from_gaps(gaps);
         self.sections.push((title, status));
     }
 
     fn hgo_scan(&mut self, md: &mut String) {
         let title = "HGO parameter scan (Remark 1)".to_string();
         let _ = writeln!(md, "## {title}\n");
-        let Some(e) = self.experiments.get(HGO_SCAN).cloned() else {
-            let _ = writeln!(
-                md,
-                "**not run** — no results of experiment `{HGO_SCAN}` in this directory.\n"
-            );
-            self.sections.push((title, SectionStatus::NotRun));
+        let Some(e) = self.experiment_or_not_run(md, HGO_SCAN, &title) else {
             return;
         };
         let c = self.paper.constants.clone();
@@ -1048,16 +1075,7 @@ impl Ctx {
             paper_fmt(c.alpha2),
             paper_fmt(c.eps)
         );
-        let metric_names: Vec<String> = if e.metric_names.is_empty() {
-            let s: BTreeSet<String> = e
-                .runs
-                .iter()
-                .flat_map(|r| r.metrics.keys().cloned())
-                .collect();
-            s.into_iter().collect()
-        } else {
-            e.metric_names.clone()
-        };
+        let metric_names = e.metric_names_or_keys();
         let fell = points
             .iter()
             .filter(|(_, r)| fell_over(r) == Some(true))
@@ -1072,13 +1090,19 @@ impl Ctx {
         // Heat maps for the first four metrics that have at least one finite value.
         let mut maps_drawn = 0;
         for m in metric_names.iter() {
-            let value_at = |x: f64, y: f64| -> Option<Option<f64>> {
-                let (_, r) = points.iter().find(|(c, _)| c.0 == x && c.1 == y)?;
-                Some(r.metric(m))
+            let run_at = |x: f64, y: f64| -> Option<&RunRecord> {
+                points
+                    .iter()
+                    .find(|(c, _)| c.0 == x && c.1 == y)
+                    .map(|(_, r)| *r)
             };
             let grid: Vec<Vec<Option<f64>>> = ys
                 .iter()
-                .map(|&y| xs.iter().map(|&x| value_at(x, y).flatten()).collect())
+                .map(|&y| {
+                    xs.iter()
+                        .map(|&x| run_at(x, y).and_then(|r| r.metric(m)))
+                        .collect()
+                })
                 .collect();
             let _ = writeln!(md, "### `{m}` over (α1, α2)\n");
             md.push_str("| α2 \\ α1 |");
@@ -1091,10 +1115,10 @@ impl Ctx {
             for (iy, y) in ys.iter().enumerate().rev() {
                 let _ = write!(md, "| **{}** |", fmt(*y));
                 for (ix, x) in xs.iter().enumerate() {
-                    let cell = match value_at(*x, *y) {
-                        None => "—".to_string(),
-                        Some(None) => "failed".to_string(),
-                        Some(Some(_)) => fmt(grid[iy][ix].unwrap_or(f64::NAN)),
+                    let cell = match (grid[iy][ix], run_at(*x, *y)) {
+                        (Some(v), _) => fmt(v),
+                        (None, Some(r)) if !r.ok() => r.status.clone(),
+                        _ => "—".to_string(),
                     };
                     if *x == c.alpha1 && *y == c.alpha2 {
                         let _ = write!(md, " **{cell}** |");
@@ -1144,20 +1168,7 @@ impl Ctx {
                     colorbar_label: m.clone(),
                     xs: xs.clone(),
                     ys: ys.clone(),
-                    values: grid
-                        .iter()
-                        .enumerate()
-                        .map(|(iy, row)| {
-                            row.iter()
-                                .enumerate()
-                                .map(|(ix, v)| match value_at(xs[ix], ys[iy]) {
-                                    // A completed run whose value is ∞ shows as ∞, not "failed".
-                                    Some(Some(x)) if x.is_infinite() => Some(x),
-                                    _ => *v,
-                                })
-                                .collect()
-                        })
-                        .collect(),
+                    values: grid,
                     palette: Palette::Viridis,
                     annotate: xs.len() * ys.len() <= 400,
                     highlight: Some((c.alpha1, c.alpha2)),
@@ -1179,26 +1190,14 @@ impl Ctx {
                 }
             }
         }
-        let status = if gaps.is_empty() {
-            SectionStatus::Complete
-        } else {
-            SectionStatus::Partial(gaps)
-        };
+        Self::failed_runs(md, &e.runs.iter().collect::<Vec<_>>());
+        let status = SectionStatus::from_gaps(gaps);
         self.sections.push((title, status));
     }
 
     /// A generic runs × metrics table (status and error per run).
     fn runs_table(md: &mut String, e: &Experiment) {
-        let names: Vec<String> = if e.metric_names.is_empty() {
-            let s: BTreeSet<String> = e
-                .runs
-                .iter()
-                .flat_map(|r| r.metrics.keys().cloned())
-                .collect();
-            s.into_iter().collect()
-        } else {
-            e.metric_names.clone()
-        };
+        let names = e.metric_names_or_keys();
         let judge = e.runs.iter().any(|r| fell_over(r).is_some());
         md.push_str("| run | status |");
         if judge {
@@ -1238,7 +1237,6 @@ impl Ctx {
         }
         md.push('\n');
         Self::failed_runs(md, &e.runs.iter().collect::<Vec<_>>());
-        md.push('\n');
     }
 
     fn constants(&mut self, md: &mut String) {
@@ -1255,12 +1253,7 @@ impl Ctx {
             paper_fmt(c.k_ec),
             paper_fmt(c.k_u)
         );
-        let Some(e) = self.experiments.get(CONSTANTS).cloned() else {
-            let _ = writeln!(
-                md,
-                "**not run** — no results of experiment `{CONSTANTS}` in this directory.\n"
-            );
-            self.sections.push((title, SectionStatus::NotRun));
+        let Some(e) = self.experiment_or_not_run(md, CONSTANTS, &title) else {
             return;
         };
         let _ = writeln!(md, "Experiment `{CONSTANTS}`, runs with those constants:\n");
@@ -1271,14 +1264,8 @@ impl Ctx {
             .filter(|r| !r.ok())
             .map(|r| format!("run `{}` {}", r.name, r.status))
             .collect();
-        self.sections.push((
-            title,
-            if failed.is_empty() {
-                SectionStatus::Complete
-            } else {
-                SectionStatus::Partial(failed)
-            },
-        ));
+        self.sections
+            .push((title, SectionStatus::from_gaps(failed)));
     }
 
     fn fuzzy_surface(&mut self, md: &mut String) {
@@ -1386,7 +1373,7 @@ impl Ctx {
     }
 
     fn others(&mut self, md: &mut String) {
-        let known = [IDEAL, REALISTIC, MONTE_CARLO, HGO_SCAN, CONSTANTS];
+        let known = PAPER_EXPERIMENTS;
         let others: Vec<Experiment> = self
             .experiments
             .values()
@@ -1471,7 +1458,8 @@ mod tests {
         tr.columns.insert("theta0".into(), vec![0.0, 0.1, 0.2, 0.3]);
         tr.columns.insert("theta1".into(), vec![0.5, 1.0, 1.2, 3.0]);
         tr.columns.insert("theta2".into(), vec![0.5, 1.6, 0.0, 0.0]);
-        let line = upright_line("LQR", &tr);
+        let (line, fell) = upright_line("LQR", &tr);
+        assert!(fell);
         assert!(
             line.starts_with("- LQR: **falls** — a link passes ±π/2 at t = 1 s"),
             "{line}"
@@ -1480,7 +1468,8 @@ mod tests {
         tr.columns.insert("theta1".into(), vec![0.5, 0.2, 0.1, 0.0]);
         tr.columns
             .insert("theta2".into(), vec![0.5, 0.2, 0.1, 0.01]);
-        let line = upright_line("LQR", &tr);
+        let (line, fell) = upright_line("LQR", &tr);
+        assert!(!fell);
         assert!(line.starts_with("- LQR: **stays upright**"), "{line}");
         assert!(
             line.contains("final θ0 = 0.3 m, θ1 = 0 rad, θ2 = 0.01 rad at t = 3 s"),

@@ -434,6 +434,16 @@ fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
                 r["status"] = json!("failed");
                 r["error"] = json!("diverged");
                 runs.push(r);
+            } else if a1 == 12 && a2 == 8 {
+                // Completed, but one metric could not be computed: "—", with the reason listed.
+                let mut r = run_json(
+                    &name,
+                    labels,
+                    None,
+                    json!({"ts_theta1": "inf", "rmse_theta1": null}),
+                );
+                r["metric_errors"] = json!({"rmse_theta1": "window past the end"});
+                runs.push(r);
             } else {
                 let v = 0.05 + 0.001 * ((a1 - 9) * (a1 - 9) + (a2 - 5) * (a2 - 5)) as f64;
                 runs.push(run_json(
@@ -454,10 +464,23 @@ fn hgo_scan_becomes_a_grid_with_failed_points_marked() {
     assert_eq!(r[5], "**0.051**");
     let r = row(&md, "**3**", "0.07");
     assert_eq!(r[8], "failed");
+    let r = row(&md, "**8**", "0.075");
+    assert_eq!(r[8], "—");
+    assert!(
+        md.contains("- run `alpha1=12,alpha2=3` failed: diverged"),
+        "{md}"
+    );
+    assert!(
+        md.contains(
+            "- run `alpha1=12,alpha2=8`: metric `rmse_theta1` not computed: window past the end"
+        ),
+        "{md}"
+    );
     assert!(md.contains("Lowest: 0.05 at α1 = 9, α2 = 5."), "{md}");
     assert!(!md.contains("fell over"), "no PO metrics, no fall count");
     // Four points tie at 0.051; the rank counts only strictly lower values.
-    assert!(md.contains("gives 0.051 (rank 2 of 47)"), "{md}");
+    // 48 points less the failed one and the one without the metric.
+    assert!(md.contains("gives 0.051 (rank 2 of 46)"), "{md}");
     // A metric that is ∞ everywhere gets its table but no (all-grey) heat map.
     assert!(md.contains("### `ts_theta1` over (α1, α2)"));
     assert!(!d.join("figures/hgo_scan_ts_theta1.png").exists());
@@ -496,4 +519,44 @@ fn printed_constants_runs_are_listed_with_status_and_fall_verdict() {
     assert!(summary.sections.iter().any(
         |(t, s)| t.starts_with("The paper's printed") && matches!(s, SectionStatus::Partial(_))
     ));
+}
+
+#[test]
+fn an_unreadable_mcap_costs_only_its_own_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_mcap(&d.join("paper_ideal-LQR.mcap"), "LQR", 1.0, 3000);
+    // An empty file (a copy that failed) is not an MCAP file at all.
+    std::fs::write(d.join("paper_ideal-FLQR.mcap"), b"").unwrap();
+    plan_json(
+        d,
+        IDEAL,
+        vec![
+            run_json(
+                "LQR",
+                json!({"variant": "LQR"}),
+                Some("paper_ideal-LQR.mcap"),
+                metrics(10.0),
+            ),
+            run_json(
+                "FLQR",
+                json!({"variant": "FLQR"}),
+                Some("paper_ideal-FLQR.mcap"),
+                metrics(20.0),
+            ),
+        ],
+    );
+    let summary = generate(d).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    assert_png(&d.join("figures/fig6_ideal.png"));
+    assert!(
+        md.contains("- LQR: **stays upright** (largest |θ1|, |θ2| = 0.52 rad;"),
+        "{md}"
+    );
+    assert!(!md.contains("- FLQR: **stays upright**"), "{md}");
+    let warning = md
+        .lines()
+        .find(|l| l.contains("paper_ideal-FLQR.mcap` ends early"))
+        .unwrap_or_else(|| panic!("no warning for the unreadable file:\n{md}"));
+    assert!(warning.starts_with("- `"), "{warning}");
 }
