@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64};
 use dipc_plan::{Plan, Run};
 use serde_json::json;
 
+pub use crate::error_chain;
 use crate::import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
 use crate::master::{simulate_with, RunContext, SetupError, Trace};
 use crate::mcap_log::{
@@ -48,21 +49,6 @@ impl ExecError {
         };
         error_chain(first)
     }
-}
-
-/// `e` and its sources, each message once (a source already quoted by its parent is skipped).
-pub fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut src = e.source();
-    while let Some(s) = src {
-        let m = s.to_string();
-        if !text.contains(&m) {
-            text.push_str(": ");
-            text.push_str(&m);
-        }
-        src = s.source();
-    }
-    text
 }
 
 /// How to execute a plan.

@@ -21,3 +21,19 @@ pub mod stimuli;
 pub mod validate;
 
 pub use import::read_model_description;
+
+/// `e` and its sources, each message once (a source already quoted by its parent is skipped),
+/// joined by ": ". Also reachable as `exec::error_chain`.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut src = e.source();
+    while let Some(s) = src {
+        let m = s.to_string();
+        if !text.contains(&m) {
+            text.push_str(": ");
+            text.push_str(&m);
+        }
+        src = s.source();
+    }
+    text
+}

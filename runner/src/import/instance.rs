@@ -376,12 +376,7 @@ impl Fmu {
             )
         }
         .map_err(|e| {
-            let mut message = e.to_string();
-            let mut src = std::error::Error::source(&e);
-            while let Some(s) = src {
-                message.push_str(&format!(": {s}"));
-                src = s.source();
-            }
+            let mut message = crate::error_chain(&e);
             if message.contains("undefined symbol: Py") || message.contains("undefined symbol: _Py")
             {
                 message.push_str(
