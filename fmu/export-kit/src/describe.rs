@@ -1,6 +1,6 @@
 //! From a [`ModelDef`] to `modelDescription.xml`, the interface GUID and `documentation/index.html`.
 
-use crate::instance::KIT_CATEGORIES;
+use crate::instance::log_categories;
 use crate::model::{Deps, Kind, ModelDef};
 use fmi2_md as md;
 use sha2::{Digest, Sha256};
@@ -230,10 +230,7 @@ pub fn model_description(def: &ModelDef) -> Result<md::ModelDescription, Vec<Str
             ..Default::default()
         })
         .collect();
-    let categories = KIT_CATEGORIES
-        .iter()
-        .map(|(n, d)| (*n, *d))
-        .chain(def.log_categories.iter().map(|c| (c.name, c.description)))
+    let categories = log_categories(def)
         .map(|(n, d)| md::Category {
             name: n.to_string(),
             description: opt(d),
@@ -372,11 +369,7 @@ pub fn documentation_html(def: &ModelDef) -> String {
         let _ = write!(h, "<li><code>{}</code></li>", esc(u.name));
     }
     h.push_str("</ul>\n<h2>Log categories</h2>\n<ul>");
-    for (n, d) in KIT_CATEGORIES
-        .iter()
-        .map(|(n, d)| (*n, *d))
-        .chain(def.log_categories.iter().map(|c| (c.name, c.description)))
-    {
+    for (n, d) in log_categories(def) {
         let _ = write!(h, "<li><code>{}</code>: {}</li>", esc(n), esc(d));
     }
     let _ = write!(

@@ -7,7 +7,7 @@
 //! tearing down; so does a step size the model refuses in [`Model::check_step`]. Errors of the *model* (initialization refused, a step failed) move the instance
 //! to the `error` state, from which only getters, `fmi2Reset` and `fmi2FreeInstance` lead on.
 
-use crate::model::{space_index, Kind, Model, Space, Values, Var};
+use crate::model::{space_index, Kind, Model, ModelDef, Space, Values, Var};
 use crate::types::*;
 use fmi2_md::{Causality, Variability};
 use std::ffi::{c_void, CStr, CString};
@@ -36,6 +36,16 @@ pub const KIT_CATEGORIES: &[(&str, &str)] = &[
     ),
     ("logAll", "Everything, in every category (off by default)"),
 ];
+
+/// All log categories of a model's FMU as (name, description): the kit's [`KIT_CATEGORIES`]
+/// first, then the model's own. A category's position here is its index (the `CAT_*` constants).
+pub(crate) fn log_categories(def: &ModelDef) -> impl Iterator<Item = (&'static str, &'static str)> {
+    let own = def.log_categories;
+    KIT_CATEGORIES
+        .iter()
+        .copied()
+        .chain(own.iter().map(|c| (c.name, c.description)))
+}
 pub(crate) const CAT_WARNING: usize = 0;
 pub(crate) const CAT_DISCARD: usize = 1;
 pub(crate) const CAT_ERROR: usize = 2;
@@ -229,11 +239,8 @@ const TIME_RTOL: f64 = 1e-9;
 impl<M: Model> Instance<M> {
     pub(crate) fn new(name: CString, logger: Logger, env: *mut c_void, logging_on: bool) -> Self {
         let def = M::DEFINITION;
-        let categories: Vec<CString> = KIT_CATEGORIES
-            .iter()
-            .map(|(n, _)| *n)
-            .chain(def.log_categories.iter().map(|c| c.name))
-            .map(|n| CString::new(n).unwrap_or_default())
+        let categories: Vec<CString> = log_categories(def)
+            .map(|(n, _)| CString::new(n).unwrap_or_default())
             .collect();
         let mut enabled = vec![logging_on; categories.len()];
         for c in [CAT_WARNING, CAT_DISCARD, CAT_ERROR, CAT_FATAL] {
