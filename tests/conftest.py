@@ -55,8 +55,14 @@ def dipc_bin() -> Path:
 class Dipc:
     """Thin wrapper over the `dipc` CLI; every call is checked and its output kept for messages."""
 
-    def __init__(self, exe: Path):
+    def __init__(self, exe: Path, fmu_dir: Path):
         self.exe = exe
+        self.fmu_dir = fmu_dir
+
+    def _search(self, exp: Path) -> list:
+        # Scripts name ../../target/fmu/*.fmu relative to themselves; the FMU search path lets
+        # them find the FMUs in DIPC_FMU_DIR too (a relative path that exists still wins).
+        return ["--fmu-path", self.fmu_dir] if Path(exp).suffix == ".dipc" else []
 
     def call(self, *args, check=True, env=None, timeout=900) -> subprocess.CompletedProcess:
         full_env = dict(os.environ)
@@ -70,15 +76,15 @@ class Dipc:
         return proc
 
     def plan(self, exp: Path) -> dict:
-        return json.loads(self.call("plan", exp, "--json").stdout)
+        return json.loads(self.call("plan", exp, "--json", *self._search(exp)).stdout)
 
     def run(self, exp: Path, out: Path, **kw) -> subprocess.CompletedProcess:
-        return self.call("run", exp, "--out", out, **kw)
+        return self.call("run", exp, "--out", out, *self._search(exp), **kw)
 
 
 @pytest.fixture(scope="session")
-def dipc(dipc_bin) -> Dipc:
-    return Dipc(dipc_bin)
+def dipc(dipc_bin, fmu_dir) -> Dipc:
+    return Dipc(dipc_bin, fmu_dir)
 
 
 @pytest.fixture(scope="session")

@@ -33,8 +33,8 @@ fi
 
 fmu_dir="${DIPC_FMU_DIR:-$root/target/fmu}"
 if [[ ! -f "$fmu_dir/DipcPlant.fmu" || ! -f "$fmu_dir/FlqgController.fmu" ]]; then
-    echo "run_python.sh: FMUs missing in $fmu_dir, running cargo xtask fmu" >&2
-    cargo xtask fmu
+    echo "run_python.sh: FMUs missing in $fmu_dir, running cargo xtask fmu --out-dir $fmu_dir" >&2
+    cargo xtask fmu --out-dir "$fmu_dir"
 fi
 export DIPC_FMU_DIR="$fmu_dir"
 

@@ -2,8 +2,9 @@
 //! baselines measured in the same run (medians of repeated trials, ± half the range).
 //!
 //! `cargo run --release -p dipc-bench` (add `--quick` for a fast smoke run). Needs
-//! `target/fmu/{DipcPlant,FlqgController}.fmu` (`cargo xtask fmu`); sections whose FMU is missing
-//! say so and are skipped. Peak memory is measured in child processes of this binary
+//! `{DipcPlant,FlqgController}.fmu` (`cargo xtask fmu`) in `--fmu-dir`, else `$DIPC_FMU_DIR`
+//! (set by `cargo xtask bench`), else `target/fmu`; sections whose FMU is missing say so and are
+//! skipped. Peak memory is measured in child processes of this binary
 //! (`--child-plan`), so each figure is that of one run or one sweep alone.
 
 use std::path::{Path, PathBuf};
@@ -31,7 +32,8 @@ struct Args {
     /// Short horizons and few trials (a smoke run of every section, not for the record).
     #[arg(long)]
     quick: bool,
-    /// Directory holding DipcPlant.fmu and FlqgController.fmu.
+    /// Directory holding DipcPlant.fmu and FlqgController.fmu (default: $DIPC_FMU_DIR, else
+    /// <workspace>/target/fmu).
     #[arg(long)]
     fmu_dir: Option<PathBuf>,
     /// Python interpreter with fmpy (default: .venv/bin/python, then /tmp/venvtest/bin/python).
@@ -192,6 +194,11 @@ fn real_main() -> Result<()> {
     let fmu_dir = args
         .fmu_dir
         .clone()
+        .or_else(|| {
+            std::env::var_os("DIPC_FMU_DIR")
+                .filter(|d| !d.is_empty())
+                .map(PathBuf::from)
+        })
         .unwrap_or_else(|| ws.join("target/fmu"));
     let plant_path = fmu_dir.join("DipcPlant.fmu");
     let ctrl_path = fmu_dir.join("FlqgController.fmu");

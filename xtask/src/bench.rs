@@ -24,6 +24,8 @@ pub fn run_bench(args: Args) -> Result<()> {
                 "dipc-bench",
                 "--",
             ])
-            .args(&args.bench_args),
+            .args(&args.bench_args)
+            // The FMUs just packaged, wherever the target directory is (`--fmu-dir` overrides).
+            .env("DIPC_FMU_DIR", cmd::fmu_dir()?),
     )
 }

@@ -3,6 +3,7 @@
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 /// The workspace root (xtask lives one level below it).
 pub fn workspace_root() -> PathBuf {
@@ -29,20 +30,47 @@ pub fn run(what: &str, cmd: &mut Command) -> Result<()> {
     Ok(())
 }
 
+/// The workspace's target directory as cargo resolves it (`cargo metadata`: honours
+/// `CARGO_TARGET_DIR`, `build.target-dir` in any config file, …). Asked once per process; every
+/// xtask command finds the FMUs and binaries through this.
+pub fn target_dir() -> Result<PathBuf> {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    if let Some(d) = DIR.get() {
+        return Ok(d.clone());
+    }
+    let out = cargo()
+        .args(["metadata", "--format-version", "1", "--no-deps"])
+        .current_dir(workspace_root())
+        .output()
+        .context("running cargo metadata")?;
+    if !out.status.success() {
+        bail!(
+            "cargo metadata failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let meta: serde_json::Value =
+        serde_json::from_slice(&out.stdout).context("cargo metadata printed no JSON")?;
+    let dir = meta["target_directory"]
+        .as_str()
+        .context("cargo metadata has no target_directory")?;
+    Ok(DIR.get_or_init(|| PathBuf::from(dir)).clone())
+}
+
+/// Where `cargo xtask fmu` writes the packaged FMUs by default: `<target dir>/fmu`.
+pub fn fmu_dir() -> Result<PathBuf> {
+    Ok(target_dir()?.join("fmu"))
+}
+
 /// The release `dipc` binary, built by [`build_tools`].
-pub fn dipc_bin() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace_root().join("target"));
-    target.join("release").join("dipc")
+pub fn dipc_bin() -> Result<PathBuf> {
+    Ok(target_dir()?.join("release").join("dipc"))
 }
 
 /// Package the FMUs (release) and build the release `dipc`.
 pub fn build_tools() -> Result<()> {
-    run(
-        "package the FMUs (cargo xtask fmu)",
-        cargo().args(["run", "--quiet", "--package", "xtask", "--", "fmu"]),
-    )?;
+    eprintln!("\n== xtask: package the FMUs (cargo xtask fmu)");
+    crate::fmu::run(crate::fmu::Args::default())?;
     run(
         "build the dipc CLI (release)",
         cargo().args([

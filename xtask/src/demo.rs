@@ -29,7 +29,8 @@ pub struct Args {
 
 pub fn run_demo(args: Args) -> Result<()> {
     cmd::build_tools()?;
-    let dipc = cmd::dipc_bin();
+    let dipc = cmd::dipc_bin()?;
+    let fmu_dir = cmd::fmu_dir()?;
     let out = cmd::workspace_root().join(&args.out);
     let started = std::time::Instant::now();
     for name in EXPERIMENTS {
@@ -37,7 +38,12 @@ pub fn run_demo(args: Args) -> Result<()> {
             .join("examples")
             .join(format!("{name}.dipc"));
         let mut c = Command::new(&dipc);
-        c.arg("run").arg(&script).arg("--out").arg(&out);
+        c.arg("run")
+            .arg(&script)
+            .arg("--out")
+            .arg(&out)
+            .arg("--fmu-path")
+            .arg(&fmu_dir);
         if !args.progress {
             c.arg("--quiet");
         }

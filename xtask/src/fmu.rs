@@ -2,10 +2,10 @@
 //! documentation out of the binary itself (the `fmi2export_*` symbols of the export kit, so the
 //! XML cannot disagree with the code), and write `target/fmu/<modelIdentifier>.fmu`.
 
+use crate::cmd;
 use anyhow::{bail, Context, Result};
 use std::ffi::c_char;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The FMUs of the workspace: (cargo package, library file stem, modelIdentifier).
 /// Adding an FMU is one line here.
@@ -27,8 +27,19 @@ pub struct Args {
     out_dir: Option<PathBuf>,
 }
 
+impl Default for Args {
+    /// What `cargo xtask fmu` does without options: every FMU, release, into `<target dir>/fmu`.
+    fn default() -> Args {
+        Args {
+            profile: "release".into(),
+            only: Vec::new(),
+            out_dir: None,
+        }
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
-    let target = target_dir()?;
+    let target = cmd::target_dir()?;
     let out_dir = args.out_dir.clone().unwrap_or_else(|| target.join("fmu"));
     let profile_dir = target.join(if args.profile == "dev" {
         "debug"
@@ -67,28 +78,6 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn target_dir() -> Result<PathBuf> {
-    let out = Command::new(cargo())
-        .args(["metadata", "--format-version", "1", "--no-deps"])
-        .output()
-        .context("running cargo metadata")?;
-    if !out.status.success() {
-        bail!(
-            "cargo metadata failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    let meta: serde_json::Value = serde_json::from_slice(&out.stdout)?;
-    let dir = meta["target_directory"]
-        .as_str()
-        .context("cargo metadata has no target_directory")?;
-    Ok(PathBuf::from(dir))
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
-}
-
 fn package_one(
     krate: &str,
     stem: &str,
@@ -97,8 +86,9 @@ fn package_one(
     profile_dir: &Path,
     out_dir: &Path,
 ) -> Result<PathBuf> {
-    let status = Command::new(cargo())
+    let status = cmd::cargo()
         .args(["build", "--lib", "--profile", profile, "-p", krate])
+        .current_dir(cmd::workspace_root())
         .status()
         .context("running cargo build")?;
     if !status.success() {

@@ -38,12 +38,19 @@ pub fn run_all(args: Args) -> Result<()> {
         "cargo test --workspace (release)",
         cargo().args(["test", "--workspace", "--release"]),
     )?;
-    let dipc = cmd::dipc_bin();
+    let dipc = cmd::dipc_bin()?;
+    // The examples name ../../target/fmu/*.fmu relative to themselves; the search path makes them
+    // find the FMUs just built when the target directory is elsewhere (CARGO_TARGET_DIR, …).
+    let fmu_dir = cmd::fmu_dir()?;
     let scripts = cmd::example_scripts()?;
     for script in &scripts {
         run(
             &format!("dipc check {}", script.display()),
-            Command::new(&dipc).arg("check").arg(script),
+            Command::new(&dipc)
+                .arg("check")
+                .arg(script)
+                .arg("--fmu-path")
+                .arg(&fmu_dir),
         )?;
     }
     eprintln!("\n== xtask: {} example scripts check", scripts.len());
@@ -53,7 +60,8 @@ pub fn run_all(args: Args) -> Result<()> {
             Command::new("bash")
                 .arg("tests/run_python.sh")
                 .args(&args.pytest_args)
-                .env("DIPC_BIN", &dipc),
+                .env("DIPC_BIN", &dipc)
+                .env("DIPC_FMU_DIR", &fmu_dir),
         )?;
     }
     eprintln!("\n== xtask test: all checks passed");
