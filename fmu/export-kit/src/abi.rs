@@ -591,7 +591,7 @@ pub unsafe fn get_status<M: Model>(
     const F: &str = "fmi2GetStatus";
     unsafe {
         with::<M>(c, F, |i| {
-            if let Err(s) = i.get_status(F, kind) {
+            if let Err(s) = i.sequence(F, allowed::STATUS) {
                 return s;
             }
             if value.is_null() {
@@ -616,7 +616,7 @@ pub unsafe fn get_real_status<M: Model>(
     const F: &str = "fmi2GetRealStatus";
     unsafe {
         with::<M>(c, F, |i| {
-            if let Err(s) = i.get_status(F, kind) {
+            if let Err(s) = i.sequence(F, allowed::STATUS) {
                 return s;
             }
             if value.is_null() {
@@ -636,12 +636,11 @@ pub unsafe fn get_real_status<M: Model>(
 pub unsafe fn get_integer_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
-    value: *mut fmi2Integer,
+    _value: *mut fmi2Integer,
 ) -> fmi2Status {
     const F: &str = "fmi2GetIntegerStatus";
-    let _ = value;
     unsafe {
-        with::<M>(c, F, |i| match i.get_status(F, kind) {
+        with::<M>(c, F, |i| match i.sequence(F, allowed::STATUS) {
             Err(s) => s,
             Ok(()) => i.status_unavailable(F, kind),
         })
@@ -656,7 +655,7 @@ pub unsafe fn get_boolean_status<M: Model>(
     const F: &str = "fmi2GetBooleanStatus";
     unsafe {
         with::<M>(c, F, |i| {
-            if let Err(s) = i.get_status(F, kind) {
+            if let Err(s) = i.sequence(F, allowed::STATUS) {
                 return s;
             }
             if value.is_null() {
@@ -677,12 +676,11 @@ pub unsafe fn get_boolean_status<M: Model>(
 pub unsafe fn get_string_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
-    value: *mut fmi2String,
+    _value: *mut fmi2String,
 ) -> fmi2Status {
     const F: &str = "fmi2GetStringStatus";
-    let _ = value;
     unsafe {
-        with::<M>(c, F, |i| match i.get_status(F, kind) {
+        with::<M>(c, F, |i| match i.sequence(F, allowed::STATUS) {
             Err(s) => s,
             Ok(()) => i.status_unavailable(F, kind),
         })

@@ -755,12 +755,6 @@ impl<M: Model> Instance<M> {
         self.fail(func, format!("{what} is not supported by this FMU"))
     }
 
-    pub(crate) fn get_status(&self, func: &str, kind: fmi2StatusKind) -> Result<(), fmi2Status> {
-        self.sequence(func, allowed::STATUS)?;
-        let _ = kind;
-        Ok(())
-    }
-
     pub(crate) fn status_unavailable(&self, func: &str, kind: fmi2StatusKind) -> fmi2Status {
         self.log(
             fmi2Status::fmi2Discard,
