@@ -118,76 +118,114 @@ fn state_round_trip_reproduces_the_future_exactly() {
 
 #[test]
 fn design_failures_name_their_cause() {
-    let bad = [
-        ControllerConfig {
-            ts: 0.0,
-            ..Default::default()
-        },
-        ControllerConfig {
-            r: 0.0,
-            ..Default::default()
-        },
-        ControllerConfig {
-            q: [1.0, -1.0, 1.0, 1.0, 1.0, 1.0],
-            ..Default::default()
-        },
-        ControllerConfig {
-            q: [0.0, 1.0, 1.0, 0.0, 1.0, 1.0],
-            ..Default::default()
-        },
-        ControllerConfig {
-            design: PlantParams {
-                m0: -1.0,
+    use DesignError as E;
+    // Each bad configuration, the error it must give and a piece of the message naming the cause.
+    type Expected = fn(&DesignError) -> bool;
+    let bad: [(ControllerConfig, Expected, &str); 10] = [
+        (
+            ControllerConfig {
+                ts: 0.0,
                 ..Default::default()
             },
-            ..Default::default()
-        },
-        ControllerConfig {
-            gain_source: GainSource::Explicit,
-            k_explicit: [0.0; 6],
-            ..Default::default()
-        },
-        ControllerConfig {
-            estimator: Estimator::Hgo,
-            hgo: HgoConfig {
-                eps: 0.0,
+            |e| matches!(e, E::InvalidParameter(_)),
+            "Ts must be finite and > 0",
+        ),
+        (
+            ControllerConfig {
+                r: 0.0,
                 ..Default::default()
             },
-            ..Default::default()
-        },
-        ControllerConfig {
-            estimator: Estimator::Kalman,
-            kalman: KalmanConfig {
-                r: [0.0; 6],
+            |e| matches!(e, E::InvalidWeight(_)),
+            "R must be finite and > 0",
+        ),
+        (
+            ControllerConfig {
+                q: [1.0, -1.0, 1.0, 1.0, 1.0, 1.0],
                 ..Default::default()
             },
-            ..Default::default()
-        },
-        ControllerConfig {
-            law: Law::Flqr,
-            fuzzy: FuzzyConfig {
-                universe: -1.0,
+            |e| matches!(e, E::InvalidWeight(_)),
+            "Q is not positive semidefinite",
+        ),
+        (
+            // θ0 and its rate unweighted: the cart's double integrator is a marginal mode of A
+            ControllerConfig {
+                q: [0.0, 1.0, 1.0, 0.0, 1.0, 1.0],
                 ..Default::default()
             },
-            ..Default::default()
-        },
-        ControllerConfig {
-            force_limit: -1.0,
-            ..Default::default()
-        },
+            |e| matches!(e, E::ImaginaryAxisEigenvalues),
+            "imaginary axis",
+        ),
+        (
+            ControllerConfig {
+                design: PlantParams {
+                    m0: -1.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            |e| matches!(e, E::InvalidParameter(_)),
+            "design model: m0 must be finite and > 0",
+        ),
+        (
+            ControllerConfig {
+                gain_source: GainSource::Explicit,
+                k_explicit: [0.0; 6],
+                ..Default::default()
+            },
+            |e| matches!(e, E::NotStabilizing(k) if *k == [0.0; 6]),
+            "does not stabilize",
+        ),
+        (
+            ControllerConfig {
+                estimator: Estimator::Hgo,
+                hgo: HgoConfig {
+                    eps: 0.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            |e| matches!(e, E::InvalidParameter(_)),
+            "eps must be finite and > 0",
+        ),
+        (
+            ControllerConfig {
+                estimator: Estimator::Kalman,
+                kalman: KalmanConfig {
+                    r: [0.0; 6],
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            |e| matches!(e, E::InvalidParameter(_)),
+            "Kalman measurement variances must be finite and > 0",
+        ),
+        (
+            ControllerConfig {
+                law: Law::Flqr,
+                fuzzy: FuzzyConfig {
+                    universe: -1.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            |e| matches!(e, E::InvalidParameter(_)),
+            "fuzzy universe must be finite and > 0",
+        ),
+        (
+            ControllerConfig {
+                force_limit: -1.0,
+                ..Default::default()
+            },
+            |e| matches!(e, E::InvalidParameter(_)),
+            "force_limit must be ≥ 0",
+        ),
     ];
-    for cfg in bad {
+    for (cfg, expected, needle) in bad {
         let err = Controller::new(&cfg).unwrap_err();
-        assert!(!err.to_string().is_empty());
+        assert!(expected(&err), "{needle}: unexpected error {err:?}");
+        let msg = err.to_string();
+        assert!(msg.contains(needle), "{msg:?} does not contain {needle:?}");
     }
-    assert!(matches!(
-        Controller::new(&ControllerConfig {
-            gain_source: GainSource::Explicit,
-            k_explicit: [0.0; 6],
-            ..Default::default()
-        }),
-        Err(DesignError::NotStabilizing(_))
-    ));
 }
 
 #[test]
@@ -271,7 +309,16 @@ fn report_serializes_with_the_gain_and_designed_matrices() {
     };
     let c = Controller::new(&cfg).unwrap();
     let r = c.report();
-    assert_eq!(r.k, c.gain());
+    // The LQR gain is K = Bᵀ P / R with P the reported CARE solution.
+    let p = r.p.unwrap();
+    for (j, kj) in r.k.iter().enumerate() {
+        let btp: f64 = (0..6).map(|i| r.b[i] * p[i][j]).sum();
+        assert!(
+            (btp / r.r - kj).abs() <= 1e-9 * kj.abs().max(1.0),
+            "K{j}: BᵀP/R = {} but K = {kj}",
+            btp / r.r
+        );
+    }
     assert!(r.care_residual.unwrap() <= 1e-9 * 2.5);
     assert!(r.kalman.is_some() && r.hgo.is_some() && r.fuzzy.is_some());
     let json = serde_json::to_value(r).unwrap();
@@ -279,12 +326,20 @@ fn report_serializes_with_the_gain_and_designed_matrices() {
     assert_eq!(json["p"].as_array().unwrap().len(), 6);
     assert_eq!(json["kalman"]["gain"][5].as_array().unwrap().len(), 6);
     assert_eq!(json["law"], "Flqr");
-    // u = −K x with K from the report
+    // The K in the JSON is the one the law uses: u = −K x for an LQR with the same design.
     let k: Vec<f64> = json["k"]
         .as_array()
         .unwrap()
         .iter()
         .map(|v| v.as_f64().unwrap())
         .collect();
-    assert_eq!(k, c.gain().to_vec());
+    let y = [0.1, 0.05, -0.02, 0.3, -0.4, 0.2];
+    let kx: f64 = k.iter().zip(y).map(|(a, b)| a * b).sum();
+    let lqr = ControllerConfig {
+        law: Law::Lqr,
+        estimator: Estimator::None,
+        ..cfg
+    };
+    let u = Controller::new(&lqr).unwrap().initialize(&meas(y)).u;
+    assert!((u + kx).abs() < 1e-12, "u = {u}, −K x = {}", -kx);
 }
