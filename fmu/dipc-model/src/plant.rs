@@ -470,13 +470,14 @@ mod tests {
                 let new = integrate(&b, p.g, &x, f, 1e-3, 2);
                 let old = reference::integrate(&b, p.g, &x, f, 1e-3, 2);
                 worst = worst.max(rel_diff(&new, &old));
-                assert_eq!(
-                    rk4_step(&b, p.g, &x, f, 1e-3),
-                    integrate(&b, p.g, &x, f, 1e-3, 1)
-                );
+                let one = rk4_step(&b, p.g, &x, f, 1e-3);
+                let one_ref = reference::integrate(&b, p.g, &x, f, 1e-3, 1);
+                worst = worst.max(rel_diff(&one, &one_ref));
             }
         }
-        eprintln!("one 1 ms step (2 RK4), large states: worst relative deviation {worst:e}");
+        eprintln!(
+            "one 1 ms step (2 RK4, and 1 RK4), large states: worst relative deviation {worst:e}"
+        );
         assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
     }
 

@@ -81,18 +81,12 @@ fn doubling_dare_agrees_with_the_riccati_recursion() {
 }
 
 #[test]
-fn kalman_error_dynamics_are_stable_and_reduce_noise() {
+fn kalman_reduces_the_measurement_noise_on_every_channel() {
+    // (Stable error dynamics are checked by `KalmanFilter::design` itself, which refuses others.)
     let (a, b) = linearize(&PlantParams::default());
     let qc = b * b.transpose();
     let r = [1e-4, 1e-4, 1e-4, 1e-2, 1e-2, 1e-2];
     let kf = KalmanFilter::design(&a, &b, &qc, &r, 1e-3).unwrap();
-    let acl = (Matrix6::identity() - kf.gain) * kf.model.ad;
-    let rho = acl
-        .complex_eigenvalues()
-        .iter()
-        .map(|c| c.norm())
-        .fold(0.0, f64::max);
-    assert!(rho < 1.0);
     // The posterior covariance (I−L)P is smaller than the measurement noise on every channel.
     let post = (Matrix6::identity() - kf.gain) * kf.p_prior;
     for i in 0..6 {
