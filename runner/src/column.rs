@@ -28,14 +28,6 @@ impl Column {
         })
     }
 
-    /// A full column holding `values` (tests, traces built by hand).
-    pub fn from_values(values: &[f64]) -> Column {
-        Column {
-            values: values.iter().map(|x| AtomicU64::new(x.to_bits())).collect(),
-            len: AtomicUsize::new(values.len()),
-        }
-    }
-
     /// Append `x` (the single writer); `false` when the column is full.
     #[inline]
     #[must_use = "a full column drops the value"]
@@ -82,20 +74,6 @@ impl Column {
     }
 }
 
-impl Clone for Column {
-    /// A full-capacity copy of the published values.
-    fn clone(&self) -> Column {
-        let n = self.len();
-        let values: Box<[AtomicU64]> = (0..self.capacity())
-            .map(|i| AtomicU64::new(if i < n { self.get(i).to_bits() } else { 0 }))
-            .collect();
-        Column {
-            values,
-            len: AtomicUsize::new(n),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,13 +92,7 @@ mod tests {
         assert_eq!(v[0], 1.5);
         assert!(v[1] == 0.0 && v[1].is_sign_negative(), "bits are kept");
         assert_eq!(v[2], f64::INFINITY);
-        assert_eq!(c.clone().to_vec().len(), 3);
-        assert_eq!(
-            Column::from_values(&[2.0, 3.0])
-                .range(1..2)
-                .collect::<Vec<_>>(),
-            [3.0]
-        );
+        assert_eq!(c.range(1..3).collect::<Vec<_>>()[1], f64::INFINITY);
     }
 
     #[test]

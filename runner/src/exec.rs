@@ -443,22 +443,11 @@ fn execute_run(
             McapStream::create(path, trace, opts.mcap).and_then(BackgroundWriter::spawn)
         });
     });
-    let result = match result {
-        Ok(r) => r,
-        Err(e) => {
-            // Setup failed after the file was created (not expected): no half-written file.
-            if let Some(Ok(w)) = writer.take() {
-                drop(w.stop());
-                if let Some(p) = &mcap_path {
-                    let _ = std::fs::remove_file(p);
-                }
-            }
-            return Err(ExecError::Setup {
-                run: run.name.clone(),
-                source: e,
-            });
-        }
-    };
+    // simulate_with fails only before it calls the hook, so no file exists then.
+    let result = result.map_err(|e| ExecError::Setup {
+        run: run.name.clone(),
+        source: e,
+    })?;
     let trace = result.trace;
     let mut status = match (&result.failure, result.interrupted) {
         (Some(f), _) => RunStatus::Failed(f.to_string()),

@@ -1149,7 +1149,8 @@ pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResul
 
 /// [`simulate`], calling `on_start` once with the (empty, fully allocated) trace before the first
 /// FMI call: the hook through which the MCAP writer thread shares the trace's buffers while the
-/// loop fills them ([`crate::mcap_log::BackgroundWriter`]).
+/// loop fills them ([`crate::mcap_log::BackgroundWriter`]). An `Err` is returned only before
+/// `on_start` is called.
 pub fn simulate_with(
     plan: &Plan,
     run: &Run,

@@ -480,7 +480,9 @@ impl BackgroundWriter {
 
 impl Drop for BackgroundWriter {
     /// Dropped without [`BackgroundWriter::stop`] (an unwinding caller): the thread still ends,
-    /// after a last drain, instead of polling forever. Its file is left unfinalized.
+    /// after a last drain, instead of polling forever. The file then lacks `/log` and the
+    /// metadata records; it is still closed with a summary and footer, since the mcap crate's
+    /// `Writer` finishes itself when dropped.
     fn drop(&mut self) {
         self.done.store(true, Ordering::Release);
     }
@@ -710,18 +712,6 @@ fn write_metadata(
     }
 
     Ok(())
-}
-
-/// Write a finished `trace` to `path`. `extra_log` lines (e.g. the failure) go to `/log` after
-/// the FMUs'.
-pub fn write_mcap(
-    path: &Path,
-    trace: &Trace,
-    meta: &RunMetadata,
-    extra_log: &[LogRecord],
-    options: McapOptions,
-) -> Result<(), McapLogError> {
-    McapStream::create(path, trace, options)?.finish(trace, meta, extra_log)
 }
 
 #[cfg(test)]

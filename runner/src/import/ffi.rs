@@ -3,8 +3,6 @@
 
 use std::ffi::{c_char, c_int, c_void};
 
-use super::ImportError;
-
 pub type Fmi2Component = *mut c_void;
 pub type Fmi2ComponentEnvironment = *mut c_void;
 pub type Fmi2FmuState = *mut c_void;
@@ -250,14 +248,15 @@ macro_rules! function_table {
         pub const ALL_SYMBOLS: &[&str] = &[$($rsym,)* $($osym,)*];
 
         impl Functions {
-            /// Resolve every symbol; a missing required one is an error naming it.
+            /// Resolve every symbol; `Err` lists the missing functions that are required (always
+            /// required, or optional but allowed by a capability flag).
             ///
             /// # Safety
             /// `lib` must be an FMI 2.0 binary whose symbols have the standard's signatures.
             pub unsafe fn resolve(
                 lib: &libloading::Library,
                 caps: Capabilities,
-            ) -> Result<Functions, ImportError> {
+            ) -> Result<Functions, Vec<&'static str>> {
                 let mut missing: Vec<&'static str> = Vec::new();
                 $(
                     let $rname: Option<$rty> = unsafe {
@@ -272,7 +271,7 @@ macro_rules! function_table {
                     if $oname.is_none() && caps.$flag { missing.push($osym); }
                 )*
                 if !missing.is_empty() {
-                    return Err(ImportError::MissingSymbols(missing.join(", ")));
+                    return Err(missing);
                 }
                 Ok(Functions {
                     $($rname: $rname.expect("checked above"),)*

@@ -393,12 +393,11 @@ impl Fmu {
         let capabilities = Capabilities::of(cs);
         // SAFETY: the symbols are FMI 2.0 functions with the standard's signatures.
         let functions =
-            unsafe { Functions::resolve(&library, capabilities) }.map_err(|e| match e {
-                ImportError::MissingSymbols(list) => ImportError::MissingFunctions {
+            unsafe { Functions::resolve(&library, capabilities) }.map_err(|missing| {
+                ImportError::MissingFunctions {
                     binary: binary.clone(),
-                    list,
-                },
-                other => other,
+                    list: missing.join(", "),
+                }
             })?;
         Ok(Fmu {
             inner: Arc::new(FmuInner {

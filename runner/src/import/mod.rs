@@ -46,8 +46,6 @@ pub enum ImportError {
     MissingBinary { path: PathBuf, binary: String },
     #[error("cannot load `{}`: {message}", binary.display())]
     Load { binary: PathBuf, message: String },
-    #[error("missing FMI 2.0 functions: {0}")]
-    MissingSymbols(String),
     #[error("`{}` does not export required FMI 2.0 functions: {list}", binary.display())]
     MissingFunctions { binary: PathBuf, list: String },
 }
