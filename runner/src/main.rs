@@ -58,10 +58,10 @@ enum Cmd {
         #[arg(long = "fmu-path")]
         fmu_path: Vec<PathBuf>,
     },
-    /// Print the resolved plan.
+    /// Print the resolved plan: a summary, or with --json the whole plan.
     Plan {
         exp: PathBuf,
-        /// JSON output (the only format for now).
+        /// The whole resolved plan as JSON (schemas/plan.schema.json) instead of a summary.
         #[arg(long)]
         json: bool,
         #[arg(long = "fmu-path")]
@@ -118,6 +118,43 @@ fn print_timing_warnings(
     for w in dipc_runner::master::timing_warnings(plan, &model_identifier) {
         eprintln!("warning: {w}");
     }
+}
+
+/// What `dipc plan` prints without `--json`: instances, grid, counts and run names.
+fn plan_summary(plan: &dipc_plan::Plan) -> String {
+    use std::fmt::Write;
+    let sim = &plan.simulation;
+    let mut s = String::new();
+    let _ = writeln!(s, "plan `{}`", plan.name);
+    for i in &plan.instances {
+        let _ = writeln!(s, "  instance {}: {}", i.name, i.fmu);
+    }
+    let _ = writeln!(
+        s,
+        "  simulation: {} s to {} s, step {} s ({} steps), {}",
+        sim.start,
+        sim.stop,
+        sim.step,
+        plan.step_count(),
+        match sim.algorithm {
+            dipc_plan::Algorithm::GaussSeidel => "Gauss-Seidel",
+            dipc_plan::Algorithm::Jacobi => "Jacobi",
+        }
+    );
+    let _ = writeln!(
+        s,
+        "  {} parameters, {} connections, {} stimuli, {} events, {} metrics, {} expectations",
+        plan.parameters.len(),
+        plan.connections.len(),
+        plan.stimuli.len(),
+        plan.events.len(),
+        plan.metrics.len(),
+        plan.expectations.len()
+    );
+    let names: Vec<&str> = plan.runs.iter().map(|r| r.name.as_str()).collect();
+    let _ = writeln!(s, "  {} runs: {}", names.len(), names.join(", "));
+    s.push_str("(`dipc plan --json` prints the whole resolved plan)\n");
+    s
 }
 
 fn main() -> std::process::ExitCode {
@@ -181,11 +218,15 @@ fn real_main() -> Result<std::process::ExitCode> {
         }
         Cmd::Plan {
             exp,
-            json: _,
+            json,
             fmu_path,
         } => {
             let plan = load_plan(&exp, &fmu_path)?;
-            println!("{}", plan.to_json());
+            if json {
+                println!("{}", plan.to_json());
+            } else {
+                print!("{}", plan_summary(&plan));
+            }
             Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Info { fmu } => {
