@@ -75,12 +75,18 @@ impl Experiment {
 fn number(v: &Value) -> f64 {
     match v {
         Value::Number(n) => n.as_f64().unwrap_or(f64::NAN),
-        Value::String(s) => match s.trim() {
-            "inf" | "+inf" | "Infinity" | "infinity" => f64::INFINITY,
-            "-inf" | "-Infinity" | "-infinity" => f64::NEG_INFINITY,
-            other => other.parse().unwrap_or(f64::NAN),
-        },
+        Value::String(s) => number_str(s),
         _ => f64::NAN,
+    }
+}
+
+/// A number written as a string: `"inf"`, `"-inf"`, `"nan"` (as the runner writes non-finite
+/// values) or decimal text; anything else is NaN.
+fn number_str(s: &str) -> f64 {
+    match s.trim() {
+        "inf" | "+inf" | "Infinity" | "infinity" => f64::INFINITY,
+        "-inf" | "-Infinity" | "-infinity" => f64::NEG_INFINITY,
+        other => other.parse().unwrap_or(f64::NAN),
     }
 }
 
@@ -262,36 +268,32 @@ fn recorded_plan(bytes: &[u8]) -> Option<dipc_plan::Plan> {
     serde_json::from_str(md.metadata.get("plan_json")?).ok()
 }
 
-/// Times (s) of the plan's events inside the simulated interval, with a short description each:
-/// the disturbance instants of the paper experiments.
+/// Times (s) of the plan's events that the master applies, with a short description each: the
+/// disturbance instants of the paper experiments. Expanded by the master's own
+/// [`EventSchedule`](crate::stimuli::EventSchedule), so the markers follow its rules (grid
+/// tolerance, occurrences); an event at the stop time is never applied (no step follows it). A
+/// plan whose events the master would refuse gives no markers.
 pub fn event_times(plan: &dipc_plan::Plan) -> Vec<(f64, String)> {
-    use dipc_plan::{EventAction, EventTimes};
-    let (start, stop) = (plan.simulation.start, plan.simulation.stop);
-    let mut out = Vec::new();
-    for e in &plan.events {
-        let op = match e.action {
-            EventAction::Set => "=",
-            EventAction::Add => "+=",
-        };
-        let what = format!("{} {op} {}", e.target, e.value);
-        let times: Vec<f64> = match &e.when {
-            EventTimes::At(v) => v.clone(),
-            EventTimes::Every { first, period } if *period > 0.0 => (0..10_000)
-                .map(|j| first + j as f64 * period)
-                .take_while(|t| *t <= stop)
-                .collect(),
-            EventTimes::Every { first, .. } => vec![*first],
-        };
-        // An event at the stop time is never applied (no step follows it).
-        out.extend(
-            times
-                .into_iter()
-                .filter(|t| *t >= start && *t < stop)
-                .map(|t| (t, what.clone())),
-        );
-    }
-    out.sort_by(|a, b| a.0.total_cmp(&b.0));
-    out
+    use dipc_plan::EventAction;
+    let sim = &plan.simulation;
+    let n = plan.step_count();
+    let Ok(schedule) = crate::stimuli::EventSchedule::new(&plan.events, sim.start, sim.step, n)
+    else {
+        return Vec::new();
+    };
+    schedule
+        .entries()
+        .iter()
+        .filter(|s| s.step < n)
+        .map(|s| {
+            let e = &plan.events[s.event_index];
+            let op = match e.action {
+                EventAction::Set => "=",
+                EventAction::Add => "+=",
+            };
+            (sim.point(s.step), format!("{} {op} {}", e.target, e.value))
+        })
+        .collect()
 }
 
 /// At most this many variables are picked out of each message.
@@ -301,13 +303,13 @@ pub const MAX_WANTED: usize = 16;
 /// numbers and skipping everything else without building a `Value` (a 120 s run at 1 ms has
 /// 120 001 messages per instance).
 struct Pick<'a> {
-    wanted: &'a [&'a str],
+    wanted: &'a [String],
     values: &'a mut [f64; MAX_WANTED + 1],
     present: &'a mut [bool; MAX_WANTED + 1],
 }
 
 /// The slot of a key: `Some(0)` for `t`, `Some(i + 1)` for `wanted[i]`, `None` to skip.
-struct Slot<'a>(&'a [&'a str]);
+struct Slot<'a>(&'a [String]);
 
 /// A JSON number, or `null`/`"nan"`/`"inf"` (as the runner writes non-finite values) → f64.
 struct Num;
@@ -356,7 +358,7 @@ impl<'de> serde::de::Visitor<'de> for Slot<'_> {
         if k == "t" {
             return Ok(Some(0));
         }
-        Ok(self.0.iter().position(|w| *w == k).map(|i| i + 1))
+        Ok(self.0.iter().position(|w| w == k).map(|i| i + 1))
     }
 }
 
@@ -391,7 +393,7 @@ impl<'de> serde::de::Visitor<'de> for Num {
         Ok(f64::NAN)
     }
     fn visit_str<E>(self, v: &str) -> Result<f64, E> {
-        Ok(number(&Value::String(v.to_string())))
+        Ok(number_str(v))
     }
 }
 
@@ -486,9 +488,8 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
                 let keys = json_keys
                     .entry(msg.channel.id)
                     .or_insert_with(|| json_wanted_keys(&msg.channel, wanted_here));
-                let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
                 let pick = Pick {
-                    wanted: &keys,
+                    wanted: keys,
                     values: &mut values,
                     present: &mut present,
                 };
@@ -515,15 +516,20 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
         if !(present[0] && t.is_finite()) {
             continue;
         }
-        let traj = out.instances.entry(instance.to_string()).or_default();
+        // Look up before inserting: no key String allocated per message.
+        if !out.instances.contains_key(instance) {
+            out.instances
+                .insert(instance.to_string(), Trajectory::default());
+        }
+        let traj = out.instances.get_mut(instance).expect("inserted above");
         let n = traj.t.len();
         traj.t.push(t);
         for (i, &w) in wanted.iter().take(MAX_WANTED).enumerate() {
             if present[i + 1] {
-                let col = traj
-                    .columns
-                    .entry(w.to_string())
-                    .or_insert_with(|| vec![f64::NAN; n]);
+                if !traj.columns.contains_key(w) {
+                    traj.columns.insert(w.to_string(), vec![f64::NAN; n]);
+                }
+                let col = traj.columns.get_mut(w).expect("inserted above");
                 col.push(values[i + 1]);
             }
         }

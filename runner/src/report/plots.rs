@@ -93,16 +93,19 @@ fn bold(size: f64) -> TextStyle<'static> {
     (FONT, size).into_font().style(FontStyle::Bold).into()
 }
 
+/// Smallest and largest finite value; `None` when there is none.
+fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values.filter(|v| v.is_finite()).fold(None, |r, v| match r {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((v.min(lo), v.max(hi))),
+    })
+}
+
 /// Finite `[lo, hi]` of the values with 5 % padding (a unit-wide range around a constant).
 fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
+    let Some((lo, hi)) = finite_range(values) else {
         return (-1.0, 1.0);
-    }
+    };
     if hi - lo <= 1e-12 * (1.0 + lo.abs()) {
         let d = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
         return (lo - d, hi + d);
@@ -119,13 +122,19 @@ fn tick_label(v: f64) -> String {
     } else if !(1e-3..1e5).contains(&a) {
         format!("{v:.1e}")
     } else {
-        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.digits$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
+        four_significant(v)
+    }
+}
+
+/// `v` (with 1e-3 ≤ |v| < 1e5) in fixed notation with 4 significant digits, trailing zeros and
+/// a trailing point removed: 0.05200 → "0.052", 1234.0 → "1234".
+pub(super) fn four_significant(v: f64) -> String {
+    let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
 
@@ -167,15 +176,9 @@ impl Figure for StackedLines {
                 .panels
                 .iter()
                 .flat_map(|p| p.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for t in ts.filter(|t| t.is_finite()) {
-                lo = lo.min(t);
-                hi = hi.max(t);
-            }
-            if lo.is_finite() && hi > lo {
-                (lo, hi)
-            } else {
-                (0.0, 1.0)
+            match finite_range(ts) {
+                Some((lo, hi)) if hi > lo => (lo, hi),
+                _ => (0.0, 1.0),
             }
         };
         let n = self.panels.len().max(1);
@@ -333,14 +336,9 @@ pub struct Heatmap {
 impl Heatmap {
     fn range(&self) -> (f64, f64) {
         let vals = self.values.iter().flatten().flatten().copied();
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in vals.filter(|v| v.is_finite()) {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-        if !lo.is_finite() {
+        let Some((lo, hi)) = finite_range(vals) else {
             return (0.0, 1.0);
-        }
+        };
         if self.symmetric {
             let m = lo.abs().max(hi.abs()).max(1e-12);
             return (-m, m);
@@ -528,14 +526,10 @@ impl Figure for Surface3d {
         let area = root.titled(&self.title, bold(22.0)).map_err(de)?;
         let (x0, x1) = (self.xs[0], self.xs[self.xs.len() - 1]);
         let (y0, y1) = (self.ys[0], self.ys[self.ys.len() - 1]);
-        let (mut vlo, mut vhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for v in self.values.iter().flatten().filter(|v| v.is_finite()) {
-            vlo = vlo.min(*v);
-            vhi = vhi.max(*v);
-        }
-        if !vlo.is_finite() || vhi <= vlo {
-            (vlo, vhi) = (-1.0, 1.0);
-        }
+        let (mut vlo, mut vhi) = match finite_range(self.values.iter().flatten().copied()) {
+            Some((lo, hi)) if hi > lo => (lo, hi),
+            _ => (-1.0, 1.0),
+        };
         if self.symmetric {
             let m = vlo.abs().max(vhi.abs());
             (vlo, vhi) = (-m, m);

@@ -60,13 +60,7 @@ pub fn fmt(v: f64) -> String {
     if !(1e-3..1e5).contains(&a) {
         return format!("{v:.3e}");
     }
-    let digits = (3 - a.log10().floor() as i32).max(0) as usize;
-    let s = format!("{v:.digits$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
+    plots::four_significant(v)
 }
 
 /// A number transcribed from the paper, exactly as typed (shortest round-trip form: `125.95`).
