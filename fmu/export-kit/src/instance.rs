@@ -485,14 +485,24 @@ impl<M: Model> Instance<M> {
         vrs: &[fmi2ValueReference],
     ) -> Result<(), fmi2Status> {
         for &vr in vrs {
-            if self.var(space, vr).is_none() {
-                return Err(self.fail(
-                    func,
-                    format!("unknown value reference {vr} for a {space:?} variable"),
-                ));
-            }
+            self.known_var(func, space, vr)?;
         }
         Ok(())
+    }
+
+    /// The variable `vr` refers to, or `fmi2Error` (logged) if there is none.
+    fn known_var(
+        &self,
+        func: &str,
+        space: Space,
+        vr: fmi2ValueReference,
+    ) -> Result<&'static Var, fmi2Status> {
+        self.var(space, vr).ok_or_else(|| {
+            self.fail(
+                func,
+                format!("unknown value reference {vr} for a {space:?} variable"),
+            )
+        })
     }
 
     /// Before a getter: check the state and bring calculated values up to date.
@@ -581,9 +591,8 @@ impl<M: Model> Instance<M> {
         check: impl Fn(&Var, T) -> Result<(), String>,
     ) -> Result<(), fmi2Status> {
         self.sequence(func, allowed::SET)?;
-        self.lookup(func, space, vrs)?;
         for (vr, x) in vrs.iter().zip(vals) {
-            let v = self.var(space, *vr).expect("looked up");
+            let v = self.known_var(func, space, *vr)?;
             if let Err(e) = self.settable(v).and_then(|_| check(v, *x)) {
                 return Err(self.fail(func, e));
             }

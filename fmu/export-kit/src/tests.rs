@@ -512,6 +512,12 @@ fn a_refused_set_changes_nothing() {
     assert_eq!(t.set(&[vr::K, vr::U], &[3.0, f64::NAN]), fmi2Error);
     assert_eq!(t.set(&[vr::K], &[11.0]), fmi2Error, "above max");
     assert!(has(&t.log, "outside"));
+    // An unknown value reference after a valid pair: refused, and the valid pair is not applied.
+    assert_eq!(t.set(&[vr::K, 99], &[3.0, 1.0]), fmi2Error);
+    assert!(has(
+        &t.log,
+        "unknown value reference 99 for a Real variable"
+    ));
     let t = t.init();
     assert_eq!(t.get(vr::K), 2.0);
 }
