@@ -328,7 +328,7 @@ fn sweeps_run_in_parallel_and_merge_into_one_report_with_expectations() {
         assert!((got - expect).abs() < 1e-9, "{}: {got} vs {expect}", r.name);
         assert!(r.mcap.as_ref().unwrap().is_file());
     }
-    // y_end = 0.2454 for a = 4 fails the expectation; the others hold.
+    // y_end = (1 - e^-8) / 4 = 0.2499 for a = 4 fails the expectation; the others hold.
     let holds: Vec<bool> = report.expectations.iter().map(|e| e.holds).collect();
     assert_eq!(holds, vec![true, true, false]);
     assert!(!report.success());
@@ -393,13 +393,13 @@ fn an_fmu_logging_every_step_keeps_only_the_last_messages_and_says_how_many_were
              an instance)"
         )
     );
-    assert_eq!(
-        m[0].message,
-        format!(
-            "step {} from t={} done",
-            dropped + 1,
-            dropped as f64 * 0.001
-        )
+    // The first kept message is that of step dropped + 1 (its time is printed by C's %g, whose
+    // digits Rust's formatting does not reproduce in general).
+    assert!(
+        m[0].message
+            .starts_with(&format!("step {} from t=", dropped + 1)),
+        "{}",
+        m[0].message
     );
     assert!(m[LOG_CAPACITY - 1].message.contains("failed on purpose"));
     let logs = read_topic(run.mcap.as_ref().unwrap(), "/log");
@@ -712,5 +712,14 @@ fn an_mcap_that_cannot_be_written_fails_the_run_keeps_its_metrics_and_leaves_no_
     let rmse = run
         .metric("rmse_y")
         .expect("the simulation's metrics are kept");
+    // The same run with a writable file: the metric is the one the failed write kept.
+    let ok_dir = tempfile::tempdir_in(scratch_dir()).unwrap();
+    let ok_opts = ExecOptions {
+        out_dir: Some(ok_dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let ok = execute(&p, &ok_opts, None, None).unwrap();
+    assert!(ok.success());
     assert!(rmse > 0.0, "{rmse}");
+    assert_eq!(ok.runs[0].metric("rmse_y"), Some(rmse));
 }
