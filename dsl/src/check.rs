@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 /// Limits that keep a typo (`step 1 us` over an hour-long sweep) from exhausting memory.
 const MAX_RUNS: usize = 100_000;
 const MAX_INCLUDE_DEPTH: usize = 32;
+/// Occurrences of one `every` (each is checked against the grid, and the runner stores each).
+const MAX_EVENTS: usize = 10_000_000;
 
 type Errs = Vec<Diagnostic>;
 type R<T> = Result<T, Errs>;
@@ -411,7 +413,7 @@ struct Lowered {
     parameters: Vec<plan::Assignment>,
     connections: Vec<(plan::Connection, usize, Span)>,
     stimuli: Vec<(plan::Stimulus, usize, Span)>,
-    events: Vec<plan::Event>,
+    events: Vec<(plan::Event, usize, Span)>,
     logging: Option<plan::Logging>,
     metrics: Vec<(plan::Metric, Target, usize, Span)>,
     expects: Vec<PendingExpect>,
@@ -1086,17 +1088,9 @@ impl Checker<'_, '_> {
             }
         }
         let simulation = self.simulation(stmts);
-        // With a broken `simulate`, keep checking the rest against a placeholder window.
-        let fallback = plan::Simulation {
-            start: 0.0,
-            stop: f64::MAX,
-            step: 1.0,
-            algorithm: plan::Algorithm::GaussSeidel,
-        };
-        let sim = simulation.as_ref().unwrap_or(&fallback);
         let mut low = Lowered::default();
         for s in stmts {
-            let r = self.statement(s, Some(sim), &mut low);
+            let r = self.statement(s, simulation.as_ref(), &mut low);
             if let Err(e) = r {
                 self.report(e);
             }
@@ -1144,7 +1138,7 @@ impl Checker<'_, '_> {
             parameters: low.parameters,
             connections: low.connections.into_iter().map(|c| c.0).collect(),
             stimuli: low.stimuli.into_iter().map(|s| s.0).collect(),
-            events: low.events,
+            events: low.events.into_iter().map(|e| e.0).collect(),
             simulation,
             logging: low.logging.unwrap_or(plan::Logging {
                 file: "{run}.mcap".into(),
@@ -1294,6 +1288,8 @@ impl Checker<'_, '_> {
         }
     }
 
+    /// One statement into `low`. `sim` is `None` when the simulation is broken (already
+    /// reported): the rest is still checked, but not against the time grid.
     fn statement(&self, s: &Located, sim: Option<&plan::Simulation>, low: &mut Lowered) -> R<()> {
         let f = s.file;
         match &s.stmt.node {
@@ -1336,26 +1332,21 @@ impl Checker<'_, '_> {
                 let mut ts = Vec::new();
                 for t in times {
                     let x = self.number(f, t, &Target::time())?;
-                    if let Some(sim) = sim.filter(|s| !(s.start..=s.stop).contains(&x)) {
-                        return Err(vec![self.err(
-                            f,
-                            t.span,
-                            format!(
-                                "the event time {} s is outside the simulation [{}, {}] s",
-                                fmt_num(x),
-                                fmt_num(sim.start),
-                                fmt_num(sim.stop)
-                            ),
-                        )]);
+                    if let Some(e) = sim.and_then(|sim| sim.grid_index(x).err()) {
+                        return Err(vec![self.grid_error(f, t.span, &e, "event time", "")]);
                     }
                     ts.push(x);
                 }
-                low.events.push(plan::Event {
-                    target: v.vref,
-                    action: action(*op),
-                    value: val,
-                    when: plan::EventTimes::At(ts),
-                });
+                low.events.push((
+                    plan::Event {
+                        target: v.vref,
+                        action: action(*op),
+                        value: val,
+                        when: plan::EventTimes::At(ts),
+                    },
+                    f,
+                    target.span,
+                ));
             }
             Stmt::Every {
                 period,
@@ -1375,12 +1366,47 @@ impl Checker<'_, '_> {
                     Some(q) => self.number(f, q, &Target::time())?,
                     None => sim.map(|s| s.start).unwrap_or(0.0) + p,
                 };
-                low.events.push(plan::Event {
-                    target: v.vref,
-                    action: action(*op),
-                    value: val,
-                    when: plan::EventTimes::Every { first, period: p },
-                });
+                if let Some(sim) = sim.filter(|s| (s.stop - first) / p > MAX_EVENTS as f64) {
+                    return Err(vec![self.err(
+                        f,
+                        period.span,
+                        format!(
+                            "every {} s from {} s to {} s is more than {MAX_EVENTS} events: is \
+                             the period's unit right?",
+                            fmt_num(p),
+                            fmt_num(first),
+                            fmt_num(sim.stop)
+                        ),
+                    )]);
+                }
+                let when = plan::EventTimes::Every { first, period: p };
+                if let Some((i, e)) = sim.and_then(|sim| sim.event_points(&when, |_| {}).err()) {
+                    // The first time is the `from` value when written, else start + period.
+                    let at = match from {
+                        Some(q) if i == 0 && !matches!(e, plan::GridError::Period { .. }) => q.span,
+                        _ => period.span,
+                    };
+                    let (what, note) = if i == 0 {
+                        ("first event time", String::new())
+                    } else {
+                        ("event time", format!(" (first + {i}·period)"))
+                    };
+                    let mut d = self.grid_error(f, at, &e, what, &note);
+                    if i > 0 {
+                        d = d.with_hint("the period must be a whole number of steps");
+                    }
+                    return Err(vec![d]);
+                }
+                low.events.push((
+                    plan::Event {
+                        target: v.vref,
+                        action: action(*op),
+                        value: val,
+                        when,
+                    },
+                    f,
+                    target.span,
+                ));
             }
             Stmt::Log {
                 file,
@@ -1431,7 +1457,6 @@ impl Checker<'_, '_> {
                 });
             }
             Stmt::Metric { name, call } => {
-                let Some(sim) = sim else { return Err(vec![]) };
                 if let Some((_, _, pf, ps)) = low.metrics.iter().find(|m| m.0.name == name.node) {
                     let (l, _) = self.files[*pf].line_col(ps.start);
                     return Err(vec![self
@@ -1457,7 +1482,6 @@ impl Checker<'_, '_> {
                 let (metric, metric_span) = match subject {
                     ExpectSubject::Metric(id) => (id.node.clone(), id.span),
                     ExpectSubject::Call(call) => {
-                        let Some(sim) = sim else { return Err(vec![]) };
                         let signal = call
                             .args
                             .iter()
@@ -1558,6 +1582,54 @@ impl Checker<'_, '_> {
             }
         }
         Ok(())
+    }
+
+    /// "the {what} T s{note} is …": an event time the runner would refuse (see
+    /// [`plan::Simulation::grid_index`]).
+    fn grid_error(
+        &self,
+        f: usize,
+        span: Span,
+        e: &plan::GridError,
+        what: &str,
+        note: &str,
+    ) -> Diagnostic {
+        let s = |x: f64| fmt_num(tidy(x));
+        match *e {
+            plan::GridError::Outside { time, start, stop } => self.err(
+                f,
+                span,
+                format!(
+                    "the {what} {} s{note} is outside the simulation [{}, {}] s",
+                    s(time),
+                    s(start),
+                    s(stop)
+                ),
+            ),
+            plan::GridError::OffGrid { time, below, above } => self
+                .err(
+                    f,
+                    span,
+                    format!(
+                        "the {what} {} s{note} is not a communication point",
+                        s(time)
+                    ),
+                )
+                .with_hint(format!(
+                    "events happen at communication points; the nearest are {} s and {} s",
+                    s(below),
+                    s(above)
+                )),
+            plan::GridError::Period { period, step } => self.err(
+                f,
+                span,
+                format!(
+                    "the period {} s is shorter than one communication step ({} s)",
+                    s(period),
+                    s(step)
+                ),
+            ),
+        }
     }
 
     fn set(&self, f: usize, set: &ast::SetStmt) -> R<plan::Assignment> {
@@ -1879,7 +1951,7 @@ impl Checker<'_, '_> {
         f: usize,
         name: String,
         call: &ast::Call,
-        sim: &plan::Simulation,
+        sim: Option<&plan::Simulation>,
     ) -> R<(plan::Metric, Target)> {
         const KINDS: [&str; 6] = [
             "settling_time",
@@ -1931,14 +2003,26 @@ impl Checker<'_, '_> {
             .transpose()?;
         let window = if from.is_some() || to.is_some() {
             let w = plan::Window {
-                from: from.unwrap_or(sim.start),
-                to: to.unwrap_or(sim.stop),
+                from: from.unwrap_or(sim.map_or(f64::NEG_INFINITY, |s| s.start)),
+                to: to.unwrap_or(sim.map_or(f64::INFINITY, |s| s.stop)),
             };
             if !(w.to > w.from) {
                 return Err(vec![self.err(
                     f,
                     call.span,
                     "the metric window ends before it starts",
+                )]);
+            }
+            if let Some(msg) = sim.and_then(|s| s.check_window(&w).err()) {
+                // Point at the edge that is out (the `to` when both are, or when neither is alone).
+                let edge = |k: &str| a.named.get(k).map(|q| q.span);
+                let at = match sim {
+                    Some(s) if w.from < s.start - plan::WINDOW_TOLERANCE => edge("from"),
+                    _ => edge("to").or(edge("from")),
+                }
+                .unwrap_or(call.span);
+                return Err(vec![self.err(f, at, format!("the metric {msg}")).with_hint(
+                    "a metric window lies inside the simulated time and holds a communication point",
                 )]);
             }
             Some(w)
@@ -2123,7 +2207,8 @@ impl Checker<'_, '_> {
         })
     }
 
-    /// Inputs driven twice (two connections, or a connection and a `=` stimulus) are errors.
+    /// Inputs driven twice (two connections, or a connection and a `=` stimulus) are errors, and
+    /// so are events on a driven input (the runner refuses both).
     fn conflicts(&self, low: &Lowered) -> Errs {
         let mut errs = Vec::new();
         let mut driven: BTreeMap<&plan::VarRef, (usize, Span, &str)> = BTreeMap::new();
@@ -2157,6 +2242,25 @@ impl Checker<'_, '_> {
                 );
             } else {
                 driven.insert(target, (f, span, what));
+            }
+        }
+        for (e, f, span) in &low.events {
+            if let Some((pf, ps, pwhat)) = driven.get(&e.target) {
+                let (l, _) = self.files[*pf].line_col(ps.start);
+                errs.push(
+                    self.err(
+                        *f,
+                        *span,
+                        format!(
+                            "an event cannot change `{}`: it is driven by the {pwhat} at {}:{l}",
+                            e.target, self.files[*pf].name
+                        ),
+                    )
+                    .with_hint(
+                        "events change the held value of an input that no connection or `=` \
+                         stimulus drives; add to a driven input with `stimulus ... += SIGNAL`",
+                    ),
+                );
             }
         }
         errs

@@ -578,3 +578,119 @@ fn unknown_signal_and_metric_names_get_a_hint() {
         .expect("zzzz reported");
     assert!(far.hint.as_deref().unwrap().starts_with("metrics: "), "{d}");
 }
+
+/// "line:col" of the first occurrence of `needle` in `body` (placed after the header).
+fn at_text(body: &str, needle: &str) -> String {
+    let before = &body[..body.find(needle).expect("needle in body")];
+    let line = HEADER.lines().count() + before.matches('\n').count() + 1;
+    let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    format!("{line}:{col}")
+}
+
+fn place(d: &dipc_dsl::Diagnostic) -> String {
+    format!("{}:{}", d.line, d.col)
+}
+
+#[test]
+fn events_on_driven_inputs_are_refused_like_the_runner_does() {
+    let body = "connect ctrl.u -> plant.u\nat 1 s: plant.u = 2 N\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(d.items.len(), 1, "{d}");
+    assert_eq!(place(&d.items[0]), at_text(body, "plant.u = 2"));
+    assert_eq!(
+        d.items[0].message,
+        "an event cannot change `plant.u`: it is driven by the connection at t.dipc:3"
+    );
+    let body = "stimulus plant.F_dist = constant(value 1 N)\nevery 1 s: plant.F_dist += 1 N\n\
+                simulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "plant.F_dist +="));
+    assert!(d.items[0].message.contains("driven by the stimulus"), "{d}");
+    // an added stimulus does not drive the input: events still change its held value
+    compile(
+        "stimulus plant.F_dist += constant(value 1 N)\nevery 1 s: plant.F_dist += 1 N\n\
+         simulate to 10 s step 1 ms\n",
+    )
+    .unwrap();
+}
+
+#[test]
+fn event_times_must_be_communication_points() {
+    let body = "at 1 s, 1.0005 s: plant.F_dist = 1 N\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(d.items.len(), 1, "{d}");
+    assert_eq!(place(&d.items[0]), at_text(body, "1.0005 s"));
+    assert_eq!(
+        d.items[0].message,
+        "the event time 1.0005 s is not a communication point"
+    );
+    let hint = d.items[0].hint.as_deref().unwrap();
+    assert!(hint.contains("1 s and 1.001 s"), "{hint}");
+
+    // a period shorter than a step
+    let body = "every 0.5 ms: plant.F_dist += 1 N\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "0.5 ms"));
+    assert!(d.items[0]
+        .message
+        .contains("shorter than one communication step"));
+
+    // a period that is not a whole number of steps: the second occurrence is off the grid
+    let body = "every 1.5 ms from 1 ms: plant.F_dist += 1 N\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "1.5 ms"));
+    assert_eq!(
+        d.items[0].message,
+        "the event time 0.0025 s (first + 1·period) is not a communication point"
+    );
+
+    // a first occurrence after the stop
+    let body = "every 1 s from 20 s: plant.F_dist += 1 N\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "20 s"));
+    assert!(d.items[0]
+        .message
+        .contains("outside the simulation [0, 10] s"));
+    let body = "every 20 s: plant.F_dist += 1 N\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "20 s"));
+
+    let body = "every 1 us: plant.F_dist += 1 N\nsimulate to 1000 s step 1 us\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "1 us"));
+    assert!(
+        d.items[0].message.contains("more than 10000000 events"),
+        "{d}"
+    );
+
+    let p = compile(
+        "every 1.5 ms from 0.5 ms: plant.F_dist += 1 N\nat 0.1 + 0.2 s: plant.u = 1 N\n\
+         simulate to 10 s step 0.5 ms\n",
+    )
+    .unwrap();
+    assert_eq!(p.events.len(), 2);
+}
+
+#[test]
+fn metric_windows_must_lie_inside_the_run() {
+    let body = "metric m = rmse(plant.theta1, from 5 s, to 12 s)\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(d.items.len(), 1, "{d}");
+    assert_eq!(place(&d.items[0]), at_text(body, "12 s"));
+    assert_eq!(
+        d.items[0].message,
+        "the metric window [5, 12] s reaches outside the run [0, 10] s"
+    );
+    let body = "expect rmse(plant.theta1, from -1 s) < 1 rad\nsimulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "-1 s"));
+    let body = "metric m = final(plant.theta1, from 1.0002 s, to 1.0004 s)\n\
+                simulate to 10 s step 1 ms\n";
+    let d = errors(body);
+    assert!(
+        d.items[0].message.contains("holds no communication point"),
+        "{d}"
+    );
+    compile("metric m = final(plant.theta1, from 9 s, to 10 s)\nsimulate to 10 s step 1 ms\n")
+        .unwrap();
+}

@@ -264,6 +264,146 @@ impl Simulation {
     }
 }
 
+/// Tolerance, as a fraction of the communication step, within which an event time counts as a
+/// communication point (and as inside `[start, stop]`).
+pub const GRID_TOLERANCE: f64 = 1e-9;
+
+/// Tolerance (s) of metric window edges against the communication points `start + k·step`.
+pub const WINDOW_TOLERANCE: f64 = 1e-9;
+
+/// Why an event time does not map to a communication point (see [`Simulation::grid_index`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum GridError {
+    /// Not finite, or outside `[start, stop]`.
+    Outside { time: f64, start: f64, stop: f64 },
+    /// Between the communication points `below` and `above`.
+    OffGrid { time: f64, below: f64, above: f64 },
+    /// An `every` period that is not finite, or shorter than one communication step.
+    Period { period: f64, step: f64 },
+}
+
+impl std::fmt::Display for GridError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            GridError::Outside { time, start, stop } => {
+                write!(f, "time {time} s is outside the run [{start}, {stop}] s")
+            }
+            GridError::OffGrid { time, below, above } => write!(
+                f,
+                "time {time} s is not a communication point; the nearest are {below} s and {above} s"
+            ),
+            GridError::Period { period, step } => write!(
+                f,
+                "period {period} s is shorter than one communication step ({step} s)"
+            ),
+        }
+    }
+}
+
+impl Simulation {
+    /// The number n of communication steps (rounded; exact once [`Simulation::whole_steps`] holds).
+    pub fn step_count(&self) -> u64 {
+        ((self.stop - self.start) / self.step).round() as u64
+    }
+
+    /// Time of communication point k, `start + k·step` (computed from k: no accumulated drift).
+    pub fn point(&self, k: u64) -> f64 {
+        self.start + k as f64 * self.step
+    }
+
+    /// The index k (0..=n) of the communication point at `time`, within
+    /// [`GRID_TOLERANCE`]`·step`. This is the rule the runner applies to event times.
+    pub fn grid_index(&self, time: f64) -> Result<u64, GridError> {
+        let (start, step, n) = (self.start, self.step, self.step_count());
+        let tol = GRID_TOLERANCE * step;
+        let stop = self.point(n);
+        if !(time.is_finite() && time >= start - tol && time <= stop + tol) {
+            return Err(GridError::Outside { time, start, stop });
+        }
+        let k = ((time - start) / step).round().clamp(0.0, n as f64) as u64;
+        if (self.point(k) - time).abs() > tol {
+            let below = ((time - start) / step).floor();
+            return Err(GridError::OffGrid {
+                time,
+                below: start + below * step,
+                above: start + (below + 1.0) * step,
+            });
+        }
+        Ok(k)
+    }
+
+    /// Calls `each` with the communication point of every occurrence of `when`, in order: the
+    /// listed times, or `first, first + period, …` (computed as `first + i·period`) while not past
+    /// the stop. The error carries the index of the failing occurrence (0 = the first time). An
+    /// `every` must have a finite period of at least one step, and its first time inside the run.
+    pub fn event_points(
+        &self,
+        when: &EventTimes,
+        mut each: impl FnMut(u64),
+    ) -> Result<(), (usize, GridError)> {
+        match *when {
+            EventTimes::At(ref times) => {
+                for (i, &t) in times.iter().enumerate() {
+                    each(self.grid_index(t).map_err(|e| (i, e))?);
+                }
+            }
+            EventTimes::Every { first, period } => {
+                let tol = GRID_TOLERANCE * self.step;
+                if !(period.is_finite() && period >= self.step - tol) {
+                    let e = GridError::Period {
+                        period,
+                        step: self.step,
+                    };
+                    return Err((0, e));
+                }
+                let stop = self.point(self.step_count()) + tol;
+                each(self.grid_index(first).map_err(|e| (0, e))?);
+                // Each occurrence lands on a later point (or fails), so at most n + 1 rounds.
+                for i in 1usize.. {
+                    let t = first + i as f64 * period;
+                    if t > stop {
+                        break;
+                    }
+                    each(self.grid_index(t).map_err(|e| (i, e))?);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `Ok` when a metric window lies inside the run, `[start, start + n·step]`, and holds at least
+    /// one communication point, both within [`WINDOW_TOLERANCE`] (the runner's rule for windows).
+    pub fn check_window(&self, w: &Window) -> Result<(), String> {
+        let tol = WINDOW_TOLERANCE;
+        let (first, last) = (self.start, self.point(self.step_count()));
+        if !(w.from.is_finite() && w.to.is_finite() && w.from <= w.to) {
+            return Err(format!("window [{}, {}] s is empty", w.from, w.to));
+        }
+        if w.from < first - tol || w.to > last + tol {
+            return Err(format!(
+                "window [{}, {}] s reaches outside the run [{first}, {last}] s",
+                w.from, w.to
+            ));
+        }
+        // The first point at or after `from - tol`, then: is it at or before `to + tol`?
+        let n = self.step_count();
+        let guess = ((w.from - tol - first) / self.step)
+            .ceil()
+            .clamp(0.0, n as f64) as u64;
+        let mut k = guess.saturating_sub(1);
+        while k < n && self.point(k) < w.from - tol {
+            k += 1;
+        }
+        if !(self.point(k) >= w.from - tol && self.point(k) <= w.to + tol) {
+            return Err(format!(
+                "window [{}, {}] s holds no communication point (step {} s)",
+                w.from, w.to, self.step
+            ));
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Algorithm {
@@ -520,8 +660,7 @@ impl Plan {
     /// Number of communication steps n, counted in integers. [`Plan::check`] guarantees that
     /// `stop - start` is n steps (see [`Simulation::whole_steps`]).
     pub fn step_count(&self) -> u64 {
-        let s = &self.simulation;
-        ((s.stop - s.start) / s.step).round() as u64
+        self.simulation.step_count()
     }
 }
 
@@ -663,6 +802,83 @@ mod tests {
         p.runs = vec![run("x\\y"), run("x\0y")];
         assert!(p.check().is_err());
         assert_eq!(run("p/q\\r\0s").file_safe_name(), "p_q_r_s");
+    }
+
+    fn sim(start: f64, stop: f64, step: f64) -> Simulation {
+        Simulation {
+            start,
+            stop,
+            step,
+            algorithm: Algorithm::GaussSeidel,
+        }
+    }
+
+    #[test]
+    fn grid_index_accepts_rounded_points_and_names_the_neighbours_of_others() {
+        let s = sim(0.0, 120.0, 0.001);
+        assert_eq!(s.grid_index(0.3), Ok(300));
+        assert_eq!(s.grid_index(0.0), Ok(0));
+        assert_eq!(s.grid_index(120.0), Ok(120_000));
+        assert_eq!(s.grid_index(0.1 + 0.2), Ok(300));
+        match s.grid_index(0.0005) {
+            Err(GridError::OffGrid { below, above, .. }) => {
+                assert_eq!((below, above), (0.0, 0.001))
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            s.grid_index(120.001),
+            Err(GridError::Outside { .. })
+        ));
+        assert!(matches!(
+            s.grid_index(-0.001),
+            Err(GridError::Outside { .. })
+        ));
+        assert!(matches!(
+            s.grid_index(f64::NAN),
+            Err(GridError::Outside { .. })
+        ));
+        let s = sim(0.1, 0.7, 0.1);
+        assert_eq!(s.grid_index(0.7), Ok(6));
+    }
+
+    #[test]
+    fn event_points_expand_every_and_report_the_failing_occurrence() {
+        let s = sim(0.0, 1.0, 0.1);
+        let mut ks = vec![];
+        let every = |first, period| EventTimes::Every { first, period };
+        s.event_points(&every(0.2, 0.3), |k| ks.push(k)).unwrap();
+        assert_eq!(ks, [2, 5, 8]);
+        ks.clear();
+        s.event_points(&EventTimes::At(vec![0.5, 0.1]), |k| ks.push(k))
+            .unwrap();
+        assert_eq!(ks, [5, 1]);
+        // 0.15 s is not a multiple of the step: the second occurrence (0.35 s) is off the grid
+        let e = s.event_points(&every(0.2, 0.15), |_| {}).unwrap_err();
+        assert!(matches!(e, (1, GridError::OffGrid { .. })), "{e:?}");
+        let e = s.event_points(&every(0.2, 0.05), |_| {}).unwrap_err();
+        assert!(matches!(e, (0, GridError::Period { .. })), "{e:?}");
+        let e = s.event_points(&every(1.5, 0.1), |_| {}).unwrap_err();
+        assert!(matches!(e, (0, GridError::Outside { .. })), "{e:?}");
+        let e = s
+            .event_points(&EventTimes::At(vec![0.1, 0.25]), |_| {})
+            .unwrap_err();
+        assert!(matches!(e, (1, GridError::OffGrid { .. })), "{e:?}");
+    }
+
+    #[test]
+    fn windows_must_lie_inside_the_run_and_hold_a_point() {
+        let s = sim(0.0, 10.0, 0.5);
+        let w = |from, to| Window { from, to };
+        assert!(s.check_window(&w(0.0, 10.0)).is_ok());
+        assert!(s.check_window(&w(2.2, 2.6)).is_ok());
+        assert!(s.check_window(&w(2.5, 2.5)).is_ok());
+        let e = s.check_window(&w(5.0, 12.0)).unwrap_err();
+        assert!(e.contains("outside the run [0, 10]"), "{e}");
+        assert!(s.check_window(&w(-1.0, 2.0)).is_err());
+        let e = s.check_window(&w(2.1, 2.4)).unwrap_err();
+        assert!(e.contains("no communication point"), "{e}");
+        assert!(s.check_window(&w(3.0, 2.0)).is_err());
     }
 
     #[test]
