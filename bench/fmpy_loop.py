@@ -16,6 +16,7 @@ import json
 import math
 import platform
 import random
+import shutil
 import sys
 import time
 
@@ -104,12 +105,20 @@ def main():
 
     pmd = read_model_description(args.plant)
     cmd = read_model_description(args.ctrl)
-    pdir = extract(args.plant)
-    cdir = extract(args.ctrl)
     n = int(round(args.stop / args.step))
     rng = random.Random(1)
     noise = [[rng.gauss(0.0, args.std) for _ in range(n + 1)] for _ in range(3)]
-    trials = [trial(args, FMU2Slave, pmd, pdir, cmd, cdir, noise) for _ in range(args.trials)]
+    # extract() unzips into fresh temporary directories; remove them however the trials end.
+    dirs = []
+    try:
+        pdir = extract(args.plant)
+        dirs.append(pdir)
+        cdir = extract(args.ctrl)
+        dirs.append(cdir)
+        trials = [trial(args, FMU2Slave, pmd, pdir, cmd, cdir, noise) for _ in range(args.trials)]
+    finally:
+        for d in dirs:
+            shutil.rmtree(d, ignore_errors=True)
     print(
         json.dumps(
             {

@@ -12,31 +12,29 @@ use std::cell::Cell;
 thread_local! {
     // const-initialized, no destructor: touching it never allocates (no TLS registration).
     static COUNT: Cell<u64> = const { Cell::new(0) };
-    static BYTES: Cell<u64> = const { Cell::new(0) };
 }
 
 pub struct CountingAlloc;
 
-fn note(size: usize) {
+fn note() {
     // try_with: the thread may be tearing down its TLS.
     let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-    let _ = BYTES.try_with(|b| b.set(b.get() + size as u64));
 }
 
 // SAFETY: every call is forwarded unchanged to `System`; counting touches only thread-locals.
 unsafe impl GlobalAlloc for CountingAlloc {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note(layout.size());
+        note();
         // SAFETY: forwarded contract.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note(layout.size());
+        note();
         // SAFETY: forwarded contract.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note(new_size);
+        note();
         // SAFETY: forwarded contract.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -50,11 +48,6 @@ unsafe impl GlobalAlloc for CountingAlloc {
 /// global allocator).
 pub fn thread_allocations() -> u64 {
     COUNT.with(|c| c.get())
-}
-
-/// Bytes requested so far by the calling thread.
-pub fn thread_bytes() -> u64 {
-    BYTES.with(|b| b.get())
 }
 
 /// Allocations `f` made on this thread, with its result.

@@ -33,28 +33,17 @@ pub struct FmpyTiming {
     pub steps: u64,
 }
 
-/// `explicit`, else `<workspace>/.venv/bin/python`, else `/tmp/venvtest/bin/python`.
+/// `explicit`, else `<workspace>/.venv/bin/python` (the venv tests/run_python.sh creates).
 pub fn find_python(workspace: &Path, explicit: Option<&Path>) -> Result<PathBuf, FmpyError> {
     if let Some(p) = explicit {
         return Ok(p.to_path_buf());
     }
-    let candidates = [
-        workspace.join(".venv/bin/python"),
-        PathBuf::from("/tmp/venvtest/bin/python"),
-    ];
-    candidates
-        .iter()
-        .find(|p| p.is_file())
-        .cloned()
-        .ok_or_else(|| {
-            FmpyError::NoPython(
-                candidates
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            )
-        })
+    let venv = workspace.join(".venv/bin/python");
+    if venv.is_file() {
+        Ok(venv)
+    } else {
+        Err(FmpyError::NoPython(venv.display().to_string()))
+    }
 }
 
 /// Parse the script's JSON report.

@@ -36,7 +36,7 @@ struct Args {
     /// <workspace>/target/fmu).
     #[arg(long)]
     fmu_dir: Option<PathBuf>,
-    /// Python interpreter with fmpy (default: .venv/bin/python, then /tmp/venvtest/bin/python).
+    /// Python interpreter with fmpy (default: <workspace>/.venv/bin/python).
     #[arg(long)]
     python: Option<PathBuf>,
     /// Skip the fmpy comparison.
@@ -240,9 +240,8 @@ fn real_main() -> Result<()> {
     // ---- 2. paper_realistic: runner vs in-process loop vs fmpy ----
     r.section("2. paper_realistic (FLQG, hgo_kalman, noisy positions, 1 ms, every output to MCAP)");
     let both = plant.is_ok() && ctrl.is_ok();
-    let mut runner_rt = None;
     if both {
-        runner_rt = closed_loop(&mut r, &b, &ws, &plant_path, &ctrl_path, &scratch, &args)?;
+        closed_loop(&mut r, &b, &ws, &plant_path, &ctrl_path, &scratch, &args)?;
     } else {
         let why = ctrl
             .as_ref()
@@ -255,7 +254,6 @@ fn real_main() -> Result<()> {
         r.target("runner ≤ 1.5× in-process loop time", "-".into(), None);
         r.target("runner ≥ 20× faster than fmpy loop", "-".into(), None);
     }
-    let _ = runner_rt;
 
     // ---- 3. the HGO sweep, 1 core vs all ----
     r.section("3. HGO sweep (8 × 6 grid of alpha1 × alpha2), 1 core vs all cores");
@@ -430,7 +428,7 @@ fn closed_loop(
     ctrl_path: &Path,
     scratch: &Path,
     args: &Args,
-) -> Result<Option<f64>> {
+) -> Result<()> {
     let plan = plans::paper_realistic(plant_path, ctrl_path, b.run_stop, H, plans::LAW_FLQR);
     // Warm-up (page cache of the FMUs, first dlopen), then the timed trials.
     exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, Some(scratch))?;
@@ -640,7 +638,7 @@ fn closed_loop(
         vs_fmpy.map_or("-".into(), |v| format!("{v:.1}×")),
         vs_fmpy.map(|v| v >= 20.0),
     );
-    Ok(Some(rt.median))
+    Ok(())
 }
 
 fn sweep(

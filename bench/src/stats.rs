@@ -38,17 +38,6 @@ impl Summary {
         }
         50.0 * (self.max - self.min) / self.median.abs()
     }
-
-    /// The same summary with every sample mapped through a monotone decreasing `f` (for example
-    /// wall time → rate): the median maps to the median, min and max swap.
-    pub fn map_decreasing(&self, f: impl Fn(f64) -> f64) -> Summary {
-        Summary {
-            median: f(self.median),
-            min: f(self.max),
-            max: f(self.min),
-            n: self.n,
-        }
-    }
 }
 
 /// Run `trial` `warmup + trials` times and summarize the last `trials` results.
@@ -93,14 +82,6 @@ mod tests {
     fn an_empty_or_non_finite_sample_set_has_no_summary() {
         assert!(Summary::of(&[]).is_none());
         assert!(Summary::of(&[1.0, f64::NAN]).is_none());
-    }
-
-    #[test]
-    fn mapping_through_a_decreasing_function_swaps_min_and_max() {
-        let s = Summary::of(&[1.0, 2.0, 4.0])
-            .unwrap()
-            .map_decreasing(|t| 8.0 / t);
-        assert_eq!((s.median, s.min, s.max), (4.0, 2.0, 8.0));
     }
 
     #[test]
