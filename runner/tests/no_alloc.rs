@@ -38,10 +38,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// A loop with everything the step path does: two instances, a noisy connection with gain,
-/// set and add stimuli, events, metrics, decimated logging, Gauss–Seidel or Jacobi.
+/// A loop with everything the step path does: three instances, a noisy connection with gain,
+/// set and add stimuli, periodic events on a held input, metrics, decimated logging,
+/// Gauss–Seidel or Jacobi.
 fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
-    let mut p = lag_plan(&["a", "b"], stop, 0.01);
+    let mut p = lag_plan(&["a", "b", "c"], stop, 0.01);
     p.simulation.algorithm = alg;
     p.logging.decimation = 3;
     p.connections = vec![Connection {
@@ -76,6 +77,19 @@ fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
             mode: StimulusMode::Add,
         },
     ];
+    // `c.u` is neither connected nor set by a stimulus: a periodic event adds to its held value
+    // (apply_events and EventSchedule::due on the step path). The schedule is expanded at
+    // setup, one entry per occurrence, so the occurrences are the last 0.5 s of the run: six in
+    // every run length, and the setup allocations stay independent of N.
+    p.events = vec![Event {
+        target: var("c", "u"),
+        action: EventAction::Add,
+        value: 0.5,
+        when: EventTimes::Every {
+            first: stop - 0.5,
+            period: 0.1,
+        },
+    }];
     p.metrics = vec![Metric {
         name: "rmse_b".into(),
         signal: var("b", "y"),
@@ -103,11 +117,19 @@ fn count_allocations(plan: &Plan, logging_on: bool) -> usize {
     COUNTING.store(false, Ordering::SeqCst);
     assert!(r.failure.is_none(), "{:?}", r.failure);
     assert_eq!(r.trace.completed, Some(plan.step_count()));
+    // The events ran: `c` starts at rest with u = 0, so only they can move its state.
+    let y_c = r.trace.logged("c", "y").unwrap();
+    assert!(
+        y_c.last().is_some_and(|y| *y > 0.1),
+        "the events drove `c.u`: {:?}",
+        y_c.last()
+    );
     let per_instance = plan.step_count() as usize;
     let expected = if logging_on {
         // the ring's last messages plus the "dropped" note, per instance
-        2 * (per_instance.min(dipc_runner::import::LOG_CAPACITY)
-            + usize::from(per_instance > dipc_runner::import::LOG_CAPACITY))
+        plan.instances.len()
+            * (per_instance.min(dipc_runner::import::LOG_CAPACITY)
+                + usize::from(per_instance > dipc_runner::import::LOG_CAPACITY))
     } else {
         0
     };
@@ -127,7 +149,7 @@ fn the_step_loop_allocates_nothing_for_either_algorithm() {
             "{alg:?}: {n} allocations for 300 steps, {n2} for 600"
         );
     }
-    // An FMU that logs on every step (both instances; 2000 and 4000 messages each, more than
+    // An FMU that logs on every step (every instance; 2000 and 4000 messages each, more than
     // the log ring holds): the messages go into preallocated slots, so the count is still
     // independent of the run length, and the kept messages are bounded.
     let n = count_allocations(&busy_plan(20.0, Algorithm::GaussSeidel), true);
