@@ -4,9 +4,8 @@
 //! state and a closed loop against the in-process plant.
 
 use fmi2_md::ModelDescription;
-use fmi2_test_support::harness::{so_path, Api, Callbacks, Comp, Fmu, Status, ERROR, OK};
-use fmi2_test_support::Log;
-use std::ffi::{c_char, c_int, c_void, CString};
+use fmi2_test_support::harness::{so_path, Api, Fmu, Inst, ERROR, OK};
+use std::ffi::{c_char, c_void};
 use std::sync::OnceLock;
 
 fn fmu() -> &'static Fmu {
@@ -20,10 +19,6 @@ fn api() -> &'static Api {
 
 fn md() -> &'static ModelDescription {
     &fmu().md
-}
-
-fn vr(name: &str) -> u32 {
-    fmu().vr(name)
 }
 
 const Y: [&str; 6] = [
@@ -44,62 +39,18 @@ const XHAT: [&str; 6] = [
 ];
 const H: f64 = 1e-3;
 
-struct Inst {
-    c: Comp,
-    log: Box<Log>,
-    _cb: Box<Callbacks>,
-    _name: CString,
+/// What the controller's tests add to the shared instance handle.
+trait ControllerInst {
+    fn set_y(&self, y: &[f64; 6]);
+    /// u, the six estimates, fuzzy_e and fuzzy_ec as raw bits.
+    fn outputs(&self) -> Vec<u64>;
 }
 
-impl Inst {
-    fn new(name: &str) -> Inst {
-        let log = Box::<Log>::default();
-        let cb = Box::new(Callbacks::logging_to(&log));
-        let cname = CString::new(name).unwrap();
-        let guid = CString::new(md().guid.clone()).unwrap();
-        let c = unsafe {
-            (api().fmi2Instantiate)(cname.as_ptr(), 1, guid.as_ptr(), c"".as_ptr(), &*cb, 0, 0)
-        };
-        assert!(!c.is_null(), "instantiate failed: {}", log.text());
-        Inst {
-            c,
-            log,
-            _cb: cb,
-            _name: cname,
-        }
-    }
-    fn set(&self, name: &str, v: f64) -> Status {
-        unsafe { (api().fmi2SetReal)(self.c, &vr(name), 1, &v) }
-    }
-    fn set_int(&self, name: &str, v: c_int) -> Status {
-        unsafe { (api().fmi2SetInteger)(self.c, &vr(name), 1, &v) }
-    }
-    fn set_bool(&self, name: &str, v: bool) -> Status {
-        let b = v as c_int;
-        unsafe { (api().fmi2SetBoolean)(self.c, &vr(name), 1, &b) }
-    }
-    fn get(&self, name: &str) -> f64 {
-        let mut v = f64::NAN;
-        let s = unsafe { (api().fmi2GetReal)(self.c, &vr(name), 1, &mut v) };
-        assert_eq!(s, OK, "get {name}: {}", self.log.text());
-        v
-    }
+impl ControllerInst for Inst {
     fn set_y(&self, y: &[f64; 6]) {
         for (n, v) in Y.iter().zip(y) {
             assert_eq!(self.set(n, *v), OK);
         }
-    }
-    fn enter(&self) {
-        unsafe {
-            assert_eq!((api().fmi2SetupExperiment)(self.c, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!((api().fmi2EnterInitializationMode)(self.c), OK);
-        }
-    }
-    fn exit(&self) -> Status {
-        unsafe { (api().fmi2ExitInitializationMode)(self.c) }
-    }
-    fn step(&self, t: f64, h: f64) -> Status {
-        unsafe { (api().fmi2DoStep)(self.c, t, h, 1) }
     }
     fn outputs(&self) -> Vec<u64> {
         std::iter::once("u")
@@ -110,10 +61,8 @@ impl Inst {
     }
 }
 
-impl Drop for Inst {
-    fn drop(&mut self) {
-        unsafe { (api().fmi2FreeInstance)(self.c) };
-    }
+fn new_inst(name: &str) -> Inst {
+    Inst::new(fmu(), name)
 }
 
 #[test]
@@ -162,13 +111,13 @@ fn embedded_description_is_the_contract() {
 
 #[test]
 fn step_before_initialization_is_an_error() {
-    let i = Inst::new("early");
+    let i = new_inst("early");
     assert_eq!(i.step(0.0, H), ERROR);
 }
 
 #[test]
 fn initialization_designs_the_gain_and_computes_u_at_t0() {
-    let i = Inst::new("init");
+    let i = new_inst("init");
     i.enter();
     let y = [0.05, 0.1, -0.05, 0.2, -0.3, 0.1];
     i.set_y(&y);
@@ -185,7 +134,7 @@ fn initialization_designs_the_gain_and_computes_u_at_t0() {
 
 #[test]
 fn explicit_gain_is_used_and_reported() {
-    let i = Inst::new("explicit");
+    let i = new_inst("explicit");
     i.enter();
     assert_eq!(i.set_bool("use_explicit_gain", true), OK);
     assert_eq!(i.set("K1", 4.0), OK);
@@ -196,7 +145,7 @@ fn explicit_gain_is_used_and_reported() {
 
 #[test]
 fn design_failure_is_an_error_with_the_reason_logged() {
-    let i = Inst::new("bad-r");
+    let i = new_inst("bad-r");
     i.enter();
     assert_eq!(i.set("R", 0.0), OK);
     assert_eq!(i.exit(), ERROR);
@@ -206,7 +155,7 @@ fn design_failure_is_an_error_with_the_reason_logged() {
         i.log.text()
     );
 
-    let j = Inst::new("unweighted-cart");
+    let j = new_inst("unweighted-cart");
     j.enter();
     assert_eq!(j.set("Q1", 0.0), OK);
     assert_eq!(j.set("Q4", 0.0), OK);
@@ -216,7 +165,7 @@ fn design_failure_is_an_error_with_the_reason_logged() {
 
 #[test]
 fn step_must_be_a_multiple_of_ts() {
-    let i = Inst::new("ts");
+    let i = new_inst("ts");
     i.enter();
     assert_eq!(i.set("Ts", 2e-3), OK);
     assert_eq!(i.exit(), OK);
@@ -241,7 +190,7 @@ fn step_must_be_a_multiple_of_ts() {
 
 #[test]
 fn a_step_of_more_than_a_million_samples_is_refused() {
-    let i = Inst::new("long");
+    let i = new_inst("long");
     i.enter();
     assert_eq!(i.set("Ts", 1e-6), OK);
     assert_eq!(i.exit(), OK);
@@ -258,7 +207,7 @@ fn a_step_of_more_than_a_million_samples_is_refused() {
 
 #[test]
 fn non_finite_inputs_are_refused() {
-    let i = Inst::new("nan");
+    let i = new_inst("nan");
     i.enter();
     assert_eq!(i.exit(), OK);
     assert_ne!(i.set("y_theta1", f64::NAN), OK);
@@ -267,7 +216,7 @@ fn non_finite_inputs_are_refused() {
 }
 
 fn flqg(name: &str) -> Inst {
-    let i = Inst::new(name);
+    let i = new_inst(name);
     i.enter();
     assert_eq!(i.set_int("law", 2), OK);
     assert_eq!(i.set_int("estimator", 4), OK);
@@ -321,7 +270,7 @@ fn serialized_state_restores_into_another_instance() {
         b
     };
     let expected = drive(&src, 0.1, 100);
-    let dst = Inst::new("dst");
+    let dst = new_inst("dst");
     unsafe {
         let mut st: *mut c_void = std::ptr::null_mut();
         assert_eq!(
@@ -349,7 +298,7 @@ fn closed_loop_with_the_plant_recovers_from_30_degrees() {
     let p = PlantParams::default();
     let b = p.lumped();
     for (law, est) in [(1, 1), (2, 1), (1, 4), (2, 4)] {
-        let i = Inst::new("loop");
+        let i = new_inst("loop");
         i.enter();
         assert_eq!(i.set_int("law", law), OK);
         assert_eq!(i.set_int("estimator", est), OK);

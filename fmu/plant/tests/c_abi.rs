@@ -4,9 +4,8 @@
 
 use dipc_plant::model::MAX_RK4_STEPS_PER_STEP;
 use fmi2_md::ModelDescription;
-use fmi2_test_support::harness::{so_path, Api, Callbacks, Comp, Fmu, Status, DISCARD, ERROR, OK};
-use fmi2_test_support::Log;
-use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use fmi2_test_support::harness::{so_path, Api, Callbacks, Fmu, Inst, DISCARD, ERROR, OK};
+use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::OnceLock;
 
 unsafe fn cstr(p: *const c_char) -> String {
@@ -38,70 +37,18 @@ const STATES: [&str; 6] = [
     "theta0", "theta1", "theta2", "dtheta0", "dtheta1", "dtheta2",
 ];
 
-/// A live instance with its own log; freed on drop.
-struct Inst {
-    c: Comp,
-    log: Box<Log>,
-    _cb: Box<Callbacks>,
-    _name: CString,
+/// What the plant's tests add to the shared instance handle.
+trait PlantInst {
+    fn states(&self) -> [f64; 6];
+    /// `n` steps of `h` from `t0`; returns the states after each step as raw bits.
+    fn run(&self, t0: f64, h: f64, n: usize) -> Vec<[u64; 6]>;
 }
 
-impl Inst {
-    fn with(name: &str, kind: c_int, guid: &str) -> (Comp, Box<Log>, Box<Callbacks>, CString) {
-        let log = Box::<Log>::default();
-        let cb = Box::new(Callbacks::logging_to(&log));
-        let name = CString::new(name).unwrap();
-        let guid = CString::new(guid).unwrap();
-        let c = unsafe {
-            (api().fmi2Instantiate)(name.as_ptr(), kind, guid.as_ptr(), c"".as_ptr(), &*cb, 0, 0)
-        };
-        (c, log, cb, name)
-    }
-
-    fn new(name: &str) -> Inst {
-        let (c, log, cb, name) = Inst::with(name, 1, &md().guid);
-        assert!(!c.is_null(), "instantiate failed: {:?}", log.take());
-        Inst {
-            c,
-            log,
-            _cb: cb,
-            _name: name,
-        }
-    }
-
-    fn set(&self, name: &str, v: f64) -> Status {
-        unsafe { (api().fmi2SetReal)(self.c, &vr(name), 1, &v) }
-    }
-
-    fn get(&self, name: &str) -> f64 {
-        let mut v = f64::NAN;
-        let s = unsafe { (api().fmi2GetReal)(self.c, &vr(name), 1, &mut v) };
-        assert_eq!(s, OK, "get {name}: {:?}", self.log.take());
-        v
-    }
-
+impl PlantInst for Inst {
     fn states(&self) -> [f64; 6] {
         STATES.map(|n| self.get(n))
     }
 
-    /// Instantiated → setup → init → stepComplete, with θ1 = θ2 = `angle`.
-    fn initialized(name: &str, angle: f64) -> Inst {
-        let i = Inst::new(name);
-        unsafe {
-            assert_eq!((api().fmi2SetupExperiment)(i.c, 0, 0.0, 0.0, 0, 0.0), OK);
-            assert_eq!(i.set("theta1_start", angle), OK);
-            assert_eq!(i.set("theta2_start", angle), OK);
-            assert_eq!((api().fmi2EnterInitializationMode)(i.c), OK);
-            assert_eq!((api().fmi2ExitInitializationMode)(i.c), OK);
-        }
-        i
-    }
-
-    fn step(&self, t: f64, h: f64) -> Status {
-        unsafe { (api().fmi2DoStep)(self.c, t, h, 1) }
-    }
-
-    /// `n` steps of `h` from `t0`; returns the states after each step as raw bits.
     fn run(&self, t0: f64, h: f64, n: usize) -> Vec<[u64; 6]> {
         (0..n)
             .map(|k| {
@@ -113,10 +60,21 @@ impl Inst {
     }
 }
 
-impl Drop for Inst {
-    fn drop(&mut self) {
-        unsafe { (api().fmi2FreeInstance)(self.c) };
+fn new_inst(name: &str) -> Inst {
+    Inst::new(fmu(), name)
+}
+
+/// Instantiated → setup → init → stepComplete, with θ1 = θ2 = `angle`.
+fn initialized(name: &str, angle: f64) -> Inst {
+    let i = new_inst(name);
+    unsafe {
+        assert_eq!((api().fmi2SetupExperiment)(i.c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(i.set("theta1_start", angle), OK);
+        assert_eq!(i.set("theta2_start", angle), OK);
+        assert_eq!((api().fmi2EnterInitializationMode)(i.c), OK);
+        assert_eq!((api().fmi2ExitInitializationMode)(i.c), OK);
     }
+    i
 }
 
 const H: f64 = 1e-3;
@@ -162,7 +120,7 @@ fn embedded_description_is_the_contract() {
 
 #[test]
 fn energy_is_conserved_without_input_through_the_fmu() {
-    let i = Inst::initialized("energy", DEG30);
+    let i = initialized("energy", DEG30);
     let e0 = i.get("energy");
     let mut worst: f64 = 0.0;
     for k in 0..10_000 {
@@ -191,7 +149,7 @@ fn energy_is_conserved_without_input_through_the_fmu() {
 
 #[test]
 fn call_sequence_errors_name_the_instance_and_the_function() {
-    let i = Inst::new("seq-check");
+    let i = new_inst("seq-check");
     let a = api();
     unsafe {
         assert_eq!(i.step(0.0, H), ERROR);
@@ -256,10 +214,15 @@ fn null_instance_is_an_error_and_freeing_null_is_a_no_op() {
 
 #[test]
 fn instantiate_refuses_wrong_guid_model_exchange_and_missing_callbacks() {
-    let (c, log, _cb, _n) = Inst::with("bad-guid", 1, "{00000000-0000-0000-0000-000000000000}");
+    let (c, log, _cb, _n) = Inst::instantiate(
+        fmu(),
+        "bad-guid",
+        1,
+        "{00000000-0000-0000-0000-000000000000}",
+    );
     assert!(c.is_null());
     assert!(log.any("GUID"), "{:?}", log.take());
-    let (c, log, _cb, _n) = Inst::with("me", 0, &md().guid);
+    let (c, log, _cb, _n) = Inst::instantiate(fmu(), "me", 0, &md().guid);
     assert!(c.is_null());
     assert!(log.any("Co-Simulation"), "{:?}", log.take());
     let guid = CString::new(md().guid.clone()).unwrap();
@@ -296,7 +259,7 @@ fn instantiate_refuses_wrong_guid_model_exchange_and_missing_callbacks() {
 
 #[test]
 fn unknown_value_reference_is_an_error_naming_it() {
-    let i = Inst::initialized("vr", 0.0);
+    let i = initialized("vr", 0.0);
     let mut x = [0.0; 2];
     unsafe {
         assert_eq!(
@@ -324,7 +287,7 @@ fn unknown_value_reference_is_an_error_naming_it() {
 
 #[test]
 fn fixed_parameters_are_refused_after_initialization_and_outputs_always() {
-    let i = Inst::new("fixed");
+    let i = new_inst("fixed");
     assert_eq!(
         i.set("m0", 1.0),
         OK,
@@ -349,7 +312,7 @@ fn fixed_parameters_are_refused_after_initialization_and_outputs_always() {
 
 #[test]
 fn non_finite_inputs_are_refused_and_never_reach_the_outputs() {
-    let i = Inst::initialized("nan", DEG30);
+    let i = initialized("nan", DEG30);
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         assert_eq!(i.set("u", bad), ERROR);
         assert_eq!(i.set("F_dist", bad), ERROR);
@@ -359,14 +322,14 @@ fn non_finite_inputs_are_refused_and_never_reach_the_outputs() {
     i.run(0.0, H, 10);
     assert!(i.states().iter().all(|x| x.is_finite()));
     // A parameter out of its declared range is refused too.
-    let j = Inst::new("range");
+    let j = new_inst("range");
     assert_eq!(j.set("max_step", 0.0), ERROR);
     assert_eq!(j.set("g", f64::NAN), ERROR);
 }
 
 #[test]
 fn a_step_that_blows_up_is_discarded_with_a_message() {
-    let i = Inst::initialized("blowup", DEG30);
+    let i = initialized("blowup", DEG30);
     assert_eq!(i.set("u", 1e300), OK);
     assert_eq!(i.step(0.0, 1.0), DISCARD);
     assert!(i.log.any("non-finite"), "{:?}", i.log.take());
@@ -386,7 +349,7 @@ fn a_step_that_blows_up_is_discarded_with_a_message() {
 
 #[test]
 fn bad_step_size_or_communication_point_is_an_error() {
-    let i = Inst::initialized("time", 0.1);
+    let i = initialized("time", 0.1);
     assert_eq!(i.step(0.0, 0.0), ERROR);
     assert_eq!(i.step(0.0, -H), ERROR);
     assert_eq!(i.step(0.0, f64::NAN), ERROR);
@@ -402,7 +365,7 @@ fn bad_step_size_or_communication_point_is_an_error() {
 
 #[test]
 fn a_step_of_more_than_a_million_rk4_steps_is_refused_and_harmless() {
-    let i = Inst::initialized("long", 0.1);
+    let i = initialized("long", 0.1);
     let before = i.states().map(f64::to_bits);
     // The longest step accepted is MAX_RK4_STEPS_PER_STEP RK4 steps of max_step (at the default
     // max_step of 0.5 ms: 500 s); one RK4 step more is refused.
@@ -432,7 +395,7 @@ fn a_step_of_more_than_a_million_rk4_steps_is_refused_and_harmless() {
 
 #[test]
 fn junk_bytes_to_deserialize_are_an_error() {
-    let i = Inst::initialized("junk", DEG30);
+    let i = initialized("junk", DEG30);
     let a = api();
     unsafe {
         let mut st: *mut c_void = std::ptr::null_mut();
@@ -490,7 +453,7 @@ fn junk_bytes_to_deserialize_are_an_error() {
 
 #[test]
 fn fmu_state_round_trip_reproduces_the_trajectory_bit_for_bit() {
-    let i = Inst::initialized("state", DEG30);
+    let i = initialized("state", DEG30);
     let a = api();
     i.run(0.0, H, 300);
     unsafe {
@@ -512,7 +475,7 @@ fn fmu_state_round_trip_reproduces_the_trajectory_bit_for_bit() {
 #[test]
 fn serialized_state_restores_into_another_instance_bit_for_bit() {
     let a = api();
-    let src = Inst::initialized("src", DEG30);
+    let src = initialized("src", DEG30);
     assert_eq!(src.set("shift_theta0", 0.25), OK);
     src.run(0.0, H, 400);
     let bytes = unsafe {
@@ -530,7 +493,7 @@ fn serialized_state_restores_into_another_instance_bit_for_bit() {
     };
     let expected = src.run(0.4, H, 600);
     // A fresh instance that was never initialized, with other parameters set.
-    let dst = Inst::new("dst");
+    let dst = new_inst("dst");
     assert_eq!(dst.set("m0", 3.0), OK);
     unsafe {
         let mut st: *mut c_void = std::ptr::null_mut();
@@ -553,8 +516,8 @@ fn serialized_state_restores_into_another_instance_bit_for_bit() {
 
 #[test]
 fn shift_theta0_moves_the_cart_by_the_change() {
-    let plain = Inst::initialized("plain", DEG30);
-    let shifted = Inst::initialized("shifted", DEG30);
+    let plain = initialized("plain", DEG30);
+    let shifted = initialized("shifted", DEG30);
     plain.run(0.0, H, 100);
     shifted.run(0.0, H, 100);
     assert_eq!(shifted.set("shift_theta0", 0.5), OK);
@@ -580,7 +543,7 @@ fn shift_theta0_moves_the_cart_by_the_change() {
 
 #[test]
 fn shift_at_initialization_is_the_baseline() {
-    let i = Inst::new("baseline");
+    let i = new_inst("baseline");
     assert_eq!(i.set("shift_theta0", 2.0), OK);
     unsafe {
         (api().fmi2EnterInitializationMode)(i.c);
@@ -593,7 +556,7 @@ fn shift_at_initialization_is_the_baseline() {
 
 #[test]
 fn outputs_during_initialization_follow_the_start_parameters() {
-    let i = Inst::new("init");
+    let i = new_inst("init");
     unsafe {
         (api().fmi2EnterInitializationMode)(i.c);
     }
@@ -614,10 +577,10 @@ fn outputs_during_initialization_follow_the_start_parameters() {
 
 #[test]
 fn two_threads_run_independent_instances() {
-    let reference = |angle: f64| Inst::initialized("ref", angle).run(0.0, H, 2000);
+    let reference = |angle: f64| initialized("ref", angle).run(0.0, H, 2000);
     let (ra, rb) = (reference(0.1), reference(-0.4));
-    let ta = std::thread::spawn(|| Inst::initialized("thread-a", 0.1).run(0.0, H, 2000));
-    let tb = std::thread::spawn(|| Inst::initialized("thread-b", -0.4).run(0.0, H, 2000));
+    let ta = std::thread::spawn(|| initialized("thread-a", 0.1).run(0.0, H, 2000));
+    let tb = std::thread::spawn(|| initialized("thread-b", -0.4).run(0.0, H, 2000));
     assert_eq!(ta.join().unwrap(), ra);
     assert_eq!(tb.join().unwrap(), rb);
     assert_ne!(ra, rb);
@@ -632,7 +595,7 @@ fn rss_pages() -> usize {
 fn thousands_of_instantiate_free_cycles_do_not_leak() {
     let a = api();
     let cycle = || {
-        let i = Inst::initialized("cycle", 0.2);
+        let i = initialized("cycle", 0.2);
         i.run(0.0, H, 3);
         unsafe {
             let mut st: *mut c_void = std::ptr::null_mut();
@@ -663,7 +626,7 @@ fn fmu_states_left_over_at_free_instance_are_freed_with_it() {
     // importer: fmi2FreeInstance must release them (a snapshot is ~1 KiB; 10 × 3000 leaked
     // ones would be > 20 MiB).
     let cycle = |bytes: &mut Vec<u8>| {
-        let i = Inst::initialized("orphans", 0.2);
+        let i = initialized("orphans", 0.2);
         i.run(0.0, H, 2);
         unsafe {
             for k in 0..10 {
@@ -706,7 +669,7 @@ fn fmu_states_left_over_at_free_instance_are_freed_with_it() {
 
 #[test]
 fn debug_logging_honours_categories_and_refuses_unknown_ones() {
-    let i = Inst::new("logging");
+    let i = new_inst("logging");
     let a = api();
     unsafe {
         let calls = [c"logCalls".as_ptr()];
@@ -745,7 +708,7 @@ fn debug_logging_honours_categories_and_refuses_unknown_ones() {
 
 #[test]
 fn unsupported_functions_return_errors() {
-    let i = Inst::initialized("unsupported", 0.0);
+    let i = initialized("unsupported", 0.0);
     let a = api();
     let (mut out, order) = (0.0, 1);
     unsafe {
@@ -779,7 +742,7 @@ fn unsupported_functions_return_errors() {
 
 /// Run 2 s from 30°/30° with the given `max_step`; the final state.
 fn final_state_with_max_step(max_step: f64) -> [f64; 6] {
-    let i = Inst::new("conv");
+    let i = new_inst("conv");
     assert_eq!(i.set("max_step", max_step), OK);
     assert_eq!(i.set("theta1_start", DEG30), OK);
     assert_eq!(i.set("theta2_start", DEG30), OK);

@@ -1,9 +1,10 @@
 //! The C-ABI test harness shared by the FMU crates' `tests/c_abi.rs` (feature `harness`): the
-//! FMI 2.0 function table resolved from a dlopened binary, its embedded modelDescription, and
-//! where cargo put the freshly built `cdylib`.
+//! FMI 2.0 function table resolved from a dlopened binary, its embedded modelDescription, where
+//! cargo put the freshly built `cdylib`, and [`Inst`], a live instance with its own log.
 
+use crate::Log;
 use fmi2_md::ModelDescription;
-use std::ffi::{c_char, c_int, c_void};
+use std::ffi::{c_char, c_int, c_void, CString};
 
 pub type Comp = *mut c_void;
 pub type Status = c_int;
@@ -134,5 +135,98 @@ impl Fmu {
             .variable(name)
             .unwrap_or_else(|| panic!("no variable {name}"))
             .value_reference
+    }
+}
+
+/// What one `fmi2Instantiate` call returned (possibly NULL), with the log it writes to and the
+/// callback table and name it was given (kept alive with it).
+pub type Instantiated = (Comp, Box<Log>, Box<Callbacks>, CString);
+
+/// A live Co-Simulation instance of a loaded FMU with its own log; freed on drop.
+pub struct Inst {
+    pub fmu: &'static Fmu,
+    pub c: Comp,
+    pub log: Box<Log>,
+    _cb: Box<Callbacks>,
+    _name: CString,
+}
+
+impl Inst {
+    /// Call `fmi2Instantiate(name, kind, guid)` (kind 0 = ModelExchange, 1 = CoSimulation), with
+    /// the test logger writing into a fresh log; no resource location, not visible, no logging.
+    pub fn instantiate(fmu: &Fmu, name: &str, kind: c_int, guid: &str) -> Instantiated {
+        let log = Box::<Log>::default();
+        let cb = Box::new(Callbacks::logging_to(&log));
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(guid).unwrap();
+        let c = unsafe {
+            (fmu.api.fmi2Instantiate)(name.as_ptr(), kind, guid.as_ptr(), c"".as_ptr(), &*cb, 0, 0)
+        };
+        (c, log, cb, name)
+    }
+
+    /// A Co-Simulation instance with the FMU's own GUID (panics if instantiation fails).
+    pub fn new(fmu: &'static Fmu, name: &str) -> Inst {
+        let (c, log, cb, name) = Inst::instantiate(fmu, name, 1, &fmu.md.guid);
+        assert!(!c.is_null(), "instantiate failed: {}", log.text());
+        Inst {
+            fmu,
+            c,
+            log,
+            _cb: cb,
+            _name: name,
+        }
+    }
+
+    fn api(&self) -> &'static Api {
+        &self.fmu.api
+    }
+
+    pub fn set(&self, name: &str, v: f64) -> Status {
+        unsafe { (self.api().fmi2SetReal)(self.c, &self.fmu.vr(name), 1, &v) }
+    }
+
+    pub fn set_int(&self, name: &str, v: c_int) -> Status {
+        unsafe { (self.api().fmi2SetInteger)(self.c, &self.fmu.vr(name), 1, &v) }
+    }
+
+    pub fn set_bool(&self, name: &str, v: bool) -> Status {
+        let b = v as c_int;
+        unsafe { (self.api().fmi2SetBoolean)(self.c, &self.fmu.vr(name), 1, &b) }
+    }
+
+    /// The Real `name` (panics, with the log, unless `fmi2GetReal` returns OK).
+    pub fn get(&self, name: &str) -> f64 {
+        let mut v = f64::NAN;
+        let s = unsafe { (self.api().fmi2GetReal)(self.c, &self.fmu.vr(name), 1, &mut v) };
+        assert_eq!(s, OK, "get {name}: {}", self.log.text());
+        v
+    }
+
+    /// `fmi2SetupExperiment` (start 0, no tolerance, no stop time), then
+    /// `fmi2EnterInitializationMode`; both must return OK.
+    pub fn enter(&self) {
+        unsafe {
+            assert_eq!(
+                (self.api().fmi2SetupExperiment)(self.c, 0, 0.0, 0.0, 0, 0.0),
+                OK
+            );
+            assert_eq!((self.api().fmi2EnterInitializationMode)(self.c), OK);
+        }
+    }
+
+    pub fn exit(&self) -> Status {
+        unsafe { (self.api().fmi2ExitInitializationMode)(self.c) }
+    }
+
+    /// `fmi2DoStep(t, h)` with noSetFMUStatePriorToCurrentPoint = true.
+    pub fn step(&self, t: f64, h: f64) -> Status {
+        unsafe { (self.api().fmi2DoStep)(self.c, t, h, 1) }
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        unsafe { (self.api().fmi2FreeInstance)(self.c) };
     }
 }
