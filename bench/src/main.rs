@@ -256,18 +256,20 @@ fn real_main() -> Result<()> {
     }
 
     // ---- 3. the HGO sweep, 1 core vs all ----
-    r.section("3. HGO sweep (8 × 6 grid of alpha1 × alpha2), 1 core vs all cores");
     let sweep_plan = if both {
-        Some(sweep(
-            &mut r,
-            &b,
-            &ws,
-            &plant_path,
-            &ctrl_path,
-            &scratch,
-            cores,
-        )?)
+        // The title names the grid actually timed: the example's, or the fallback's.
+        let (plan, source, example_error) = sweep_plan(&b, &ws, &plant_path, &ctrl_path);
+        r.section(&format!(
+            "3. HGO sweep ({}), 1 core vs all cores",
+            plans::grid_label(&plan)
+        ));
+        if let Some(e) = example_error {
+            r.skip("examples/hgo_scan.dipc", &e);
+        }
+        sweep(&mut r, &b, &plan, source, &scratch, cores)?;
+        Some(plan)
     } else {
+        r.section("3. HGO sweep, 1 core vs all cores");
         r.skip("sweep", "needs both FMUs");
         r.target("sweep ≥ 1.8× faster on 2 cores", "-".into(), None);
         None
@@ -641,36 +643,48 @@ fn closed_loop(
     Ok(())
 }
 
-fn sweep(
-    r: &mut Report,
+/// The sweep to time: `examples/hgo_scan.dipc` if it compiles, else the fallback grid of
+/// [`plans::hgo_sweep`]; with where it came from and why the example was not used, if it exists
+/// and failed.
+fn sweep_plan(
     b: &Budget,
     ws: &Path,
     plant_path: &Path,
     ctrl_path: &Path,
+) -> (dipc_plan::Plan, &'static str, Option<String>) {
+    let example = ws.join("examples/hgo_scan.dipc");
+    let fallback = || plans::hgo_sweep(plant_path, ctrl_path, b.sweep_stop, H);
+    let fallback_source = "the equivalent plan in bench/src/plans.rs";
+    if !example.is_file() {
+        return (fallback(), fallback_source, None);
+    }
+    let fmu_dir = plant_path.parent().unwrap_or(Path::new("."));
+    match plans::compile_example(&example, &[fmu_dir]) {
+        Ok(p) => (
+            plans::with_stop(p, b.sweep_stop),
+            "examples/hgo_scan.dipc",
+            None,
+        ),
+        Err(e) => (fallback(), fallback_source, Some(e.to_string())),
+    }
+}
+
+fn sweep(
+    r: &mut Report,
+    b: &Budget,
+    plan: &dipc_plan::Plan,
+    source: &str,
     scratch: &Path,
     cores: usize,
-) -> Result<dipc_plan::Plan> {
-    let example = ws.join("examples/hgo_scan.dipc");
-    let mut plan = plans::hgo_sweep(plant_path, ctrl_path, b.sweep_stop, H);
-    let mut source = "the equivalent plan in bench/src/plans.rs".to_string();
-    if example.is_file() {
-        let fmu_dir = plant_path.parent().unwrap_or(Path::new("."));
-        match plans::compile_example(&example, &[fmu_dir]) {
-            Ok(p) => {
-                plan = plans::with_stop(p, b.sweep_stop);
-                source = "examples/hgo_scan.dipc".into();
-            }
-            Err(e) => r.skip("examples/hgo_scan.dipc", &e.to_string()),
-        }
-    }
+) -> Result<()> {
     let runs = plan.runs.len();
     // "1 core" is one CPU: jobs = 1 alone would still let each run's MCAP writer thread use
     // the other core. Both are shown; the target is judged against the pinned one.
     let (one, pinned) =
-        dipc_bench::affinity::on_one_cpu(|| time_plan(&plan, 1, b.sweep_trials, Some(scratch)));
+        dipc_bench::affinity::on_one_cpu(|| time_plan(plan, 1, b.sweep_trials, Some(scratch)));
     let one = one?;
-    let one_free = time_plan(&plan, 1, b.sweep_trials, Some(scratch))?;
-    let all = time_plan(&plan, 0, b.sweep_trials, Some(scratch))?;
+    let one_free = time_plan(plan, 1, b.sweep_trials, Some(scratch))?;
+    let all = time_plan(plan, 0, b.sweep_trials, Some(scratch))?;
     let wall = |t: &[ExecTiming]| {
         Summary::of(&t.iter().map(|x| x.wall_s).collect::<Vec<_>>()).expect("trials")
     };
@@ -686,7 +700,7 @@ fn sweep(
             }
         ),
         pm(&w1, "s", 2),
-        source,
+        source.to_string(),
     );
     r.row(
         &format!(
@@ -714,7 +728,7 @@ fn sweep(
         format!("{speedup:.2}×"),
         (cores >= 2).then_some(speedup >= 1.8),
     );
-    Ok(plan)
+    Ok(())
 }
 
 /// Execute one plan in this process (child side of the memory section).

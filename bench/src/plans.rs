@@ -186,6 +186,31 @@ pub fn hgo_sweep(plant_fmu: &Path, ctrl_fmu: &Path, stop: f64, step: f64) -> Pla
     plan
 }
 
+/// The grid a sweep plan's runs span, from their labels: "8 × 6 grid of eps × alpha1", the
+/// axis that varies slowest first (the DSL's and [`hgo_sweep`]'s order), each named by the part
+/// of its label after the last `.`. Runs without labels: "N runs".
+pub fn grid_label(plan: &Plan) -> String {
+    let keys: std::collections::BTreeSet<&String> =
+        plan.runs.iter().flat_map(|r| r.labels.keys()).collect();
+    // (changes between consecutive runs, distinct values, name) per label.
+    let mut axes: Vec<(usize, usize, &str)> = keys
+        .into_iter()
+        .map(|k| {
+            let vals: Vec<Option<&String>> = plan.runs.iter().map(|r| r.labels.get(k)).collect();
+            let changes = vals.windows(2).filter(|w| w[0] != w[1]).count();
+            let distinct = vals.iter().collect::<std::collections::BTreeSet<_>>().len();
+            (changes, distinct, k.rsplit('.').next().unwrap_or(k))
+        })
+        .collect();
+    axes.sort_by_key(|&(changes, _, _)| changes);
+    if axes.is_empty() {
+        return format!("{} runs", plan.runs.len());
+    }
+    let sizes: Vec<String> = axes.iter().map(|a| a.1.to_string()).collect();
+    let names: Vec<&str> = axes.iter().map(|a| a.2).collect();
+    format!("{} grid of {}", sizes.join(" × "), names.join(" × "))
+}
+
 /// Why an example script could not be turned into a plan.
 #[derive(Debug, thiserror::Error)]
 #[error("{path}: {message}")]
@@ -294,6 +319,30 @@ mod tests {
         let short = paper_realistic(p, c, 10.0, 1e-3, LAW_LQR);
         assert!(short.events.is_empty());
         short.check().unwrap();
+    }
+
+    #[test]
+    fn grid_label_names_the_axes_slowest_first_with_their_sizes() {
+        let (p, c) = fmus();
+        let mut plan = hgo_sweep(p, c, 20.0, 1e-3);
+        assert_eq!(grid_label(&plan), "8 × 6 grid of eps × alpha1");
+        // DSL-style keys (instance.variable), the other axis order: the label follows the runs.
+        plan.runs = (0..3)
+            .flat_map(|i| {
+                (0..2).map(move |j| Run {
+                    name: format!("{i}-{j}"),
+                    overrides: vec![],
+                    seed_offset: 0,
+                    labels: BTreeMap::from([
+                        ("ctrl.alpha1".to_string(), j.to_string()),
+                        ("ctrl.alpha2".to_string(), i.to_string()),
+                    ]),
+                })
+            })
+            .collect();
+        assert_eq!(grid_label(&plan), "3 × 2 grid of alpha2 × alpha1");
+        plan.runs.iter_mut().for_each(|r| r.labels.clear());
+        assert_eq!(grid_label(&plan), "6 runs");
     }
 
     #[test]
