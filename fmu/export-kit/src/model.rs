@@ -5,6 +5,7 @@
 //! share `0..n_int`, Booleans `0..n_bool`, Strings `0..n_string`. [`ModelDef::check`] enforces it,
 //! so the kit can index its [`Values`] store directly by value reference.
 
+use fmi2_md::rules::{allowed_initial, combination_is_legal};
 pub use fmi2_md::{Causality, Initial, Variability};
 
 /// The type and start value of a variable.
@@ -462,25 +463,16 @@ impl ModelDef {
         use Causality as C;
         use Initial as I;
         use Variability as V;
-        let legal = matches!(
-            (v.causality, v.variability, v.initial),
-            (C::Parameter, V::Fixed | V::Tunable, Some(I::Exact))
-                | (
-                    C::CalculatedParameter,
-                    V::Fixed | V::Tunable,
-                    Some(I::Calculated | I::Approx)
-                )
-                | (C::Input, V::Discrete | V::Continuous, None)
-                | (C::Output, V::Constant, Some(I::Exact))
-                | (C::Output, V::Discrete | V::Continuous, Some(_))
-                | (C::Local, V::Constant, Some(I::Exact))
-                | (
-                    C::Local,
-                    V::Fixed | V::Tunable,
-                    Some(I::Calculated | I::Approx)
-                )
-                | (C::Local, V::Discrete | V::Continuous, Some(_))
-        );
+        // The FMI 2.0 table (fmi2-md's rules), plus the kit's own stricter requirements: no
+        // `independent` variable, and `initial` always given explicitly where the standard
+        // allows it (never left to its default).
+        let legal = v.causality != C::Independent
+            && combination_is_legal(v.causality, v.variability)
+            && match (allowed_initial(v.causality, v.variability), v.initial) {
+                (Some((allowed, _)), Some(i)) => allowed.contains(&i),
+                (None, None) => true,
+                _ => false,
+            };
         if !legal {
             p.push(format!(
                 "`{}`: causality {:?}, variability {:?}, initial {:?} is not a legal FMI 2.0 combination",
