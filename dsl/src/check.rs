@@ -1772,6 +1772,17 @@ impl Checker<'_, '_> {
                         }
                     }
                 }
+                // The plan copies raw values (`to = gain·from + offset`): when the two ends'
+                // units differ (`deg` → `rad`, `degC` → `K`), fold the conversion of `from`
+                // into the input's unit into gain and offset. `gain` stays the dimensionless
+                // factor the script wrote, applied to the converted value.
+                let both = ta.dim.is_some() && tb.dim.is_some();
+                if both && (ta.factor != tb.factor || ta.offset != tb.offset) {
+                    let k = ta.factor / tb.factor;
+                    let k0 = (ta.offset - tb.offset) / tb.factor;
+                    c.offset += c.gain * k0;
+                    c.gain *= k;
+                }
                 Ok(c)
             })();
             match r {

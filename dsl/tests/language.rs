@@ -694,3 +694,30 @@ fn metric_windows_must_lie_inside_the_run() {
     compile("metric m = final(plant.theta1, from 9 s, to 10 s)\nsimulate to 10 s step 1 ms\n")
         .unwrap();
 }
+
+#[test]
+fn connections_between_different_units_convert_through_gain_and_offset() {
+    let p = compile(
+        "fmu gauge = \"Gauge.fmu\"\n\
+         connect gauge.angle -> ctrl.y_theta1 with gain 2, offset 0.1 rad\n\
+         connect plant.theta1 -> gauge.setpoint\n\
+         connect gauge.temp_c -> gauge.temp_k with gain 0.5\n\
+         simulate to 1 s step 1 ms\n",
+    )
+    .unwrap();
+    let (deg, rad) = (std::f64::consts::PI / 180.0, 180.0 / std::f64::consts::PI);
+    let c = &p.connections;
+    // y_theta1 [rad] = 2 · (angle [deg] · π/180) + 0.1
+    assert!((c[0].gain - 2.0 * deg).abs() < 1e-15, "{:?}", c[0]);
+    assert_eq!(c[0].offset, 0.1);
+    // setpoint [deg] = theta1 [rad] · 180/π
+    assert!((c[1].gain - rad).abs() < 1e-12, "{:?}", c[1]);
+    assert_eq!(c[1].offset, 0.0);
+    // temp_k [K] = 0.5 · (temp_c [degC] + 273.15)
+    assert_eq!(c[2].gain, 0.5);
+    assert!((c[2].offset - 0.5 * 273.15).abs() < 1e-12, "{:?}", c[2]);
+    // same units: the plan keeps the script's gain and offset untouched
+    let p =
+        compile("connect plant.theta1 -> ctrl.y_theta1 with gain 3\nsimulate to 1 s\n").unwrap();
+    assert_eq!((p.connections[0].gain, p.connections[0].offset), (3.0, 0.0));
+}
