@@ -11,3 +11,5 @@
 pub mod control;
 pub mod linear;
 pub mod plant;
+#[cfg(test)]
+mod test_rng;

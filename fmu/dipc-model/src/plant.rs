@@ -234,6 +234,7 @@ pub fn energy(b: &Lumped, g: f64, x: &Vector6<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::Rng;
     use nalgebra::Vector3;
     use std::f64::consts::PI;
 
@@ -307,35 +308,21 @@ mod tests {
         }
     }
 
-    /// SplitMix64, uniform in [lo, hi): deterministic random states without a dependency.
-    struct Rng(u64);
-
-    impl Rng {
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
-        }
-
-        /// Cart ±2 m, angles ±π (and a few beyond a turn), rates ±20 (cart ±5 m/s).
-        fn state(&mut self) -> Vector6<f64> {
-            let wide = if self.uniform(0.0, 1.0) < 0.1 {
-                3.0
-            } else {
-                1.0
-            };
-            Vector6::new(
-                self.uniform(-2.0, 2.0),
-                wide * self.uniform(-PI, PI),
-                wide * self.uniform(-PI, PI),
-                self.uniform(-5.0, 5.0),
-                self.uniform(-20.0, 20.0),
-                self.uniform(-20.0, 20.0),
-            )
-        }
+    /// A random state: cart ±2 m, angles ±π (and a few beyond a turn), rates ±20 (cart ±5 m/s).
+    fn random_state(rng: &mut Rng) -> Vector6<f64> {
+        let wide = if rng.uniform(0.0, 1.0) < 0.1 {
+            3.0
+        } else {
+            1.0
+        };
+        Vector6::new(
+            rng.uniform(-2.0, 2.0),
+            wide * rng.uniform(-PI, PI),
+            wide * rng.uniform(-PI, PI),
+            rng.uniform(-5.0, 5.0),
+            rng.uniform(-20.0, 20.0),
+            rng.uniform(-20.0, 20.0),
+        )
     }
 
     /// The default plant, the paper's L2 = 0.3 m variant, and two lopsided mass distributions
@@ -370,7 +357,7 @@ mod tests {
         for p in plants() {
             let b = p.lumped();
             for _ in 0..50_000 {
-                let x = rng.state();
+                let x = random_state(&mut rng);
                 let f = rng.uniform(-200.0, 200.0);
                 let (new, old) = (
                     derivatives(&b, p.g, &x, f),
@@ -465,7 +452,7 @@ mod tests {
         for p in plants() {
             let b = p.lumped();
             for _ in 0..20_000 {
-                let x = rng.state();
+                let x = random_state(&mut rng);
                 let f = rng.uniform(-200.0, 200.0);
                 let new = integrate(&b, p.g, &x, f, 1e-3, 2);
                 let old = reference::integrate(&b, p.g, &x, f, 1e-3, 2);
@@ -503,7 +490,7 @@ mod tests {
         for p in plants() {
             let b = p.lumped();
             for _ in 0..20_000 {
-                let x = rng.state();
+                let x = random_state(&mut rng);
                 let (new, old) = (energy(&b, p.g, &x), reference::energy(&b, p.g, &x));
                 // relative to the kinetic + potential scale (the sum may cancel)
                 let scale = 0.5 * (b.b1 * x[3] * x[3] + b.b4 * x[4] * x[4] + b.b6 * x[5] * x[5])

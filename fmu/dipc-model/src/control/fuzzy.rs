@@ -272,6 +272,7 @@ pub fn fuse(k: &[f64; 6], x: &[f64; 6]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::Rng;
 
     /// The previous, general implementation, kept as the reference of the active-set centroid:
     /// all 7 sets, all corners, and the crossings of every pair of sets searched on every
@@ -358,20 +359,6 @@ mod tests {
             } else {
                 0.0
             }
-        }
-    }
-
-    /// SplitMix64, uniform in [0, 1).
-    struct Rng(u64);
-
-    impl Rng {
-        fn unit(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64
         }
     }
 
