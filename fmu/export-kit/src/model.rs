@@ -688,6 +688,15 @@ impl Values {
 ///   failure of the model and moves the instance to the `error` state.
 /// - [`Model::save_state`]/[`Model::restore_state`] carry the *dynamic* state (what `initialize`
 ///   cannot recompute from the parameters) for serialized FMU states, bit for bit.
+///
+/// **Tunable parameters must be read from [`Values`] in every [`Model::do_step`]**, never cached
+/// in `Self` by `initialize`. The kit rebuilds the model (calls `initialize` again) only for
+/// changes made before initialization ends; after `fmi2ExitInitializationMode`, `fmi2Set*` on a
+/// tunable parameter only updates the value store, so a model that cached it would keep stepping
+/// with the old value. Restoring a serialized FMU state, on the other hand, runs `initialize` on
+/// the saved values (then `restore_state`), so such a model would also behave differently after a
+/// restore than the instance it was saved from. Fixed parameters may be cached: they cannot
+/// change after initialization.
 pub trait Model: Clone + Sized + 'static {
     const DEFINITION: &'static ModelDef;
     fn initialize(values: &mut Values) -> Result<Self, String>;
