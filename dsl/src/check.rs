@@ -907,6 +907,24 @@ impl Checker<'_, '_> {
         }
     }
 
+    /// A literal unsigned integer; the parser saturates those beyond `u64::MAX`, so the source
+    /// text decides whether it fit.
+    fn uint(&self, file: usize, n: &Spanned<u64>, what: &str) -> R<u64> {
+        let text = &self.files[file].text[n.span.start..n.span.end];
+        match text.parse::<u64>() {
+            Ok(v) => Ok(v),
+            Err(_) => Err(vec![self.err(
+                file,
+                n.span,
+                format!(
+                    "{what} {} does not fit 64 bits (at most {})",
+                    truncate(text, 40),
+                    u64::MAX
+                ),
+            )]),
+        }
+    }
+
     fn seed(&self, file: usize, q: &ast::Quantity) -> R<u64> {
         let i = self.integer(file, q, "a seed")?;
         u64::try_from(i).map_err(|_| vec![self.err(file, q.span, "a seed is not negative")])
@@ -1564,6 +1582,14 @@ impl Checker<'_, '_> {
                 }
             }
             Stmt::Repeat { first, last } => {
+                let errs: Errs = [first, last]
+                    .into_iter()
+                    .filter_map(|n| self.uint(f, n, "the seed").err())
+                    .flatten()
+                    .collect();
+                if !errs.is_empty() {
+                    return Err(errs);
+                }
                 if first.node > last.node {
                     return Err(vec![self.err(
                         f,
@@ -1757,6 +1783,9 @@ impl Checker<'_, '_> {
                         }
                         ConnOption::Offset(q) => c.offset = self.number(f, q, &tb)?,
                         ConnOption::NoiseStd { std, seed, span } => {
+                            if let Some(sd) = seed {
+                                self.uint(f, sd, "the seed")?;
+                            }
                             let level = self.noise_level(f, *span, Some(std), None, &tb)?;
                             c.noise = Some(self.noise(level, seed.as_ref(), i, noise_sources));
                         }
@@ -1766,6 +1795,9 @@ impl Checker<'_, '_> {
                             seed,
                             span,
                         } => {
+                            if let Some(sd) = seed {
+                                self.uint(f, sd, "the seed")?;
+                            }
                             let level =
                                 self.noise_level(f, *span, None, Some((snr, power)), &tb)?;
                             c.noise = Some(self.noise(level, seed.as_ref(), i, noise_sources));

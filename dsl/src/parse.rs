@@ -401,7 +401,8 @@ fn var_path(p: Pair<'_, Rule>, base: usize) -> VarPath {
 }
 
 fn uint(p: Pair<'_, Rule>, base: usize) -> Spanned<u64> {
-    // Out-of-range integers saturate; the checker reports values that do not fit their use.
+    // Out-of-range integers saturate to u64::MAX; the checker (`Checker::uint`) re-reads the
+    // source text and reports those that did not fit, and values that do not fit their use.
     Spanned {
         span: span(&p, base),
         node: p.as_str().parse().unwrap_or(u64::MAX),

@@ -721,3 +721,25 @@ fn connections_between_different_units_convert_through_gain_and_offset() {
         compile("connect plant.theta1 -> ctrl.y_theta1 with gain 3\nsimulate to 1 s\n").unwrap();
     assert_eq!((p.connections[0].gain, p.connections[0].offset), (3.0, 0.0));
 }
+
+#[test]
+fn integers_beyond_64_bits_are_reported_not_saturated() {
+    let big = "18446744073709551616"; // u64::MAX + 1
+    let body = format!(
+        "connect plant.theta1 -> ctrl.y_theta1 with noise std 0.01 seed {big}\nsimulate to 1 s\n"
+    );
+    let d = errors(&body);
+    assert_eq!(d.items.len(), 1, "{d}");
+    assert_eq!(place(&d.items[0]), at_text(&body, big));
+    assert!(d.items[0].message.contains("does not fit 64 bits"), "{d}");
+    let body = format!("repeat seeds {big} .. {big}\nsimulate to 1 s\n");
+    let d = errors(&body);
+    assert_eq!(place(&d.items[0]), at_text(&body, big));
+    // the largest value still fits
+    let p = compile(&format!(
+        "connect plant.theta1 -> ctrl.y_theta1 with noise std 0.01 seed {}\nsimulate to 1 s\n",
+        u64::MAX
+    ))
+    .unwrap();
+    assert_eq!(p.connections[0].noise.as_ref().unwrap().seed, u64::MAX);
+}
