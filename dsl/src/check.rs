@@ -1458,8 +1458,14 @@ impl Checker<'_, '_> {
                     None => 1,
                 };
                 if let Some(fl) = file {
-                    if fl.node.is_empty() || fl.node.contains('\0') {
+                    if fl.node.is_empty() {
                         errs.push(self.err(f, fl.span, "the log file name is empty"));
+                    } else if fl.node.contains('\0') {
+                        errs.push(self.err(
+                            f,
+                            fl.span,
+                            "the log file name contains a NUL character",
+                        ));
                     }
                 }
                 if !errs.is_empty() {
@@ -2162,7 +2168,7 @@ impl Checker<'_, '_> {
                 if !(dx > 0.0) || x1 < x0 {
                     return Err(vec![self.err(
                         f,
-                        step.span.start_to(step.span),
+                        from.span.start_to(step.span),
                         "a range needs from <= to and step > 0",
                     )]);
                 }

@@ -743,3 +743,22 @@ fn integers_beyond_64_bits_are_reported_not_saturated() {
     .unwrap();
     assert_eq!(p.connections[0].noise.as_ref().unwrap().seed, u64::MAX);
 }
+
+#[test]
+fn a_backwards_range_is_underlined_from_its_start_and_a_nul_file_name_is_named() {
+    let body = "sweep plant.m0 in 2 kg .. 1 kg step 0.1 kg\nsimulate to 1 s\n";
+    let d = errors(body);
+    assert_eq!(place(&d.items[0]), at_text(body, "2 kg"));
+    let snip = d.items[0].snippet.as_ref().unwrap();
+    assert_eq!(
+        &snip.text[snip.start..snip.start + snip.len],
+        "2 kg .. 1 kg step 0.1 kg"
+    );
+    let d = errors("log to \"a\0b.mcap\"\nsimulate to 1 s\n");
+    assert_eq!(
+        d.items[0].message,
+        "the log file name contains a NUL character"
+    );
+    let d = errors("log to \"\"\nsimulate to 1 s\n");
+    assert_eq!(d.items[0].message, "the log file name is empty");
+}
