@@ -8,7 +8,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::ast::{self, AssignOp, CallArg, ConnOption, ExpectSubject, Span, Spanned, Stmt, Value};
-use crate::diag::{did_you_mean, Diagnostic, Diagnostics, SourceFile};
+use crate::diag::{did_you_mean, truncate, Diagnostic, Diagnostics, SourceFile};
 use crate::units::{self, Dim, DIMENSIONLESS};
 use crate::CompileOptions;
 use dipc_plan as plan;
@@ -110,10 +110,9 @@ impl<'o, 'a> Checker<'o, 'a> {
             span,
             format!("unknown {what} `{}`", truncate(name, 40)),
         );
-        match did_you_mean(name, known.iter().copied()) {
-            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-            None => d.with_hint(format!("{what}s: {}", known.join(", "))),
-        }
+        suggest(d, name, known.iter().copied(), || {
+            format!("{what}s: {}", known.join(", "))
+        })
     }
 
     fn report(&mut self, e: Errs) {
@@ -325,7 +324,7 @@ fn causality_name(c: Causality) -> &'static str {
 }
 
 /// `*` matches any run of characters, `?` one character.
-pub fn glob(pattern: &str, name: &str) -> bool {
+fn glob(pattern: &str, name: &str) -> bool {
     let p: Vec<char> = pattern.chars().collect();
     let n: Vec<char> = name.chars().collect();
     let (mut i, mut j) = (0, 0);
@@ -437,20 +436,18 @@ impl Checker<'_, '_> {
         if let Some(i) = self.instances.iter().position(|i| i.name == id.node) {
             return Ok(i);
         }
-        let mut d = self.err(file, id.span, format!("unknown instance `{}`", id.node));
+        let d = self.err(file, id.span, format!("unknown instance `{}`", id.node));
         let names = self.instances.iter().map(|i| i.name.as_str());
-        d = match did_you_mean(&id.node, names) {
-            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-            None => d.with_hint(format!(
+        Err(vec![suggest(d, &id.node, names, || {
+            format!(
                 "declare it first: `fmu {} = \"Model.fmu\"`",
                 if id.node.len() <= 40 {
                     &id.node
                 } else {
                     "name"
                 }
-            )),
-        };
-        Err(vec![d])
+            )
+        })])
     }
 
     fn var(&self, file: usize, vp: &ast::VarPath) -> R<Var> {
@@ -479,11 +476,9 @@ impl Checker<'_, '_> {
             ),
         );
         let names = md.variables().iter().map(|v| v.name.as_str());
-        let d = match did_you_mean(&vp.variable.node, names) {
-            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-            None => d.with_hint(format!("its variables are: {}", var_list(md, |_| true))),
-        };
-        Err(vec![d])
+        Err(vec![suggest(d, &vp.variable.node, names, || {
+            format!("its variables are: {}", var_list(md, |_| true))
+        })])
     }
 
     fn md(&self, v: &Var) -> &ModelDescription {
@@ -574,18 +569,10 @@ impl Checker<'_, '_> {
             u.span,
             format!("unknown unit `{}`", truncate(&u.node, 40)),
         );
-        let d = match did_you_mean(&u.node, units::UNITS.iter().map(|u| u.name)) {
-            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-            None => d.with_hint(format!(
-                "known units: {}",
-                units::UNITS
-                    .iter()
-                    .map(|u| u.name)
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            )),
-        };
-        Err(vec![d])
+        let names = units::UNITS.iter().map(|u| u.name);
+        Err(vec![suggest(d, &u.node, names.clone(), || {
+            format!("known units: {}", names.collect::<Vec<_>>().join(" "))
+        })])
     }
 
     fn integer(&self, file: usize, q: &ast::Quantity, what: &str) -> R<i64> {
@@ -651,12 +638,10 @@ impl Checker<'_, '_> {
                                 enum_type_name(&v.sv)
                             ),
                         );
-                        let d = match did_you_mean(&id.node, items.iter().map(|i| i.name.as_str()))
-                        {
-                            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                            None => d.with_hint(format!("the items are: {}", item_list(&items))),
-                        };
-                        Err(vec![d])
+                        let names = items.iter().map(|i| i.name.as_str());
+                        Err(vec![suggest(d, &id.node, names, || {
+                            format!("the items are: {}", item_list(&items))
+                        })])
                     }
                 }
             }
@@ -773,11 +758,16 @@ impl Checker<'_, '_> {
     }
 }
 
-fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        format!("{}…", s.chars().take(n).collect::<String>())
+/// `d` with a hint: the nearest of `known` to `name` ("did you mean"), else `otherwise()`.
+fn suggest<'k>(
+    d: Diagnostic,
+    name: &str,
+    known: impl IntoIterator<Item = &'k str>,
+    otherwise: impl FnOnce() -> String,
+) -> Diagnostic {
+    match did_you_mean(name, known) {
+        Some(n) => d.with_hint(format!("did you mean `{n}`?")),
+        None => d.with_hint(otherwise()),
     }
 }
 
@@ -852,11 +842,9 @@ impl Checker<'_, '_> {
                                 truncate(&key.node, 40)
                             ),
                         );
-                        let d = match did_you_mean(&key.node, allowed.iter().copied()) {
-                            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                            None => d.with_hint(format!("its arguments: {}", allowed.join(", "))),
-                        };
-                        errs.push(d);
+                        errs.push(suggest(d, &key.node, allowed.iter().copied(), || {
+                            format!("its arguments: {}", allowed.join(", "))
+                        }));
                     } else if named.insert(key.node.as_str(), value).is_some() {
                         errs.push(self.err(
                             file,
@@ -1245,11 +1233,9 @@ impl Checker<'_, '_> {
                         u.span,
                         format!("unknown master algorithm `{}`", truncate(other, 40)),
                     );
-                    let d = match did_you_mean(other, ["gauss_seidel", "jacobi"]) {
-                        Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                        None => d.with_hint("use `gauss_seidel` or `jacobi`"),
-                    };
-                    return Err(vec![d]);
+                    return Err(vec![suggest(d, other, ["gauss_seidel", "jacobi"], || {
+                        "use `gauss_seidel` or `jacobi`".into()
+                    })]);
                 }
             };
             if !(step > 0.0) {
@@ -2428,11 +2414,12 @@ impl Checker<'_, '_> {
                     e.metric_span,
                     format!("unknown metric `{}`", truncate(&e.metric, 40)),
                 );
-                let d = match did_you_mean(&e.metric, low.metrics.iter().map(|m| m.0.name.as_str())) {
-                    Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                    None => d.with_hint("define it with `metric NAME = settling_time(plant.theta1)`, or write the metric inline"),
-                };
-                errs.push(d);
+                let names = low.metrics.iter().map(|m| m.0.name.as_str());
+                errs.push(suggest(d, &e.metric, names, || {
+                    "define it with `metric NAME = settling_time(plant.theta1)`, or write the \
+                     metric inline"
+                        .into()
+                }));
                 continue;
             };
             let value = match self.number(e.file, &e.value, t) {
@@ -2450,15 +2437,10 @@ impl Checker<'_, '_> {
                         r.span,
                         format!("unknown variant `{}`", truncate(&r.node, 40)),
                     );
-                    let d =
-                        match did_you_mean(&r.node, low.variants.iter().map(|v| v.0.node.as_str()))
-                        {
-                            Some(n) => d.with_hint(format!("did you mean `{n}`?")),
-                            None => d.with_hint(
-                                "`for` names variants declared with `variant NAME { ... }`",
-                            ),
-                        };
-                    errs.push(d);
+                    let names = low.variants.iter().map(|v| v.0.node.as_str());
+                    errs.push(suggest(d, &r.node, names, || {
+                        "`for` names variants declared with `variant NAME { ... }`".into()
+                    }));
                     continue;
                 }
                 names.extend(

@@ -234,6 +234,16 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+/// `s` cut to its first `n` characters, with `…` when cut (names quoted in messages).
+pub(crate) fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        let t: String = s.chars().take(n).collect();
+        format!("{t}…")
+    }
+}
+
 /// The closest candidate within a distance that scales with the name's length.
 pub fn did_you_mean<'a>(
     name: &str,

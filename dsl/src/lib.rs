@@ -71,8 +71,3 @@ pub fn parse_str(file: &str, text: &str) -> Result<ast::Script, Diagnostics> {
 pub fn format_str(file: &str, text: &str) -> Result<String, Diagnostics> {
     Ok(fmt::script(&parse_str(file, text)?))
 }
-
-/// `true` if `name` matches a `*`/`?` wildcard pattern, as in `log` and `connect`.
-pub fn glob_match(pattern: &str, name: &str) -> bool {
-    check::glob(pattern, name)
-}

@@ -5,7 +5,7 @@
 //! parenthesis depth of every line is bounded ([`MAX_DEPTH`]): pest's parser is recursive.
 
 use crate::ast::*;
-use crate::diag::{Diagnostic, Diagnostics, SourceFile};
+use crate::diag::{truncate, Diagnostic, Diagnostics, SourceFile};
 use pest::iterators::Pair;
 use pest::Parser;
 
@@ -204,15 +204,6 @@ fn syntax_error(
 }
 
 const STATEMENTS: &str = "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `variant`, `sweep`, `repeat`, `include`) or a comment";
-
-fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        let t: String = s.chars().take(n).collect();
-        format!("{t}…")
-    }
-}
 
 fn is_statement_kw(w: &str) -> bool {
     matches!(
