@@ -654,6 +654,13 @@ impl Plan {
         if self.logging.decimation == 0 {
             return bad("logging decimation must be >= 1".into());
         }
+        // Before the run, not after it: a window the run cannot fill is a plan error.
+        for m in &self.metrics {
+            if let Some(w) = &m.window {
+                s.check_window(w)
+                    .map_err(|e| PlanError::Invalid(format!("metric `{}`: {e}", m.name)))?;
+            }
+        }
         Ok(())
     }
 
@@ -879,6 +886,26 @@ mod tests {
         let e = s.check_window(&w(2.1, 2.4)).unwrap_err();
         assert!(e.contains("no communication point"), "{e}");
         assert!(s.check_window(&w(3.0, 2.0)).is_err());
+    }
+
+    #[test]
+    fn check_refuses_a_metric_window_the_run_cannot_fill() {
+        let mut p = minimal();
+        p.metrics = vec![Metric {
+            name: "rmse_late".into(),
+            signal: VarRef {
+                instance: "plant".into(),
+                variable: "theta1".into(),
+            },
+            kind: MetricKind::Rmse,
+            reference: 0.0,
+            window: Some(Window { from: 0.5, to: 2.0 }),
+        }];
+        let e = p.check().unwrap_err().to_string();
+        assert!(e.contains("metric `rmse_late`"), "{e}");
+        assert!(e.contains("outside the run"), "{e}");
+        p.metrics[0].window = Some(Window { from: 0.5, to: 1.0 });
+        p.check().unwrap();
     }
 
     #[test]

@@ -296,17 +296,7 @@ pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
 /// File name of a run's MCAP: `logging.file` with `{run}` replaced; with several runs and no
 /// `{run}` in the pattern, `-<run>` is inserted before the extension so files do not collide.
 pub fn mcap_file_name(plan: &Plan, run: &Run) -> String {
-    let safe: String = run
-        .name
-        .chars()
-        .map(|c| {
-            if c == '/' || c == '\\' || c == '\0' {
-                '_'
-            } else {
-                c
-            }
-        })
-        .collect();
+    let safe = run.file_safe_name();
     let pattern = &plan.logging.file;
     if pattern.contains("{run}") {
         pattern.replace("{run}", &safe)

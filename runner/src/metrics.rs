@@ -9,8 +9,8 @@
 use dipc_plan::{Band, Metric, MetricKind};
 
 /// Window edges are inclusive with this tolerance (s), so grid times that round a few ulps off a
-/// stated edge are still inside.
-pub const WINDOW_TOLERANCE: f64 = 1e-9;
+/// stated edge are still inside. The plan's value: `Plan::check` applies the same rule before a run.
+pub use dipc_plan::WINDOW_TOLERANCE;
 
 /// Why a metric could not be computed. Each message names the metric.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

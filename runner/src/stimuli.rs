@@ -11,7 +11,7 @@
 //! evaluated with the pure-Rust `libm` crate (not the platform libm), so the same plan and seed give
 //! bit-identical samples on every machine. The definitions are in `docs/stimuli.md`.
 
-use dipc_plan::{Event, EventAction, EventTimes, Noise, NoiseLevel, Signal};
+use dipc_plan::{Algorithm, Event, EventAction, GridError, Noise, NoiseLevel, Signal, Simulation};
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -386,9 +386,11 @@ pub struct EventSchedule {
 }
 
 impl EventSchedule {
-    /// Maps event times to communication-point indices k (t_k = start + k*step, k in 0..=n_steps);
-    /// a time not on the grid (tolerance 1e-9·step) or outside [start, stop] is an error naming the event;
-    /// `every` expands from `first` by `period` while t ≤ stop (computed as first + i·period, no drift).
+    /// Maps event times to communication-point indices k (t_k = start + k*step, k in 0..=n_steps)
+    /// by the plan's grid rules ([`Simulation::event_points`], which the DSL's checker applies
+    /// too): a time not on the grid (tolerance [`dipc_plan::GRID_TOLERANCE`]·step) or outside
+    /// [start, stop] is an error naming the event; `every` expands from `first` by `period` while
+    /// t ≤ stop (computed as first + i·period, no drift).
     pub fn new(
         events: &[Event],
         start: f64,
@@ -398,86 +400,55 @@ impl EventSchedule {
         if !(start.is_finite() && step.is_finite() && step > 0.0) {
             return Err(StimulusError::InvalidGrid { start, step });
         }
-        let tol = 1e-9 * step;
-        let stop = start + n_steps as f64 * step;
+        let sim = Simulation {
+            start,
+            stop: start + n_steps as f64 * step,
+            step,
+            algorithm: Algorithm::GaussSeidel,
+        };
         let mut entries = Vec::new();
         for (index, ev) in events.iter().enumerate() {
-            let invalid = |message: String| StimulusError::InvalidEvent {
-                index,
-                target: ev.target.to_string(),
-                message,
-            };
+            let target = || ev.target.to_string();
             if !ev.value.is_finite() {
-                return Err(invalid(format!("value must be finite, got {}", ev.value)));
+                return Err(StimulusError::InvalidEvent {
+                    index,
+                    target: target(),
+                    message: format!("value must be finite, got {}", ev.value),
+                });
             }
-            let mut push = |time: f64| -> Result<(), StimulusError> {
-                if !(time.is_finite() && time >= start - tol && time <= stop + tol) {
-                    return Err(StimulusError::EventOutsideRun {
-                        index,
-                        target: ev.target.to_string(),
-                        time,
-                        start,
-                        stop,
-                    });
-                }
-                let k = ((time - start) / step).round().clamp(0.0, n_steps as f64) as u64;
-                let on_grid = start + k as f64 * step;
-                if (on_grid - time).abs() > tol {
-                    let below = libm::floor((time - start) / step);
-                    return Err(StimulusError::EventOffGrid {
-                        index,
-                        target: ev.target.to_string(),
-                        time,
-                        step,
-                        below: start + below * step,
-                        above: start + (below + 1.0) * step,
-                    });
-                }
+            let each = |k: u64| {
                 entries.push(ScheduledEvent {
                     event_index: index,
                     step: k,
                     action: ev.action,
                     value: ev.value,
-                });
-                Ok(())
+                })
             };
-            match ev.when {
-                EventTimes::At(ref times) => {
-                    for &time in times {
-                        push(time)?;
-                    }
-                }
-                EventTimes::Every { first, period } => {
-                    if !first.is_finite() {
-                        return Err(invalid(format!("`first` must be finite, got {first}")));
-                    }
-                    if !(period.is_finite() && period > 0.0) {
-                        return Err(invalid(format!(
-                            "`period` must be finite and > 0, got {period}"
-                        )));
-                    }
-                    // Shorter periods cannot stay on the grid, and one below the tolerance would
-                    // map endless occurrences onto the same point.
-                    if period < step - tol {
-                        return Err(invalid(format!(
-                            "`period` ({period} s) must be at least one communication step ({step} s)"
-                        )));
-                    }
-                    // A first time past the stop would silently yield nothing: refuse it.
-                    push(first)?;
-                    // Every occurrence lands on a distinct grid point (or fails the grid check
-                    // first), so this loop runs at most n_steps + 1 times.
-                    let mut i = 1u64;
-                    loop {
-                        let time = first + i as f64 * period;
-                        if time > stop + tol {
-                            break;
-                        }
-                        push(time)?;
-                        i += 1;
-                    }
-                }
-            }
+            sim.event_points(&ev.when, each).map_err(|(_, e)| match e {
+                GridError::Outside { time, start, stop } => StimulusError::EventOutsideRun {
+                    index,
+                    target: target(),
+                    time,
+                    start,
+                    stop,
+                },
+                GridError::OffGrid { time, below, above } => StimulusError::EventOffGrid {
+                    index,
+                    target: target(),
+                    time,
+                    step,
+                    below,
+                    above,
+                },
+                GridError::Period { period, step } => StimulusError::InvalidEvent {
+                    index,
+                    target: target(),
+                    message: format!(
+                        "`period` ({period} s) must be finite and at least one communication \
+                             step ({step} s)"
+                    ),
+                },
+            })?;
         }
         // Stable: equal points keep plan order (and list order within one event).
         entries.sort_by_key(|e| (e.step, e.event_index));
@@ -514,7 +485,7 @@ impl EventSchedule {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dipc_plan::VarRef;
+    use dipc_plan::{EventTimes, VarRef};
 
     fn noise(std: f64, seed: u64) -> Noise {
         Noise {
@@ -1007,13 +978,7 @@ mod tests {
             };
             let e = EventSchedule::new(&[ev(EventAction::Set, 1.0, every)], 0.0, 0.1, 10);
             assert!(
-                match e {
-                    Err(StimulusError::EventOutsideRun { .. }) => t.is_finite(),
-                    Err(StimulusError::InvalidEvent { ref message, .. }) => {
-                        !t.is_finite() && message.contains("first")
-                    }
-                    _ => false,
-                },
+                matches!(e, Err(StimulusError::EventOutsideRun { .. })),
                 "every from {t}: {e:?}"
             );
         }
