@@ -458,6 +458,13 @@ fn json_wanted_keys(channel: &mcap::Channel, wanted: &[&str]) -> Vec<String> {
 pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapContent> {
     let bytes = std::fs::read(path)
         .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
+    // The stream below would report a foreign file only as one that "ends early".
+    if !bytes.starts_with(mcap::MAGIC) {
+        anyhow::bail!(
+            "`{}` is not an MCAP file (no MCAP magic at its start)",
+            path.display()
+        );
+    }
     let mut out = McapContent {
         plan: recorded_plan(&bytes),
         ..Default::default()

@@ -689,11 +689,9 @@ impl Ctx {
             let content = match load::read_trajectories(path, &wanted) {
                 Ok(content) => content,
                 Err(err) => {
-                    self.warnings.push(format!(
-                        "run `{c}` of `{}`: cannot read {}: {err:#}",
-                        e.name,
-                        path.display()
-                    ));
+                    // The error names the file.
+                    self.warnings
+                        .push(format!("run `{c}` of `{}`: {err:#}", e.name));
                     continue;
                 }
             };
@@ -892,11 +890,11 @@ impl Ctx {
                 .count();
             let paired = stats::mean_ci95(&diffs);
             let paired_text = interval_text(paired);
-            let significant_better =
-                matches!(paired, Some(i) if i.half_width.is_finite() && i.hi() < 0.0);
+            let mut significant_better = false;
             let verdict = match paired {
                 Some(i) if i.half_width.is_finite() && i.hi() < 0.0 => {
                     survive.0 += 1;
+                    significant_better = true;
                     format!("{} better", t.proposed)
                 }
                 Some(i) if i.half_width.is_finite() && i.lo() > 0.0 => {

@@ -556,7 +556,10 @@ fn an_unreadable_mcap_costs_only_its_own_curves() {
     assert!(!md.contains("- FLQR: **stays upright**"), "{md}");
     let warning = md
         .lines()
-        .find(|l| l.contains("paper_ideal-FLQR.mcap` ends early"))
+        .find(|l| l.starts_with("- run `FLQR` of `paper_ideal`: "))
         .unwrap_or_else(|| panic!("no warning for the unreadable file:\n{md}"));
-    assert!(warning.starts_with("- `"), "{warning}");
+    assert!(
+        warning.contains("paper_ideal-FLQR.mcap` is not an MCAP file"),
+        "{warning}"
+    );
 }
