@@ -60,6 +60,15 @@ struct Target {
 }
 
 impl Target {
+    /// The same unit for a difference of two values (a standard deviation, an added offset):
+    /// scaled by the factor, without the unit's offset (1 K more is 1 degC more, not -272.15).
+    fn delta(&self) -> Target {
+        Target {
+            offset: 0.0,
+            ..self.clone()
+        }
+    }
+
     fn of_dim(dim: Dim, label: &str) -> Target {
         Target {
             dim: Some(dim),
@@ -486,6 +495,15 @@ impl Checker<'_, '_> {
             .md
             .as_ref()
             .expect("a resolved variable has a description")
+    }
+
+    /// The unit an event's value is read in: the input's, as a difference for `+=`.
+    fn event_value_target(&self, v: &Var, op: AssignOp) -> Target {
+        let t = self.target_of(v);
+        match op {
+            AssignOp::Set => t,
+            AssignOp::Add => t.delta(),
+        }
     }
 
     fn target_of(&self, v: &Var) -> Target {
@@ -1037,7 +1055,7 @@ impl Checker<'_, '_> {
     ) -> R<plan::NoiseLevel> {
         match (std, snr) {
             (Some(q), None) => {
-                let s = self.number(file, q, t)?;
+                let s = self.number(file, q, &t.delta())?;
                 if s < 0.0 {
                     return Err(vec![self.err(file, q.span, "a standard deviation is >= 0")]);
                 }
@@ -1332,7 +1350,7 @@ impl Checker<'_, '_> {
             } => {
                 let v = self.var(f, target)?;
                 self.check_drivable(f, target, &v, "an event")?;
-                let val = self.number(f, value, &self.target_of(&v))?;
+                let val = self.number(f, value, &self.event_value_target(&v, *op))?;
                 let mut ts = Vec::new();
                 for t in times {
                     let x = self.number(f, t, &Target::time())?;
@@ -1361,7 +1379,7 @@ impl Checker<'_, '_> {
             } => {
                 let v = self.var(f, target)?;
                 self.check_drivable(f, target, &v, "an event")?;
-                let val = self.number(f, value, &self.target_of(&v))?;
+                let val = self.number(f, value, &self.event_value_target(&v, *op))?;
                 let p = self.number(f, period, &Target::time())?;
                 if !(p > 0.0) {
                     return Err(vec![self.err(f, period.span, "the period must be > 0")]);
@@ -1773,7 +1791,7 @@ impl Checker<'_, '_> {
                         ConnOption::Gain(q) => {
                             c.gain = self.number(f, q, &Target::of_dim(DIMENSIONLESS, "a gain"))?
                         }
-                        ConnOption::Offset(q) => c.offset = self.number(f, q, &tb)?,
+                        ConnOption::Offset(q) => c.offset = self.number(f, q, &tb.delta())?,
                         ConnOption::NoiseStd { std, seed, span } => {
                             if let Some(sd) = seed {
                                 self.uint(f, sd, "the seed")?;

@@ -716,6 +716,36 @@ fn connections_between_different_units_convert_through_gain_and_offset() {
     // temp_k [K] = 0.5 · (temp_c [degC] + 273.15)
     assert_eq!(c[2].gain, 0.5);
     assert!((c[2].offset - 0.5 * 273.15).abs() < 1e-12, "{:?}", c[2]);
+    // Offsets and noise are differences: into an input in degrees from the hanging position,
+    // 1 deg more is 1 deg_down more (not the absolute angle 1 deg = 181 deg_down); the unit's
+    // own offset enters once, through the conversion of `from`: 0 deg (upright) = -180 deg_down.
+    let p = compile(
+        "fmu gauge = \"Gauge.fmu\"\n\
+         connect gauge.angle -> gauge.tilt_down with offset 1 deg, noise std 0.5 deg\n\
+         simulate to 1 s step 1 ms\n",
+    )
+    .unwrap();
+    let c = &p.connections[0];
+    assert!((c.gain - 1.0).abs() < 1e-12, "{c:?}");
+    assert!((c.offset - (1.0 - 180.0)).abs() < 1e-9, "{c:?}");
+    match c.noise.as_ref().unwrap().level {
+        dipc_plan::NoiseLevel::Std(s) => assert!((s - 0.5).abs() < 1e-12, "{c:?}"),
+        ref other => panic!("{other:?}"),
+    }
+    // Likewise an event's `+=` adds a difference, while `=` sets an absolute value.
+    let p = compile(
+        "fmu gauge = \"Gauge.fmu\"\n\
+         at 0.5 s: gauge.tilt_down += 1 deg\n\
+         at 0.6 s: gauge.tilt_down = 0 deg\n\
+         simulate to 1 s step 1 ms\n",
+    )
+    .unwrap();
+    assert!((p.events[0].value - 1.0).abs() < 1e-12, "{:?}", p.events[0]);
+    assert!(
+        (p.events[1].value + 180.0).abs() < 1e-9,
+        "{:?}",
+        p.events[1]
+    );
     // same units: the plan keeps the script's gain and offset untouched
     let p =
         compile("connect plant.theta1 -> ctrl.y_theta1 with gain 3\nsimulate to 1 s\n").unwrap();
