@@ -38,7 +38,7 @@ if [[ ! -f "$fmu_dir/DipcPlant.fmu" || ! -f "$fmu_dir/FlqgController.fmu" ]]; th
 fi
 export DIPC_FMU_DIR="$fmu_dir"
 
-dipc="${DIPC_BIN:-$root/target/release/dipc}"
+dipc="${DIPC_BIN:-${CARGO_TARGET_DIR:-$root/target}/release/dipc}"
 if [[ ! -x "$dipc" ]]; then
     echo "run_python.sh: $dipc missing, building the release runner" >&2
     cargo build --release -p dipc-runner

@@ -151,8 +151,20 @@ fn plan_summary(plan: &dipc_plan::Plan) -> String {
         plan.metrics.len(),
         plan.expectations.len()
     );
-    let names: Vec<&str> = plan.runs.iter().map(|r| r.name.as_str()).collect();
-    let _ = writeln!(s, "  {} runs: {}", names.len(), names.join(", "));
+    // A sweep can have thousands of runs: name the first few.
+    const SHOWN: usize = 10;
+    let names: Vec<&str> = plan
+        .runs
+        .iter()
+        .take(SHOWN)
+        .map(|r| r.name.as_str())
+        .collect();
+    let more = plan.runs.len().saturating_sub(SHOWN);
+    let _ = write!(s, "  {} runs: {}", plan.runs.len(), names.join(", "));
+    if more > 0 {
+        let _ = write!(s, ", … and {more} more");
+    }
+    s.push('\n');
     s.push_str("(`dipc plan --json` prints the whole resolved plan)\n");
     s
 }
@@ -371,5 +383,64 @@ fn run(
             eprintln!("{failed_expectations} expectation(s) not met");
         }
         Ok(std::process::ExitCode::from(1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::plan_summary;
+    use dipc_plan::*;
+
+    fn plan(runs: usize) -> Plan {
+        Plan {
+            version: PLAN_VERSION,
+            name: "scan".into(),
+            source: None,
+            instances: vec![Instance {
+                name: "plant".into(),
+                fmu: "/x/DipcPlant.fmu".into(),
+            }],
+            parameters: vec![],
+            connections: vec![],
+            stimuli: vec![],
+            events: vec![],
+            simulation: Simulation {
+                start: 0.0,
+                stop: 2.0,
+                step: 0.001,
+                algorithm: Algorithm::GaussSeidel,
+            },
+            logging: Logging {
+                file: "{run}.mcap".into(),
+                variables: vec![],
+                decimation: 1,
+            },
+            metrics: vec![],
+            expectations: vec![],
+            runs: (0..runs)
+                .map(|i| Run {
+                    name: format!("r{i}"),
+                    overrides: vec![],
+                    seed_offset: 0,
+                    labels: Default::default(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_summary_names_the_grid_and_at_most_ten_runs() {
+        let s = plan_summary(&plan(3));
+        assert!(s.contains("  instance plant: /x/DipcPlant.fmu\n"), "{s}");
+        assert!(
+            s.contains("0 s to 2 s, step 0.001 s (2000 steps), Gauss-Seidel"),
+            "{s}"
+        );
+        assert!(s.contains("  3 runs: r0, r1, r2\n"), "{s}");
+        let s = plan_summary(&plan(25));
+        assert!(
+            s.contains("  25 runs: r0, r1, r2, r3, r4, r5, r6, r7, r8, r9, … and 15 more\n"),
+            "{s}"
+        );
     }
 }

@@ -1,6 +1,7 @@
 //! `cargo xtask fmu`: build each FMU crate's `cdylib`, read its modelDescription.xml and
 //! documentation out of the binary itself (the `fmi2export_*` symbols of the export kit, so the
-//! XML cannot disagree with the code), and write `target/fmu/<modelIdentifier>.fmu`.
+//! XML cannot disagree with the code), and write `<target dir>/fmu/<modelIdentifier>.fmu` (or
+//! `--out-dir`).
 
 use crate::cmd;
 use anyhow::{bail, Context, Result};
