@@ -95,6 +95,20 @@ fn aggressive_lqr_does_not_recover_from_30_degrees() {
     assert!(simulate(&cfg, PI / 6.0, 10.0, 0.0, SEED).diverged);
 }
 
+#[test]
+fn the_papers_printed_k_does_not_recover_from_30_degrees() {
+    // ERRATA 10: the printed K stabilizes the linearization but not the nonlinear plant from π/6
+    // (docs/controller.md); lqr_full_state_recovers_from_30_degrees is the same start with our K.
+    let printed = ControllerConfig {
+        gain_source: GainSource::Explicit,
+        ..Default::default()
+    };
+    assert!(simulate(&printed, PI / 6.0, 10.0, 0.0, SEED).diverged);
+    // From a small angle it does recover: the gain is stabilizing, only its region is small.
+    let o = simulate(&printed, PI / 36.0, 10.0, 0.0, SEED);
+    assert!(!o.diverged, "{o}");
+}
+
 /// Not an assertion but a report (ERRATA 10): what the paper's printed constants do on our plant.
 /// Run with `cargo test -p dipc-model --test closed_loop -- --ignored --nocapture`.
 #[test]
