@@ -253,9 +253,9 @@ def test_fuzzy_auto_scaling_follows_the_documented_rule(controller_fmu):
     assert v["K_E_used"] == 0.5
     assert v["K_EC_used"] == pytest.approx(0.5 * K[5] / K[2], rel=1e-12)
     # Against the closed form g0 = 3/2 (scikit-fuzzy confirms it to 1e-4 above). The FMU takes g0
-    # from a one-sided difference at d = 1e-7·U (`FuzzyController::origin_slope`), whose O(d)
-    # term puts K_U 4.0e-7 relative off the closed form: pinned at 1e-6, not 1e-4.
-    assert v["K_U_used"] == pytest.approx(K[2] / (1.5 * 0.5), rel=1e-6)
+    # from a Richardson extrapolation of FLC(d)/d over d = 5e-5·U .. 4e-4·U (`Flc::origin_slope`),
+    # measured 5e-12 off the closed form: pinned at 1e-10 (a plain quotient is 4e-7 off).
+    assert v["K_U_used"] == pytest.approx(K[2] / (1.5 * 0.5), rel=1e-10)
 
 
 @pytest.mark.parametrize("start", [{}, {"alpha1": 5.0, "alpha2": 3.0, "eps": 0.02, "Ts": 0.002}],

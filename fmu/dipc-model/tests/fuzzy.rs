@@ -144,7 +144,7 @@ fn origin_slope_is_one_and_a_half_for_the_standard_partition() {
     // to the ZE triangle of area 1/3: centroid ≈ (x/2)/(1/3) = 1.5 x.
     let flc = Flc::new(1.0, 1.0).unwrap();
     assert!(
-        (flc.origin_slope() - 1.5).abs() < 1e-5,
+        (flc.origin_slope() - 1.5).abs() < 1e-10,
         "{}",
         flc.origin_slope()
     );

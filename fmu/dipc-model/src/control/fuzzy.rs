@@ -185,11 +185,32 @@ impl Flc {
     }
 
     /// Small-signal gain at the origin along an axis, ∂FLC/∂E at EC = 0 (equal to ∂FLC/∂EC at
-    /// E = 0 by the table's symmetry), from a one-sided difference. Off the axes the surface is
-    /// piecewise linear but not additive (about 1.5·max + 2.5·min for same-sign inputs).
+    /// E = 0 by the table's symmetry). Off the axes the surface is piecewise linear but not
+    /// additive (about 1.5·max + 2.5·min for same-sign inputs).
+    ///
+    /// Near the origin the centroid is a ratio of polynomials in the input (the clipped sets'
+    /// areas grow with it), so the quotient `FLC(d)/d` is off by O(d), with a large coefficient
+    /// (−6·d for the standard partition), and below d ≈ 1e-6 the centroid's cancelling moments
+    /// cost more digits than the step saves: a plain quotient at d = 1e-7 left K_U 4e-7 relative
+    /// off the closed form. Richardson extrapolation over d, 2d, 4d, 8d with d = 5e-5 cancels the
+    /// O(d), O(d²) and O(d³) terms; measured error for the standard partition ≈ 5e-12.
     pub fn origin_slope(&self) -> f64 {
-        let d = 1e-7 * self.universe;
-        self.eval(d, 0.0) / d
+        let d = 5e-5 * self.universe;
+        let quotient = |x: f64| self.eval(x, 0.0) / x;
+        // After pass k, row[i] has the O(d^1..d^k) terms removed (steps d·2^i).
+        let mut row = [
+            quotient(d),
+            quotient(2.0 * d),
+            quotient(4.0 * d),
+            quotient(8.0 * d),
+        ];
+        for level in 1..row.len() {
+            let factor = f64::from(1u32 << level); // 2^level: the ratio of the removed term
+            for i in 0..row.len() - level {
+                row[i] = (factor * row[i] - row[i + 1]) / (factor - 1.0);
+            }
+        }
+        row[0]
     }
 
     /// The control surface (Fig. 3): `out[i][j] = FLC(e[j], ec[i])` for normalized inputs.
