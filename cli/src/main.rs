@@ -11,6 +11,10 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+mod isolate;
+mod merge;
+mod recover;
+
 use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use dipc_runner::mcap_log::McapOptions;
 use fmi2_import::{Fmu, InstantiateOptions};
@@ -53,6 +57,50 @@ enum Cmd {
         mcap_compression: dipc_runner::mcap_log::ChunkCompression,
         /// Instantiate the FMUs with `loggingOn = true`: their debug messages go to each run's
         /// `/log` channel and into the message of a failed call (the last 1024 per instance).
+        #[arg(long = "fmu-logging")]
+        fmu_logging: bool,
+        /// Run only shard K of N (0 ≤ K < N): the runs whose plan index i has i mod N = K
+        /// (docs/cluster.md).
+        #[arg(long)]
+        shard: Option<dipc_plan::shard::Shard>,
+        /// Skip the runs whose results in --out are complete (status ok, MCAP file finalized).
+        #[arg(long)]
+        resume: bool,
+        /// Execute each run in a child process: a crashing FMU costs only its run (`crashed`).
+        #[arg(long)]
+        isolate: bool,
+        /// With --isolate: kill a run's process after S seconds (`timed_out`).
+        #[arg(long = "run-timeout", value_name = "S", requires = "isolate", value_parser = isolate::parse_timeout)]
+        run_timeout: Option<f64>,
+    },
+    /// Merge the results of the shards of one plan (`dipc run --shard`) into one directory.
+    Merge {
+        /// Shard output directories (or their <plan>.metrics.json files).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the merged <plan>.metrics.json and the MCAP files (hard links or copies) go.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Rebuild an MCAP file whose writer was killed as a valid, indexed file.
+    Recover {
+        file: PathBuf,
+        /// Write the rebuilt file here instead of replacing FILE.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// (internal) One run of `dipc run --isolate`, in its own process.
+    #[command(name = "__run-isolated", hide = true)]
+    RunIsolated {
+        plan: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        index: usize,
+        #[arg(long = "mcap-encoding", default_value = "ros1")]
+        mcap_encoding: dipc_runner::mcap_log::MessageEncoding,
+        #[arg(long = "mcap-compression", default_value = "zstd")]
+        mcap_compression: dipc_runner::mcap_log::ChunkCompression,
         #[arg(long = "fmu-logging")]
         fmu_logging: bool,
     },
@@ -212,11 +260,16 @@ fn real_main() -> Result<std::process::ExitCode> {
             mcap_encoding,
             mcap_compression,
             fmu_logging,
+            shard,
+            resume,
+            isolate,
+            run_timeout,
         } => run(
             &exp,
             &out,
             quiet,
             &fmu_path,
+            isolate.then_some(run_timeout),
             ExecOptions {
                 out_dir: Some(out.clone()),
                 jobs,
@@ -228,8 +281,29 @@ fn real_main() -> Result<std::process::ExitCode> {
                     logging_on: fmu_logging,
                     ..Default::default()
                 },
+                shard,
+                resume,
                 ..Default::default()
             },
+        ),
+        Cmd::Merge { dirs, out } => merge::merge(&dirs, &out),
+        Cmd::Recover { file, out } => recover::recover(&file, out.as_ref()),
+        Cmd::RunIsolated {
+            plan,
+            out,
+            index,
+            mcap_encoding,
+            mcap_compression,
+            fmu_logging,
+        } => isolate::child(
+            &plan,
+            &out,
+            index,
+            McapOptions {
+                encoding: mcap_encoding,
+                compression: mcap_compression,
+            },
+            fmu_logging,
         ),
         Cmd::Check { exp, fmu_path } => {
             let (plan, fmus) = prepare(&exp, &fmu_path)?;
@@ -312,9 +386,23 @@ fn run(
     out: &Path,
     quiet: bool,
     fmu_path: &[PathBuf],
-    opts: ExecOptions,
+    isolated: Option<Option<f64>>,
+    mut opts: ExecOptions,
 ) -> Result<std::process::ExitCode> {
     let (plan, fmus) = prepare(exp, fmu_path)?;
+    // --isolate: the children read the resolved plan from a file beside the results.
+    let isolate_plan = match isolated {
+        Some(timeout) => {
+            std::fs::create_dir_all(out)
+                .with_context(|| format!("cannot create `{}`", out.display()))?;
+            let path = isolate::plan_file(out, &plan);
+            std::fs::write(&path, plan.to_json())
+                .with_context(|| format!("cannot write `{}`", path.display()))?;
+            opts.isolate = Some(isolate::isolation(&path, &opts, timeout)?);
+            Some(path)
+        }
+        None => None,
+    };
     let interrupt = Arc::new(AtomicBool::new(false));
     {
         let flag = interrupt.clone();
@@ -356,10 +444,14 @@ fn run(
         let r = execute_loaded(&plan, &fmus, &opts, Some(&interrupt), Some(&progress));
         done.store(true, Ordering::Relaxed);
         r
-    })?;
+    });
+    if let Some(p) = isolate_plan {
+        let _ = std::fs::remove_file(p);
+    }
+    let report = report?;
     let json_path = out.join(format!("{}.metrics.json", plan.name));
-    std::fs::write(&json_path, report.results().to_json())
-        .with_context(|| format!("cannot write `{}`", json_path.display()))?;
+    // Atomically: `--resume` after a kill must find the old file or the new one, never half.
+    merge::write_atomically(&json_path, &report.results().to_json())?;
     if !quiet {
         print!("{}", report.table());
     }
@@ -386,7 +478,28 @@ fn run(
             );
         }
     }
+    for r in &report.runs {
+        match &r.status {
+            dipc_runner::exec::RunStatus::Crashed(e) => eprintln!("run `{}` crashed: {e}", r.name),
+            dipc_runner::exec::RunStatus::TimedOut(e) => {
+                eprintln!("run `{}` timed out: {e}", r.name)
+            }
+            _ => {}
+        }
+    }
     if !quiet {
+        if let Some(s) = &report.shard {
+            println!(
+                "shard {}/{}: {} of the plan's {} runs ({} resumed from earlier results)",
+                s.index,
+                s.count,
+                report.runs.len(),
+                s.plan_runs,
+                report.resumed
+            );
+        } else if report.resumed > 0 {
+            println!("{} run(s) resumed from earlier results", report.resumed);
+        }
         println!(
             "wrote {} and {} MCAP file(s) in {}",
             json_path.display(),

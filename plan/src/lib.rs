@@ -14,7 +14,9 @@ pub mod binding;
 
 use serde::{Deserialize, Serialize};
 
+pub mod hash;
 pub mod results;
+pub mod shard;
 
 /// Version of the plan format, bumped on any incompatible change.
 pub const PLAN_VERSION: u32 = 1;

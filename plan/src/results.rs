@@ -6,6 +6,10 @@
 //! Non-finite metric values are strings (`"inf"` for a settling time that never settled,
 //! `"-inf"`, `"nan"`): JSON has no number for them. A metric that could not be computed is
 //! `null`, with the reason in the run's `metric_errors`.
+//!
+//! Scale-out: every file carries the plan's content hash (`plan_hash`, [`crate::hash`]) and, when
+//! it holds one shard of the run list (`dipc run --shard K/N`), which one (`shard`);
+//! [`crate::shard::merge`] puts shards back together into the file the unsharded run writes.
 
 use std::collections::BTreeMap;
 
@@ -22,11 +26,18 @@ pub struct Results {
     pub metrics: Vec<String>,
     /// The plan's name.
     pub plan: String,
+    /// The plan's content hash (`sha256:…`, [`crate::hash::content_hash`]): equal for the shards
+    /// of one plan wherever they ran. Empty in files written before it existed.
+    #[serde(default)]
+    pub plan_hash: String,
     /// Version of the runner that wrote the file.
     #[serde(default)]
     pub runner_version: String,
-    /// The runs, in plan order.
+    /// The runs, in plan order (of this shard's slice when `shard` is set).
     pub runs: Vec<RunResult>,
+    /// Which slice of the plan's runs this file holds; `null` for the whole plan.
+    #[serde(default)]
+    pub shard: Option<ShardInfo>,
     /// Every run completed and every expectation holds.
     #[serde(default)]
     pub success: bool,
@@ -60,15 +71,28 @@ pub struct RunResult {
     pub terminated: Option<String>,
 }
 
-/// How a run ended: `ok`, `terminated` (an FMU asked to end it early), `failed` or `interrupted`
-/// in the JSON.
+/// The slice of the plan's run list a results file holds (`dipc run --shard index/count`): the runs
+/// whose plan index `i` has `i % count == index` ([`crate::shard::Shard`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+pub struct ShardInfo {
+    pub count: usize,
+    pub index: usize,
+    /// The number of runs of the whole plan.
+    pub plan_runs: usize,
+}
+
+/// How a run ended: `ok`, `terminated` (an FMU asked to end it early), `failed`, `interrupted`,
+/// `crashed` (its process died of a signal, `dipc run --isolate`) or `timed_out` (killed after
+/// `--run-timeout`) in the JSON.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum RunOutcome {
     Ok,
     Terminated,
     Failed,
     Interrupted,
+    Crashed,
+    TimedOut,
 }
 
 impl RunOutcome {
@@ -79,7 +103,14 @@ impl RunOutcome {
             RunOutcome::Terminated => "terminated",
             RunOutcome::Failed => "failed",
             RunOutcome::Interrupted => "interrupted",
+            RunOutcome::Crashed => "crashed",
+            RunOutcome::TimedOut => "timed_out",
         }
+    }
+
+    /// Ran to its end (`ok`, or `terminated` by an FMU): its metrics were computed.
+    pub fn ran_to_its_end(self) -> bool {
+        matches!(self, RunOutcome::Ok | RunOutcome::Terminated)
     }
 }
 
@@ -88,6 +119,10 @@ impl RunOutcome {
 pub struct ExpectationResult {
     /// The metric's value, `null` when it was not computed.
     pub actual: Option<MetricValue>,
+    /// The expectation's position in the plan (0-based): results are ordered by it, then by run,
+    /// and merging shards restores that order with it.
+    #[serde(default)]
+    pub expectation: usize,
     pub holds: bool,
     pub metric: String,
     pub run: String,
@@ -168,6 +203,7 @@ mod tests {
             expectations: vec![],
             metrics: vec!["b".into(), "a".into()],
             plan: "p".into(),
+            plan_hash: "sha256:0".into(),
             runner_version: "0".into(),
             runs: vec![RunResult {
                 error: None,
@@ -184,6 +220,7 @@ mod tests {
                 status: RunOutcome::Ok,
                 terminated: None,
             }],
+            shard: None,
             success: true,
         };
         let v: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();

@@ -1,13 +1,23 @@
 //! Executes every run of a plan (in parallel with rayon), computes the metrics, evaluates the
 //! expectations, writes one MCAP per run and merges the results into one [`PlanReport`].
+//!
+//! Scale-out (docs/cluster.md): [`ExecOptions::shard`] selects one deterministic slice of the run
+//! list (`dipc_plan::shard`); every finished run is appended to a journal beside the MCAP files
+//! (`<plan>.runs.jsonl`, one [`RunResult`] per line), so that [`ExecOptions::resume`] can skip the
+//! runs a killed shard had completed ([`crate::resume`] checks their MCAP files' summaries);
+//! [`ExecOptions::isolate`] executes each run in a child process ([`crate::isolate`]), so a
+//! crashing or hanging FMU costs only its run.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
 
+use dipc_plan::results::ShardInfo;
 use dipc_plan::results::{
     ExpectationResult as ExpectationJson, MetricValue, Results, RunOutcome, RunResult,
 };
+use dipc_plan::shard::Shard;
 use dipc_plan::{Plan, Run};
 
 use crate::master::{simulate_with, RunContext, SetupError, Trace};
@@ -39,6 +49,13 @@ pub enum ExecError {
     OncePerProcess { fmu: String, instances: Vec<String> },
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
+    #[error("--resume: {0}")]
+    Resume(String),
+    #[error("cannot write the run journal `{}`", path.display())]
+    Journal {
+        path: PathBuf,
+        source: std::io::Error,
+    },
 }
 
 impl ExecError {
@@ -65,6 +82,13 @@ pub struct ExecOptions {
     pub instantiate: InstantiateOptions,
     /// Message encoding and chunk compression of the MCAP files.
     pub mcap: McapOptions,
+    /// Execute only this slice of the run list (`None`: every run).
+    pub shard: Option<Shard>,
+    /// Skip the runs whose results in `out_dir` are complete (status ok or terminated, MCAP file
+    /// finalized): their recorded results are reported again (`crate::resume`).
+    pub resume: bool,
+    /// Execute each run in a child process (`crate::isolate`).
+    pub isolate: Option<crate::isolate::Isolation>,
 }
 
 /// How a run ended.
@@ -77,6 +101,10 @@ pub enum RunStatus {
     Terminated(String),
     Failed(String),
     Interrupted,
+    /// Its child process died of a signal (`--isolate`); the text names the signal.
+    Crashed(String),
+    /// Its child process was killed after the run timeout (`--isolate --run-timeout`).
+    TimedOut(String),
 }
 
 impl RunStatus {
@@ -91,6 +119,28 @@ impl RunStatus {
             RunStatus::Terminated(_) => "terminated",
             RunStatus::Failed(_) => "failed",
             RunStatus::Interrupted => "interrupted",
+            RunStatus::Crashed(_) => "crashed",
+            RunStatus::TimedOut(_) => "timed_out",
+        }
+    }
+
+    /// The JSON status.
+    pub fn outcome(&self) -> RunOutcome {
+        match self {
+            RunStatus::Completed => RunOutcome::Ok,
+            RunStatus::Terminated(_) => RunOutcome::Terminated,
+            RunStatus::Failed(_) => RunOutcome::Failed,
+            RunStatus::Interrupted => RunOutcome::Interrupted,
+            RunStatus::Crashed(_) => RunOutcome::Crashed,
+            RunStatus::TimedOut(_) => RunOutcome::TimedOut,
+        }
+    }
+
+    /// The reason text of a failed, crashed or timed-out run (the JSON's `error`).
+    pub fn error(&self) -> Option<&str> {
+        match self {
+            RunStatus::Failed(e) | RunStatus::Crashed(e) | RunStatus::TimedOut(e) => Some(e),
+            _ => None,
         }
     }
 }
@@ -117,6 +167,8 @@ impl RunReport {
 
 #[derive(Debug, Clone)]
 pub struct ExpectationResult {
+    /// The expectation's index in the plan.
+    pub index: usize,
     pub text: String,
     pub run: String,
     pub metric: String,
@@ -127,6 +179,12 @@ pub struct ExpectationResult {
 #[derive(Debug, Clone)]
 pub struct PlanReport {
     pub plan: String,
+    /// The plan's content hash (`dipc_plan::hash::content_hash` over the FMUs' SHA-256).
+    pub plan_hash: String,
+    /// The slice executed (`ExecOptions::shard`), `None` for the whole plan.
+    pub shard: Option<ShardInfo>,
+    /// How many of `runs` were carried over from an earlier execution (`ExecOptions::resume`).
+    pub resumed: usize,
     pub metric_names: Vec<String>,
     pub runs: Vec<RunReport>,
     pub expectations: Vec<ExpectationResult>,
@@ -186,51 +244,12 @@ impl PlanReport {
 
     /// The typed contents of `<plan>.metrics.json` (`dipc_plan::results`).
     pub fn results(&self) -> Results {
-        let runs = self
-            .runs
-            .iter()
-            .map(|r| {
-                let mut metrics = BTreeMap::new();
-                let mut metric_errors = BTreeMap::new();
-                for (n, v) in &r.metrics {
-                    match v {
-                        Ok(x) => {
-                            metrics.insert(n.clone(), Some(MetricValue(*x)));
-                        }
-                        Err(e) => {
-                            metrics.insert(n.clone(), None);
-                            metric_errors.insert(n.clone(), e.clone());
-                        }
-                    }
-                }
-                RunResult {
-                    error: match &r.status {
-                        RunStatus::Failed(e) => Some(e.clone()),
-                        _ => None,
-                    },
-                    labels: r.labels.clone(),
-                    mcap: r.mcap.as_ref().map(|p| p.display().to_string()),
-                    metric_errors,
-                    metrics,
-                    name: r.name.clone(),
-                    status: match r.status {
-                        RunStatus::Completed => RunOutcome::Ok,
-                        RunStatus::Failed(_) => RunOutcome::Failed,
-                        RunStatus::Interrupted => RunOutcome::Interrupted,
-                        RunStatus::Terminated(_) => RunOutcome::Terminated,
-                    },
-                    terminated: match &r.status {
-                        RunStatus::Terminated(e) => Some(e.clone()),
-                        _ => None,
-                    },
-                }
-            })
-            .collect();
         let expectations = self
             .expectations
             .iter()
             .map(|e| ExpectationJson {
                 actual: e.actual.map(MetricValue),
+                expectation: e.index,
                 holds: e.holds,
                 metric: e.metric.clone(),
                 run: e.run.clone(),
@@ -241,9 +260,81 @@ impl PlanReport {
             expectations,
             metrics: self.metric_names.clone(),
             plan: self.plan.clone(),
+            plan_hash: self.plan_hash.clone(),
             runner_version: env!("CARGO_PKG_VERSION").to_string(),
-            runs,
+            runs: self.runs.iter().map(RunReport::result).collect(),
+            shard: self.shard,
             success: self.success(),
+        }
+    }
+}
+
+impl RunReport {
+    /// The run's entry in `<plan>.metrics.json`.
+    pub fn result(&self) -> RunResult {
+        let mut metrics = BTreeMap::new();
+        let mut metric_errors = BTreeMap::new();
+        for (n, v) in &self.metrics {
+            match v {
+                Ok(x) => {
+                    metrics.insert(n.clone(), Some(MetricValue(*x)));
+                }
+                Err(e) => {
+                    metrics.insert(n.clone(), None);
+                    metric_errors.insert(n.clone(), e.clone());
+                }
+            }
+        }
+        RunResult {
+            error: self.status.error().map(str::to_string),
+            labels: self.labels.clone(),
+            mcap: self.mcap.as_ref().map(|p| p.display().to_string()),
+            metric_errors,
+            metrics,
+            name: self.name.clone(),
+            status: self.status.outcome(),
+            terminated: match &self.status {
+                RunStatus::Terminated(e) => Some(e.clone()),
+                _ => None,
+            },
+        }
+    }
+
+    /// A run's report back from its recorded result (resume, isolation), metrics in plan order.
+    pub fn from_result(plan: &Plan, r: RunResult) -> RunReport {
+        let why = || r.error.clone().unwrap_or_default();
+        let status = match r.status {
+            RunOutcome::Ok => RunStatus::Completed,
+            RunOutcome::Terminated => {
+                RunStatus::Terminated(r.terminated.clone().unwrap_or_default())
+            }
+            RunOutcome::Failed => RunStatus::Failed(why()),
+            RunOutcome::Interrupted => RunStatus::Interrupted,
+            RunOutcome::Crashed => RunStatus::Crashed(why()),
+            RunOutcome::TimedOut => RunStatus::TimedOut(why()),
+        };
+        let metrics = plan
+            .metrics
+            .iter()
+            .map(|m| {
+                let v = match r.metrics.get(&m.name) {
+                    Some(Some(v)) => Ok(v.0),
+                    _ => Err(r
+                        .metric_errors
+                        .get(&m.name)
+                        .cloned()
+                        .unwrap_or_else(|| "not computed".into())),
+                };
+                (m.name.clone(), v)
+            })
+            .collect();
+        RunReport {
+            name: r.name,
+            labels: r.labels,
+            status,
+            metrics,
+            mcap: r.mcap.map(PathBuf::from),
+            trace: None,
         }
     }
 }
@@ -353,6 +444,31 @@ pub fn execute(
     execute_loaded(plan, &load_fmus(plan)?, opts, interrupt, progress)
 }
 
+/// The plan's content hash: `dipc_plan::hash::content_hash` with each FMU path replaced by the
+/// SHA-256 of that `.fmu` file (computed when it was loaded).
+pub fn plan_hash(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> String {
+    dipc_plan::hash::content_hash(plan, |path| {
+        plan.instances
+            .iter()
+            .find(|i| i.fmu == path)
+            .and_then(|i| fmus.get(&i.name))
+            .map(|f| f.unpacked().sha256.clone())
+            .unwrap_or_default()
+    })
+}
+
+/// The journal of finished runs beside the MCAP files: one JSON line per run.
+pub fn journal_path(plan: &Plan, out_dir: &Path) -> PathBuf {
+    out_dir.join(format!("{}.runs.jsonl", plan.name))
+}
+
+/// One line of the journal.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub(crate) struct JournalLine {
+    pub plan_hash: String,
+    pub run: RunResult,
+}
+
 /// [`execute`] over FMUs already loaded by [`load_fmus`] for this plan.
 pub fn execute_loaded(
     plan: &Plan,
@@ -367,67 +483,185 @@ pub fn execute_loaded(
             source: e,
         })?;
     }
+    let hash = plan_hash(plan, fmus);
+    let shard = opts.shard.unwrap_or(Shard::ALL);
+    let selected: Vec<usize> = shard.run_indices(plan.runs.len()).collect();
+    let mut done = if opts.resume {
+        let dir = opts.out_dir.as_deref().ok_or_else(|| {
+            ExecError::Resume("needs an output directory holding the earlier results".into())
+        })?;
+        crate::resume::completed_runs(plan, dir, &hash).map_err(ExecError::Resume)?
+    } else {
+        BTreeMap::new()
+    };
+    let journal = match &opts.out_dir {
+        Some(dir) => {
+            let path = journal_path(plan, dir);
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .append(opts.resume)
+                .write(true)
+                .truncate(!opts.resume)
+                .open(&path)
+                .map_err(|e| ExecError::Journal {
+                    path: path.clone(),
+                    source: e,
+                })?;
+            Some((path, Mutex::new(file)))
+        }
+        None => None,
+    };
     // One instance of such an FMU per run (load_fmus checked), so runs go one at a time.
-    let once_only = fmus.values().any(once_per_process);
+    let once_only = fmus.values().any(once_per_process) && opts.isolate.is_none();
     let jobs = if once_only { 1 } else { opts.jobs };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
         .map_err(|e| ExecError::Threads(e.to_string()))?;
     let plan_json = plan.to_json();
+    let resumed: Vec<Option<RunResult>> = selected
+        .iter()
+        .map(|&ri| done.remove(&plan.runs[ri].name))
+        .collect();
+    let resumed_count = resumed.iter().filter(|r| r.is_some()).count();
     let results: Vec<Result<RunReport, ExecError>> = pool.install(|| {
         use rayon::prelude::*;
-        plan.runs
+        selected
             .par_iter()
-            .enumerate()
-            .map(|(ri, run)| {
-                let ctx = RunContext {
-                    fmus,
-                    interrupt,
-                    progress: progress.map(|p| &p.steps[ri]),
-                    instantiate: opts.instantiate,
+            .zip(resumed)
+            .map(|(&ri, earlier)| {
+                let run = &plan.runs[ri];
+                if let Some(r) = earlier {
+                    return Ok(RunReport::from_result(plan, r));
+                }
+                let report = if let Some(iso) = &opts.isolate {
+                    Ok(crate::isolate::run_in_child(plan, ri, iso, opts, interrupt))
+                } else {
+                    let ctx = RunContext {
+                        fmus,
+                        interrupt,
+                        progress: progress.map(|p| &p.steps[ri]),
+                        instantiate: opts.instantiate,
+                    };
+                    execute_run(plan, run, &ctx, opts, &plan_json)
                 };
-                execute_run(plan, run, &ctx, opts, &plan_json)
+                if let (Ok(r), Some((path, file))) = (&report, &journal) {
+                    append_journal(path, file, &hash, r)?;
+                }
+                report
             })
             .collect()
     });
+    if let Some(pos) = results
+        .iter()
+        .position(|r| matches!(r, Err(ExecError::Journal { .. })))
+    {
+        return Err(results.into_iter().nth(pos).expect("found").unwrap_err());
+    }
     // Nothing ran when every run failed before its first FMI call (a plan that does not fit
     // its FMUs): that is an error before running. Otherwise a run that failed to set up or to
     // write its MCAP file is a failed run; the others keep their results.
-    if results
-        .iter()
-        .all(|r| matches!(r, Err(ExecError::Setup { .. })))
+    if !results.is_empty()
+        && results
+            .iter()
+            .all(|r| matches!(r, Err(ExecError::Setup { .. })))
     {
         if let Some(Err(e)) = results.into_iter().next() {
             return Err(e);
         }
-        unreachable!("a checked plan has at least one run");
+        unreachable!("checked above: at least one result");
     }
     let runs: Vec<RunReport> = results
         .into_iter()
-        .zip(&plan.runs)
-        .map(|(r, run)| {
-            r.unwrap_or_else(|e| RunReport {
-                name: run.name.clone(),
-                labels: run.labels.clone(),
-                status: RunStatus::Failed(e.cause_text()),
-                metrics: plan
-                    .metrics
-                    .iter()
-                    .map(|m| (m.name.clone(), Err("run failed".to_string())))
-                    .collect(),
-                mcap: None,
-                trace: None,
-            })
+        .zip(&selected)
+        .map(|(r, &ri)| {
+            let run = &plan.runs[ri];
+            r.unwrap_or_else(|e| failed_report(plan, run, e.cause_text()))
         })
         .collect();
     let expectations = evaluate_expectations(plan, &runs);
     Ok(PlanReport {
         plan: plan.name.clone(),
+        plan_hash: hash,
+        shard: opts.shard.map(|s| s.info(plan.runs.len())),
+        resumed: resumed_count,
         metric_names: plan.metrics.iter().map(|m| m.name.clone()).collect(),
         runs,
         expectations,
     })
+}
+
+/// A run that produced no result of its own (setup failure, child without a result).
+pub(crate) fn failed_report(plan: &Plan, run: &Run, why: String) -> RunReport {
+    RunReport {
+        name: run.name.clone(),
+        labels: run.labels.clone(),
+        status: RunStatus::Failed(why),
+        metrics: plan
+            .metrics
+            .iter()
+            .map(|m| (m.name.clone(), Err("run failed".to_string())))
+            .collect(),
+        mcap: None,
+        trace: None,
+    }
+}
+
+/// One line per finished run, written whole with one `write` on an append-only file, so a
+/// killed process leaves at worst a last line cut short (which [`crate::resume`] skips).
+fn append_journal(
+    path: &Path,
+    file: &Mutex<std::fs::File>,
+    hash: &str,
+    report: &RunReport,
+) -> Result<(), ExecError> {
+    use std::io::Write;
+    let mut line = serde_json::to_string(&JournalLine {
+        plan_hash: hash.to_string(),
+        run: report.result(),
+    })
+    .expect("a run result serializes");
+    line.push('\n');
+    let mut f = file.lock().unwrap_or_else(|p| p.into_inner());
+    f.write_all(line.as_bytes())
+        .and_then(|()| f.flush())
+        .map_err(|e| ExecError::Journal {
+            path: path.to_path_buf(),
+            source: e,
+        })
+}
+
+/// Execute the run at plan index `index` in this process (the child side of `--isolate`), with
+/// `opts`' output directory and MCAP options; its result as it goes into `<plan>.metrics.json`.
+pub fn execute_single(
+    plan: &Plan,
+    fmus: &BTreeMap<String, Fmu>,
+    opts: &ExecOptions,
+    index: usize,
+    interrupt: Option<&AtomicBool>,
+) -> RunResult {
+    let run = &plan.runs[index];
+    if let Some(dir) = &opts.out_dir {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            return failed_report(plan, run, format!("cannot create `{}`: {e}", dir.display()))
+                .result();
+        }
+    }
+    let ctx = RunContext {
+        fmus,
+        interrupt,
+        progress: None,
+        instantiate: opts.instantiate,
+    };
+    match execute_run(plan, run, &ctx, opts, &plan.to_json()) {
+        Ok(r) => r.result(),
+        Err(e) => failed_report(plan, run, e.cause_text()).result(),
+    }
+}
+
+/// Whether Ctrl-C was pressed.
+pub(crate) fn interrupted(interrupt: Option<&AtomicBool>) -> bool {
+    interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
 }
 
 fn execute_run(
@@ -484,7 +718,8 @@ fn execute_run(
     let mut mcap = None;
     if let (Some(path), Some(writer)) = (mcap_path, writer) {
         let extra: Vec<LogRecord> = match &status {
-            RunStatus::Completed => vec![],
+            // A run in this process neither crashes nor times out (those are its parent's words).
+            RunStatus::Completed | RunStatus::Crashed(_) | RunStatus::TimedOut(_) => vec![],
             RunStatus::Terminated(e) => vec![LogRecord {
                 time: trace.time(trace.completed.unwrap_or(0)),
                 instance: "dipc".into(),
@@ -571,13 +806,14 @@ fn execute_run(
 
 fn evaluate_expectations(plan: &Plan, runs: &[RunReport]) -> Vec<ExpectationResult> {
     let mut out = Vec::new();
-    for e in &plan.expectations {
+    for (index, e) in plan.expectations.iter().enumerate() {
         for r in runs {
             if !e.runs.is_empty() && !e.runs.contains(&r.name) {
                 continue;
             }
             let actual = r.metric(&e.metric);
             out.push(ExpectationResult {
+                index,
                 text: if e.text.is_empty() {
                     format!("{} {} {}", e.metric, e.op.symbol(), e.value)
                 } else {

@@ -12,12 +12,20 @@
 //! APIs [`runfiles::event_times`] (the event markers, by the master's own schedule) and
 //! [`runfiles::ros1`] (decoding the ROS 1 messages this crate writes). The `dipc` binary lives in
 //! `dipc-cli`.
+//!
+//! Scale-out (docs/cluster.md): [`exec`] runs one shard of the run list (`dipc_plan::shard`) and
+//! journals each finished run; [`resume`] finds the runs an earlier execution completed (MCAP
+//! footers and summaries checked); [`isolate`] executes each run in a child process; [`recover`]
+//! rebuilds an indexed MCAP from a file whose writer was killed.
 
 pub mod column;
 pub mod exec;
+pub mod isolate;
 pub mod master;
 pub mod mcap_log;
 pub mod metrics;
+pub mod recover;
+pub mod resume;
 pub mod runfiles;
 pub mod stimuli;
 
