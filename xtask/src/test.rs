@@ -1,7 +1,8 @@
 //! `cargo xtask test`: every check CI runs, in order of cost — formatting, lints, the crate
 //! dependencies against `ARCHITECTURE.md` (`arch.rs`), the FMUs, the Rust tests, the win64
-//! binaries under wine (`cargo xtask wine`), `dipc check` over every example, then the fmpy
-//! validation suite (tests/run_python.sh).
+//! binaries under wine (`cargo xtask wine`), `dipc check` over every example, the Slurm
+//! scale-out test on a private single-node cluster (tests/slurm/run.sh; required when `CI=true`),
+//! then the fmpy validation suite (tests/run_python.sh).
 
 use crate::cmd::{self, cargo, run};
 use anyhow::Result;
@@ -16,6 +17,9 @@ pub struct Args {
     /// toolchain and wine; CI never passes it)
     #[arg(long)]
     no_win64: bool,
+    /// Skip the Slurm job-array test (tests/slurm/run.sh); CI never passes it
+    #[arg(long)]
+    no_slurm: bool,
     /// Extra arguments passed to pytest (e.g. `-k plant -x`)
     #[arg(last = true)]
     pytest_args: Vec<String>,
@@ -72,6 +76,11 @@ pub fn run_all(args: Args) -> Result<()> {
         )?;
     }
     eprintln!("\n== xtask: {} example scripts check", scripts.len());
+    if args.no_slurm {
+        eprintln!("\n!! xtask test: --no-slurm: the Slurm scale-out test is SKIPPED");
+    } else {
+        slurm(&dipc, &fmu_dir)?;
+    }
     if !args.no_python {
         run(
             "fmpy validation suite (tests/run_python.sh)",
@@ -84,4 +93,33 @@ pub fn run_all(args: Args) -> Result<()> {
     }
     eprintln!("\n== xtask test: all checks passed");
     Ok(())
+}
+
+/// tests/slurm/run.sh: a real single-node Slurm cluster runs a sharded sweep. It exits 77 when it
+/// cannot run here (no slurm-wlm/munge, not root): a skip on a developer's machine, an error on
+/// CI (`CI=true`), where `.ci/run` installs them.
+fn slurm(dipc: &std::path::Path, fmu_dir: &std::path::Path) -> Result<()> {
+    eprintln!("\n== xtask: Slurm job-array test (tests/slurm/run.sh)");
+    let status = Command::new("bash")
+        .arg("tests/slurm/run.sh")
+        .current_dir(cmd::workspace_root())
+        .env("DIPC", dipc)
+        .env("DIPC_FMU_DIR", fmu_dir)
+        .status()?;
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    match status.code() {
+        Some(0) => Ok(()),
+        Some(77) if !ci => {
+            eprintln!(
+                "!! xtask test: the Slurm test is SKIPPED (see above; `apt-get install slurm-wlm \
+                 munge` and run as root to include it, or pass --no-slurm to silence this)"
+            );
+            Ok(())
+        }
+        Some(77) => anyhow::bail!(
+            "the Slurm test could not run, but it is required on CI (CI=true): .ci/run installs \
+             slurm-wlm and munge and runs as root"
+        ),
+        _ => anyhow::bail!("the Slurm test failed ({status})"),
+    }
 }
