@@ -68,6 +68,7 @@ pub fn time_execute_with(
         keep_traces: false,
         instantiate: Default::default(),
         mcap,
+        ..Default::default()
     };
     let progress = Progress::new(plan);
     let t0 = Instant::now();
