@@ -142,6 +142,7 @@ pub fn paper_realistic(plant_fmu: &Path, ctrl_fmu: &Path, stop: f64, step: f64, 
             algorithm: Algorithm::GaussSeidel,
         },
         logging: Logging {
+            output: dipc_plan::LogOutput::Mcap,
             file: "{run}.mcap".into(),
             variables: vec![],
             decimation: 1,

@@ -429,6 +429,7 @@ mod tests {
                 algorithm: Algorithm::GaussSeidel,
             },
             logging: Logging {
+                output: dipc_plan::LogOutput::Mcap,
                 file: "{run}.mcap".into(),
                 variables: vec![],
                 decimation: 1,

@@ -106,6 +106,8 @@ pub enum Stmt {
         using: Option<Ident>,
     },
     Log {
+        /// `log none`: the span of `none`; no file, patterns or decimation then.
+        none: Option<Span>,
         file: Option<Spanned<String>>,
         patterns: Vec<VarPath>,
         every: Option<Spanned<u64>>,
@@ -204,6 +206,8 @@ impl CmpOp {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepAxis {
     pub target: VarPath,
+    /// The further variables of a tied axis `(target, tied...) in ...`: they move with `target`.
+    pub tied: Vec<VarPath>,
     pub values: SweepValues,
 }
 
@@ -215,6 +219,8 @@ pub enum SweepValues {
         step: Quantity,
     },
     List(Vec<Value>),
+    /// `[(a, b), (c, d)]`, the values of a tied axis, one tuple per point.
+    Tuples(Vec<Spanned<Vec<Value>>>),
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -112,11 +112,15 @@ fn statement(s: &Stmt) -> String {
             }
         }
         Stmt::Log {
+            none,
             file,
             patterns,
             every,
         } => {
             o.push_str("log");
+            if none.is_some() {
+                o.push_str(" none");
+            }
             if let Some(f) = file {
                 let _ = write!(o, " to {}", string(&f.node));
             }
@@ -182,8 +186,26 @@ fn statement(s: &Stmt) -> String {
                             let v: Vec<String> = l.iter().map(value).collect();
                             format!("[{}]", v.join(", "))
                         }
+                        SweepValues::Tuples(l) => {
+                            let v: Vec<String> = l
+                                .iter()
+                                .map(|t| {
+                                    let x: Vec<String> = t.node.iter().map(value).collect();
+                                    format!("({})", x.join(", "))
+                                })
+                                .collect();
+                            format!("[{}]", v.join(", "))
+                        }
                     };
-                    format!("{} in {vals}", path(&a.target))
+                    if a.tied.is_empty() {
+                        format!("{} in {vals}", path(&a.target))
+                    } else {
+                        let vars: Vec<String> = std::iter::once(&a.target)
+                            .chain(&a.tied)
+                            .map(path)
+                            .collect();
+                        format!("({}) in {vals}", vars.join(", "))
+                    }
                 })
                 .collect();
             let _ = write!(o, "sweep {}", a.join(", "));

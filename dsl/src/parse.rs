@@ -294,12 +294,15 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::range => "a range `a .. b step s`",
         Rule::list => "a list `[a, b, ...]`",
         Rule::sweep_axis => "`instance.variable in ...`",
+        Rule::sweep_vars => "`(instance.variable, ...)`",
+        Rule::tuple_list => "a list of tuples `[(a, b), ...]`",
         Rule::sim_from => "`from`",
         Rule::sim_to => "`to`",
         Rule::sim_step => "`step`",
         Rule::sim_using => "`using`",
         Rule::log_file => "`to`",
         Rule::log_every => "`every`",
+        Rule::log_none => "`none`",
         Rule::expect_for => "`for`",
         Rule::set_stmt => "`set`",
         Rule::block_body => "`set`",
@@ -657,8 +660,10 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
         }
         Rule::log_stmt => {
             let (mut file, mut patterns, mut every) = (None, Vec::new(), None);
+            let mut none = None;
             for c in meaningful(p) {
                 match c.as_rule() {
+                    Rule::log_none => none = Some(span(&c, base)),
                     Rule::log_file => {
                         file = Some(string(meaningful(c).next().expect("grammar: file"), base))
                     }
@@ -669,6 +674,7 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
                 }
             }
             Stmt::Log {
+                none,
                 file,
                 patterns,
                 every,
@@ -730,9 +736,25 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
             let axes = meaningful(p)
                 .map(|a| {
                     let mut i = meaningful(a);
-                    let target = var_path(i.next().expect("grammar: axis target"), base);
+                    let first = i.next().expect("grammar: axis target");
+                    let (target, tied) = if first.as_rule() == Rule::sweep_vars {
+                        let mut vars = meaningful(first).map(|v| var_path(v, base));
+                        let target = vars.next().expect("grammar: tied target");
+                        (target, vars.collect())
+                    } else {
+                        (var_path(first, base), Vec::new())
+                    };
                     let v = i.next().expect("grammar: axis values");
-                    let values = if v.as_rule() == Rule::range {
+                    let values = if v.as_rule() == Rule::tuple_list {
+                        SweepValues::Tuples(
+                            v.into_inner()
+                                .map(|t| Spanned {
+                                    span: span(&t, base),
+                                    node: t.into_inner().map(|x| value(x, base)).collect(),
+                                })
+                                .collect(),
+                        )
+                    } else if v.as_rule() == Rule::range {
                         let mut q = meaningful(v).map(|q| quantity(q, base));
                         SweepValues::Range {
                             from: q.next().expect("grammar: from"),
@@ -742,7 +764,11 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
                     } else {
                         SweepValues::List(v.into_inner().map(|x| value(x, base)).collect())
                     };
-                    SweepAxis { target, values }
+                    SweepAxis {
+                        target,
+                        tied,
+                        values,
+                    }
                 })
                 .collect();
             Stmt::Sweep { axes }

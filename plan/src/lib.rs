@@ -476,6 +476,10 @@ pub enum Algorithm {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Logging {
+    /// Whether a run writes its log (`log none` in the DSL: metrics only). Absent in older plans,
+    /// which all wrote an MCAP file.
+    #[serde(default)]
+    pub output: LogOutput,
     /// MCAP file name, relative to the output directory; `{run}` is replaced by the run name.
     pub file: String,
     /// Variables to log, exact names. Empty means every output of every instance.
@@ -488,6 +492,25 @@ pub struct Logging {
 
 fn one_u32() -> u32 {
     1
+}
+
+/// Where a run's log goes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogOutput {
+    /// One MCAP file per run (`Logging::file`).
+    #[default]
+    Mcap,
+    /// No file and no logged variables: the run records only what its metrics read (a large
+    /// sweep that needs only its metrics table).
+    None,
+}
+
+impl Logging {
+    /// `false` for `log none`: the runner creates no file and keeps no logged rows.
+    pub fn writes_file(&self) -> bool {
+        self.output == LogOutput::Mcap
+    }
 }
 
 /// A metric computed on a logged signal over the full-rate trajectory (not the decimated one).
@@ -528,6 +551,60 @@ pub enum MetricKind {
     MaxAbs,
     /// signal value at the window end.
     Final,
+    /// 1 when the run recovered, else 0: every bound's signal (the metric's `signal` with
+    /// `limit`/`band`, then each of `also`) stays within its limit over the whole window and
+    /// inside its band over the window's trailing `tail` seconds (`docs/metrics.md`).
+    Recovered {
+        /// |signal| ≤ limit over the window; `None`: no limit.
+        #[serde(default)]
+        limit: Option<f64>,
+        /// |signal| ≤ band over the tail.
+        band: f64,
+        /// Length (s) of the final window, at the end of the metric window.
+        tail: f64,
+        /// Further signals, each with its own limit and band.
+        #[serde(default)]
+        also: Vec<RecoveryBound>,
+    },
+    /// Time (s, from the window start) at which |e| first crosses `level`, interpolated
+    /// linearly between samples; `+∞` when it never does (`docs/metrics.md`).
+    FirstCrossing {
+        level: f64,
+        #[serde(default)]
+        direction: CrossingDirection,
+    },
+}
+
+/// One further signal of a [`MetricKind::Recovered`] metric.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecoveryBound {
+    pub signal: VarRef,
+    #[serde(default)]
+    pub limit: Option<f64>,
+    pub band: f64,
+}
+
+/// Which crossing a [`MetricKind::FirstCrossing`] looks for.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CrossingDirection {
+    /// |e| goes from ≤ level to > level (`first_exceed`).
+    #[default]
+    Exceeds,
+    /// |e| goes from > level to ≤ level (`first_enter`).
+    Enters,
+}
+
+impl Metric {
+    /// Every signal the metric reads: its `signal`, then those of a recovery metric's `also`.
+    pub fn signals(&self) -> impl Iterator<Item = &VarRef> {
+        let also: &[RecoveryBound] = match &self.kind {
+            MetricKind::Recovered { also, .. } => also,
+            _ => &[],
+        };
+        std::iter::once(&self.signal).chain(also.iter().map(|b| &b.signal))
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -690,7 +767,7 @@ impl Plan {
             .chain(self.stimuli.iter().map(|s| &s.target))
             .chain(self.events.iter().map(|e| &e.target))
             .chain(self.logging.variables.iter())
-            .chain(self.metrics.iter().map(|m| &m.signal))
+            .chain(self.metrics.iter().flat_map(|m| m.signals()))
             .chain(
                 self.runs
                     .iter()
@@ -786,6 +863,7 @@ mod tests {
                 algorithm: Algorithm::GaussSeidel,
             },
             logging: Logging {
+                output: LogOutput::Mcap,
                 file: "t.mcap".into(),
                 variables: vec![],
                 decimation: 1,

@@ -103,6 +103,7 @@ fn plan_with_events(n: usize) -> dipc_plan::Plan {
             algorithm: Algorithm::GaussSeidel,
         },
         logging: Logging {
+            output: dipc_plan::LogOutput::Mcap,
             file: "{run}.mcap".into(),
             variables: vec![],
             decimation: 1,

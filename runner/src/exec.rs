@@ -441,6 +441,7 @@ fn execute_run(
     let mcap_path = opts
         .out_dir
         .as_ref()
+        .filter(|_| plan.logging.writes_file()) // `log none`: metrics only
         .map(|dir| dir.join(mcap_file_name(plan, run)));
     let mut writer: Option<Result<BackgroundWriter, McapLogError>> = None;
     let result = simulate_with(plan, run, ctx, |trace| {
@@ -468,10 +469,10 @@ fn execute_run(
         plan.metrics
             .iter()
             .map(|m| {
-                let y = trace.signal(&m.signal).unwrap_or(&[]);
+                let y = |v: &dipc_plan::VarRef| trace.signal(v).unwrap_or(&[]);
                 (
                     m.name.clone(),
-                    crate::metrics::compute(m, &t, y).map_err(|e| e.to_string()),
+                    crate::metrics::evaluate(m, &t, y).map_err(|e| e.to_string()),
                 )
             })
             .collect()

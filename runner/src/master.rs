@@ -513,7 +513,9 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     let decimation = plan.logging.decimation.max(1);
     let n_rows = (n_steps / decimation as u64) as usize + 1;
     let mut per_inst: Vec<Vec<&ScalarVariable>> = names.iter().map(|_| Vec::new()).collect();
-    if plan.logging.variables.is_empty() {
+    if !plan.logging.writes_file() {
+        // `log none`: no logged rows; the metrics read their own full-rate signals below.
+    } else if plan.logging.variables.is_empty() {
         for (i, md) in mds.iter().enumerate() {
             for v in md.variables() {
                 if v.causality() == Causality::Output && binding::is_loggable(v) {
@@ -557,16 +559,16 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     }
     // Metric signals, full rate, deduplicated.
     let mut signals: Vec<SignalTrace> = Vec::new();
-    for m in &plan.metrics {
-        if signals.iter().any(|s| s.var == m.signal) {
+    for var in plan.metrics.iter().flat_map(|m| m.signals()) {
+        if signals.iter().any(|s| &s.var == var) {
             continue;
         }
-        let (i, sv) = resolve(&m.signal)?;
-        binding::metric_signal(&m.signal, sv)?;
+        let (i, sv) = resolve(var)?;
+        binding::metric_signal(var, sv)?;
         let kind = Kind::Real;
         let idx = outs[i].slot(kind, sv.value_reference);
         signals.push(SignalTrace {
-            var: m.signal.clone(),
+            var: var.clone(),
             values: Vec::new(),
             slot: Slot { inst: i, kind, idx },
         });

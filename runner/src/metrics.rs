@@ -6,7 +6,13 @@
 //! the kind. The definitions, with formulas and the mapping onto the paper's Tables 2 and 3, are in
 //! `docs/metrics.md`; this file is their executable form.
 
-use dipc_plan::{Band, Metric, MetricKind};
+use dipc_plan::{Band, Metric, MetricKind, VarRef};
+
+mod crossing;
+mod recovery;
+
+pub use crossing::CrossingAccumulator;
+pub use recovery::RecoveryAccumulator;
 
 /// Window edges are inclusive with this tolerance (s), so grid times that round a few ulps off a
 /// stated edge are still inside. The plan's value: `Plan::check` applies the same rule before a run.
@@ -67,11 +73,136 @@ pub enum MetricError {
     },
 }
 
+/// Evaluates `metric` on the full-rate trace: `signal(v)` gives the samples of each signal the
+/// metric reads (the metric's own, and for `recovered` those of its further bounds) on `t`.
+pub fn evaluate<'a>(
+    metric: &Metric,
+    t: &[f64],
+    signal: impl Fn(&VarRef) -> &'a [f64],
+) -> Result<f64, MetricError> {
+    match &metric.kind {
+        MetricKind::Recovered { tail, also, .. } if !also.is_empty() => {
+            let mut all = compute(metric, t, signal(&metric.signal))?;
+            for b in also {
+                let Selected { tw, yw, to, .. } = select(metric, t, signal(&b.signal))?;
+                all = all.min(recovery::recovered(
+                    metric, tw, yw, b.limit, b.band, *tail, to,
+                )?);
+            }
+            Ok(all)
+        }
+        _ => compute(metric, t, signal(&metric.signal)),
+    }
+}
+
+/// A parameter that must be finite and > 0.
+fn positive(metric: &Metric, field: &'static str, value: f64) -> Result<(), MetricError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(MetricError::InvalidParameter {
+            metric: metric.name.clone(),
+            field,
+            rule: "finite and > 0",
+            value,
+        })
+    }
+}
+
 /// Evaluates `metric` on the samples `y[i]` taken at times `t[i]` (strictly increasing, seconds).
 ///
 /// Samples with `from ≤ t ≤ to` (tolerance [`WINDOW_TOLERANCE`]) make up the window; without a
 /// window it is `[t[0], t[last]]`. Only the window's `y` values need be finite.
 pub fn compute(metric: &Metric, t: &[f64], y: &[f64]) -> Result<f64, MetricError> {
+    let name = || metric.name.clone();
+    let Selected {
+        from,
+        to,
+        lo,
+        tw,
+        yw,
+    } = select(metric, t, y)?;
+    // A recovery metric reads a non-finite value as "fell"; every other kind refuses it.
+    let recovery = matches!(metric.kind, MetricKind::Recovered { .. });
+    if let Some(i) = yw.iter().position(|v| !v.is_finite()).filter(|_| !recovery) {
+        return Err(MetricError::NotFinite {
+            metric: name(),
+            what: "signal value",
+            index: lo + i,
+            value: yw[i],
+        });
+    }
+    let reference = metric.reference;
+    let e = |i: usize| yw[i] - reference;
+    let n = yw.len();
+    let max_abs_e = || (0..n).map(|i| e(i).abs()).fold(0.0, f64::max);
+    let value = match metric.kind {
+        MetricKind::SettlingTime { ref band } => {
+            let (field, b) = match *band {
+                Band::Absolute(a) => ("band.absolute", a),
+                Band::PercentOfPeak(p) => ("band.percent_of_peak", p),
+            };
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(MetricError::InvalidParameter {
+                    metric: name(),
+                    field,
+                    rule: "finite and >= 0",
+                    value: b,
+                });
+            }
+            let half_width = match *band {
+                Band::Absolute(a) => a,
+                Band::PercentOfPeak(p) => p / 100.0 * max_abs_e(),
+            };
+            settling_time(tw, yw, reference, half_width, from)
+        }
+        MetricKind::Overshoot => max_abs_e(),
+        MetricKind::SteadyStateError { tail } => {
+            if !(tail.is_finite() && tail >= 0.0) {
+                return Err(MetricError::InvalidParameter {
+                    metric: name(),
+                    field: "tail",
+                    rule: "finite and >= 0",
+                    value: tail,
+                });
+            }
+            // The tail always holds at least the last window sample.
+            let start = tw
+                .partition_point(|&x| x < to - tail - WINDOW_TOLERANCE)
+                .min(n - 1);
+            let s: f64 = (start..n).map(|i| e(i).abs()).sum();
+            s / (n - start) as f64
+        }
+        MetricKind::Rmse => {
+            let s: f64 = (0..n).map(|i| e(i) * e(i)).sum();
+            (s / n as f64).sqrt()
+        }
+        MetricKind::MaxAbs => yw.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
+        MetricKind::Final => yw[n - 1],
+        MetricKind::FirstCrossing { level, direction } => {
+            positive(metric, "level", level)?;
+            crossing::first_crossing(tw, yw, reference, level, direction, from)
+        }
+        // Reads several signals: `evaluate`. On its own signal alone it is that signal's verdict.
+        MetricKind::Recovered {
+            limit, band, tail, ..
+        } => recovery::recovered(metric, tw, yw, limit, band, tail, to)?,
+    };
+    Ok(value)
+}
+
+/// A metric's window of one signal: its edges, the index of its first sample, and its samples.
+struct Selected<'a> {
+    from: f64,
+    to: f64,
+    lo: usize,
+    tw: &'a [f64],
+    yw: &'a [f64],
+}
+
+/// The checks every metric shares (lengths, time, reference, window) and the window's samples.
+/// The window's values themselves are not checked here (a recovery metric reads NaN as fallen).
+fn select<'a>(metric: &Metric, t: &'a [f64], y: &'a [f64]) -> Result<Selected<'a>, MetricError> {
     let name = || metric.name.clone();
     if t.len() != y.len() {
         return Err(MetricError::LengthMismatch {
@@ -149,64 +280,13 @@ pub fn compute(metric: &Metric, t: &[f64], y: &[f64]) -> Result<f64, MetricError
             span,
         });
     }
-    let (tw, yw) = (&t[lo..hi], &y[lo..hi]);
-    if let Some(i) = yw.iter().position(|v| !v.is_finite()) {
-        return Err(MetricError::NotFinite {
-            metric: name(),
-            what: "signal value",
-            index: lo + i,
-            value: yw[i],
-        });
-    }
-    let e = |i: usize| yw[i] - reference;
-    let n = yw.len();
-    let max_abs_e = || (0..n).map(|i| e(i).abs()).fold(0.0, f64::max);
-
-    let value = match metric.kind {
-        MetricKind::SettlingTime { ref band } => {
-            let (field, b) = match *band {
-                Band::Absolute(a) => ("band.absolute", a),
-                Band::PercentOfPeak(p) => ("band.percent_of_peak", p),
-            };
-            if !(b.is_finite() && b >= 0.0) {
-                return Err(MetricError::InvalidParameter {
-                    metric: name(),
-                    field,
-                    rule: "finite and >= 0",
-                    value: b,
-                });
-            }
-            let half_width = match *band {
-                Band::Absolute(a) => a,
-                Band::PercentOfPeak(p) => p / 100.0 * max_abs_e(),
-            };
-            settling_time(tw, yw, reference, half_width, from)
-        }
-        MetricKind::Overshoot => max_abs_e(),
-        MetricKind::SteadyStateError { tail } => {
-            if !(tail.is_finite() && tail >= 0.0) {
-                return Err(MetricError::InvalidParameter {
-                    metric: name(),
-                    field: "tail",
-                    rule: "finite and >= 0",
-                    value: tail,
-                });
-            }
-            // The tail always holds at least the last window sample.
-            let start = tw
-                .partition_point(|&x| x < to - tail - WINDOW_TOLERANCE)
-                .min(n - 1);
-            let s: f64 = (start..n).map(|i| e(i).abs()).sum();
-            s / (n - start) as f64
-        }
-        MetricKind::Rmse => {
-            let s: f64 = (0..n).map(|i| e(i) * e(i)).sum();
-            (s / n as f64).sqrt()
-        }
-        MetricKind::MaxAbs => yw.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
-        MetricKind::Final => yw[n - 1],
-    };
-    Ok(value)
+    Ok(Selected {
+        from,
+        to,
+        lo,
+        tw: &t[lo..hi],
+        yw: &y[lo..hi],
+    })
 }
 
 /// Time from `from` until |e| enters the band `[-b, b]` for good, crossing interpolated linearly.

@@ -287,6 +287,20 @@ fn full_plan() -> Plan {
         MetricKind::Rmse,
         MetricKind::MaxAbs,
         MetricKind::Final,
+        MetricKind::Recovered {
+            limit: Some(1.5),
+            band: 0.02,
+            tail: 0.5,
+            also: vec![RecoveryBound {
+                signal: var("a", "y"),
+                limit: None,
+                band: 0.01,
+            }],
+        },
+        MetricKind::FirstCrossing {
+            level: 0.1,
+            direction: CrossingDirection::Enters,
+        },
     ];
     p.metrics = kinds
         .into_iter()

@@ -6,6 +6,7 @@ use crate::ast;
 use crate::diag::truncate;
 use dipc_plan as plan;
 use dipc_plan::binding;
+use std::collections::BTreeMap;
 
 impl Checker<'_, '_> {
     /// A metric's signal: [`binding::metric_signal`].
@@ -21,16 +22,23 @@ impl Checker<'_, '_> {
         call: &ast::Call,
         sim: Option<&plan::Simulation>,
     ) -> R<(plan::Metric, Target)> {
-        const KINDS: [&str; 6] = [
+        const KINDS: [&str; 9] = [
             "settling_time",
             "overshoot",
             "steady_state_error",
             "rmse",
             "max_abs",
             "final",
+            "recovered",
+            "first_exceed",
+            "first_enter",
         ];
         let kind_name = call.name.node.as_str();
+        if kind_name == "recovered" {
+            return self.recovered_metric(f, name, call, sim);
+        }
         let allowed: &[&str] = match kind_name {
+            "first_exceed" | "first_enter" => &["level", "from", "to", "reference"],
             "settling_time" => &["band", "from", "to", "reference"],
             "steady_state_error" => &["tail", "from", "to", "reference"],
             "overshoot" | "rmse" => &["from", "to", "reference"],
@@ -59,44 +67,7 @@ impl Checker<'_, '_> {
         self.real_signal(f, vp, &v)?;
         let t = self.target_of(&v);
         let time = Target::time();
-        let from = a
-            .named
-            .get("from")
-            .map(|q| self.number(f, q, &time))
-            .transpose()?;
-        let to = a
-            .named
-            .get("to")
-            .map(|q| self.number(f, q, &time))
-            .transpose()?;
-        let window = if from.is_some() || to.is_some() {
-            let w = plan::Window {
-                from: from.unwrap_or(sim.map_or(f64::NEG_INFINITY, |s| s.start)),
-                to: to.unwrap_or(sim.map_or(f64::INFINITY, |s| s.stop)),
-            };
-            if !(w.to > w.from) {
-                return Err(vec![self.err(
-                    f,
-                    call.span,
-                    "the metric window ends before it starts",
-                )]);
-            }
-            if let Some(msg) = sim.and_then(|s| s.check_window(&w).err()) {
-                // Point at the edge that is out (the `to` when both are, or when neither is alone).
-                let edge = |k: &str| a.named.get(k).map(|q| q.span);
-                let at = match sim {
-                    Some(s) if w.from < s.start - plan::WINDOW_TOLERANCE => edge("from"),
-                    _ => edge("to").or(edge("from")),
-                }
-                .unwrap_or(call.span);
-                return Err(vec![self.err(f, at, format!("the metric {msg}")).with_hint(
-                    "a metric window lies inside the simulated time and holds a communication point",
-                )]);
-            }
-            Some(w)
-        } else {
-            None
-        };
+        let window = self.metric_window(f, call, &a.named, sim)?;
         let reference = a
             .named
             .get("reference")
@@ -136,9 +107,23 @@ impl Checker<'_, '_> {
             "overshoot" => plan::MetricKind::Overshoot,
             "rmse" => plan::MetricKind::Rmse,
             "max_abs" => plan::MetricKind::MaxAbs,
+            "first_exceed" | "first_enter" => {
+                let q = self.required(f, call, &a, "level")?;
+                let level = self.number(f, q, &t.delta())?;
+                if !(level > 0.0 && level.is_finite()) {
+                    return Err(vec![self.err(f, q.span, "the level must be > 0")]);
+                }
+                let direction = if kind_name == "first_exceed" {
+                    plan::CrossingDirection::Exceeds
+                } else {
+                    plan::CrossingDirection::Enters
+                };
+                plan::MetricKind::FirstCrossing { level, direction }
+            }
             _ => plan::MetricKind::Final,
         };
-        let value_target = if kind_name == "settling_time" {
+        let value_target = if matches!(kind_name, "settling_time" | "first_exceed" | "first_enter")
+        {
             time
         } else {
             t
@@ -153,6 +138,208 @@ impl Checker<'_, '_> {
             },
             value_target,
         ))
+    }
+
+    /// The optional `from`/`to` window of a metric call, checked against the run.
+    fn metric_window(
+        &self,
+        f: usize,
+        call: &ast::Call,
+        named: &BTreeMap<&str, &ast::Quantity>,
+        sim: Option<&plan::Simulation>,
+    ) -> R<Option<plan::Window>> {
+        let time = Target::time();
+        let from = named
+            .get("from")
+            .map(|q| self.number(f, q, &time))
+            .transpose()?;
+        let to = named
+            .get("to")
+            .map(|q| self.number(f, q, &time))
+            .transpose()?;
+        Ok(if from.is_some() || to.is_some() {
+            let w = plan::Window {
+                from: from.unwrap_or(sim.map_or(f64::NEG_INFINITY, |s| s.start)),
+                to: to.unwrap_or(sim.map_or(f64::INFINITY, |s| s.stop)),
+            };
+            if !(w.to > w.from) {
+                return Err(vec![self.err(
+                    f,
+                    call.span,
+                    "the metric window ends before it starts",
+                )]);
+            }
+            if let Some(msg) = sim.and_then(|s| s.check_window(&w).err()) {
+                // Point at the edge that is out (the `to` when both are, or when neither is alone).
+                let edge = |k: &str| named.get(k).map(|q| q.span);
+                let at = match sim {
+                    Some(s) if w.from < s.start - plan::WINDOW_TOLERANCE => edge("from"),
+                    _ => edge("to").or(edge("from")),
+                }
+                .unwrap_or(call.span);
+                return Err(vec![self.err(f, at, format!("the metric {msg}")).with_hint(
+                    "a metric window lies inside the simulated time and holds a communication point",
+                )]);
+            }
+            Some(w)
+        } else {
+            None
+        })
+    }
+
+    /// `recovered(SIGNAL [limit L] [band B], SIGNAL ..., tail T [, from T0] [, to T1])`: `limit`
+    /// and `band` apply to the signal they follow; an angle defaults to limit 90 deg and band
+    /// 1 deg, a length to no limit and band 1 cm; `tail` is required.
+    fn recovered_metric(
+        &self,
+        f: usize,
+        name: String,
+        call: &ast::Call,
+        sim: Option<&plan::Simulation>,
+    ) -> R<(plan::Metric, Target)> {
+        const ARGS: [&str; 5] = ["limit", "band", "tail", "from", "to"];
+        let mut errs = Vec::new();
+        let mut global: BTreeMap<&str, &ast::Quantity> = BTreeMap::new();
+        // (signal, its limit, its band)
+        let mut groups: Vec<(&ast::VarPath, BTreeMap<&str, &ast::Quantity>)> = Vec::new();
+        for arg in &call.args {
+            match arg {
+                ast::CallArg::Var(v) => groups.push((v, BTreeMap::new())),
+                ast::CallArg::Named { key, value } => {
+                    let k = key.node.as_str();
+                    let slot = match k {
+                        "limit" | "band" => match groups.last_mut() {
+                            Some(g) => &mut g.1,
+                            None => {
+                                errs.push(
+                                    self.err(
+                                        f,
+                                        key.span,
+                                        format!("`{k}` comes after the signal it bounds"),
+                                    )
+                                    .with_hint(
+                                        "e.g. `recovered(plant.theta1 band 1 deg, tail 2 s)`",
+                                    ),
+                                );
+                                continue;
+                            }
+                        },
+                        "tail" | "from" | "to" => &mut global,
+                        _ => {
+                            let d = self.err(
+                                f,
+                                key.span,
+                                format!("`recovered` takes no argument `{}`", truncate(k, 40)),
+                            );
+                            errs.push(suggest(d, k, ARGS.iter().copied(), || {
+                                format!("its arguments: {}", ARGS.join(", "))
+                            }));
+                            continue;
+                        }
+                    };
+                    if slot.insert(k, value).is_some() {
+                        errs.push(self.err(f, key.span, format!("argument `{k}` is given twice")));
+                    }
+                }
+            }
+        }
+        if !errs.is_empty() {
+            return Err(errs);
+        }
+        if groups.is_empty() {
+            return Err(vec![self
+                .err(f, call.span, "`recovered` needs at least one signal")
+                .with_hint(
+                    "e.g. `recovered(plant.theta1, plant.theta2, tail 2 s)`",
+                )]);
+        }
+        let Some(tail_q) = global.get("tail") else {
+            return Err(vec![self
+                .err(f, call.span, "`recovered` needs `tail`")
+                .with_hint(
+                    "add `tail <time>`: the final stretch that must lie inside the band",
+                )]);
+        };
+        let tail = self.number(f, tail_q, &Target::time())?;
+        if !(tail >= 0.0 && tail.is_finite()) {
+            return Err(vec![self.err(f, tail_q.span, "the tail must be >= 0")]);
+        }
+        let window = self.metric_window(f, call, &global, sim)?;
+        let mut bounds = Vec::new();
+        for (vp, opts) in &groups {
+            let v = self.var(f, vp)?;
+            self.real_signal(f, vp, &v)?;
+            let t = self.target_of(&v).delta();
+            // Defaults by what the signal measures: an angle (rad) or a length (m).
+            let si = |x: f64| (x - t.offset) / t.factor;
+            let dim_of = |u: &str| crate::units::lookup(u).map(|u| u.dim);
+            let (dlimit, dband) = if t.dim.is_some() && t.dim == dim_of("rad") {
+                (
+                    Some(si(std::f64::consts::FRAC_PI_2)),
+                    Some(si(1f64.to_radians())),
+                )
+            } else if t.dim.is_some() && t.dim == dim_of("m") {
+                (None, Some(si(0.01)))
+            } else {
+                (None, None)
+            };
+            let limit = match opts.get("limit") {
+                Some(q) => Some(self.positive_number(f, q, &t, "limit")?),
+                None => dlimit,
+            };
+            let band = match (opts.get("band"), dband) {
+                (Some(q), _) => self.positive_number(f, q, &t, "band")?,
+                (None, Some(b)) => b,
+                (None, None) => {
+                    return Err(vec![self
+                        .err(
+                            f,
+                            vp.span,
+                            format!("`{}` needs a `band` (no default for its unit)", v.vref),
+                        )
+                        .with_hint("write `band <value>` after the signal")])
+                }
+            };
+            bounds.push((v.vref, limit, band));
+        }
+        let mut it = bounds.into_iter();
+        let (signal, limit, band) = it.next().expect("at least one signal");
+        let also = it
+            .map(|(signal, limit, band)| plan::RecoveryBound {
+                signal,
+                limit,
+                band,
+            })
+            .collect();
+        Ok((
+            plan::Metric {
+                name,
+                signal,
+                kind: plan::MetricKind::Recovered {
+                    limit,
+                    band,
+                    tail,
+                    also,
+                },
+                reference: 0.0,
+                window,
+            },
+            Target {
+                dim: None,
+                factor: 1.0,
+                offset: 0.0,
+                label: "a 0/1 verdict".into(),
+            },
+        ))
+    }
+
+    fn positive_number(&self, f: usize, q: &ast::Quantity, t: &Target, what: &str) -> R<f64> {
+        let x = self.number(f, q, t)?;
+        if x > 0.0 && x.is_finite() {
+            Ok(x)
+        } else {
+            Err(vec![self.err(f, q.span, format!("the {what} must be > 0"))])
+        }
     }
 
     pub(super) fn expectations(

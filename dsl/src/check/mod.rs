@@ -270,6 +270,8 @@ fn tidy(v: f64) -> f64 {
 }
 
 struct Axis {
+    /// Axes with one `group` move together (a tied axis); each group is one factor of the grid.
+    group: usize,
     key: String,
     short: String,
     values: Vec<(plan::Value, String)>,
@@ -430,6 +432,7 @@ impl Checker<'_, '_> {
             events: low.events.into_iter().map(|e| e.0).collect(),
             simulation,
             logging: low.logging.unwrap_or(plan::Logging {
+                output: plan::LogOutput::Mcap,
                 file: "{run}.mcap".into(),
                 variables: vec![],
                 decimation: 1,

@@ -279,6 +279,7 @@ impl Checker<'_, '_> {
                 ));
             }
             Stmt::Log {
+                none,
                 file,
                 patterns,
                 every,
@@ -324,6 +325,11 @@ impl Checker<'_, '_> {
                     return Err(errs);
                 }
                 low.logging = Some(plan::Logging {
+                    output: if none.is_some() {
+                        plan::LogOutput::None
+                    } else {
+                        plan::LogOutput::Mcap
+                    },
                     file: file
                         .as_ref()
                         .map(|f| f.node.clone())
@@ -420,16 +426,20 @@ impl Checker<'_, '_> {
             Stmt::Sweep { axes } => {
                 let mut errs = Vec::new();
                 for a in axes {
-                    match self.axis(f, a) {
-                        Ok(ax) => {
-                            if low.axes.iter().any(|b| b.target == ax.target) {
-                                errs.push(self.err(
-                                    f,
-                                    a.target.span,
-                                    format!("`{}` is swept twice", ax.target),
-                                ));
-                            } else {
-                                low.axes.push(ax);
+                    let group = low.axes.last().map_or(0, |b| b.group + 1);
+                    match self.tied_axis(f, a, group) {
+                        Ok(members) => {
+                            let paths = std::iter::once(&a.target).chain(&a.tied);
+                            for (ax, p) in members.into_iter().zip(paths) {
+                                if low.axes.iter().any(|b| b.target == ax.target) {
+                                    errs.push(self.err(
+                                        f,
+                                        p.span,
+                                        format!("`{}` is swept twice", ax.target),
+                                    ));
+                                } else {
+                                    low.axes.push(ax);
+                                }
                             }
                         }
                         Err(e) => errs.extend(e),

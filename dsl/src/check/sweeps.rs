@@ -75,11 +75,16 @@ impl Checker<'_, '_> {
                 for k in 0..n as usize {
                     let x = tidy(x0 + k as f64 * dx);
                     if let Some(u) = shown_in {
-                        let shown = format!(
-                            "{}{}",
-                            fmt_num(tidy((x * t.factor + t.offset) / u.factor)),
-                            u.name
-                        );
+                        // In the script's own unit when the step has it too: `-60 deg .. step
+                        // 3 deg` labels `-60deg`, not the degrees of the rounded radians.
+                        let same = step.unit.as_ref().map(|s| &s.node)
+                            == from.unit.as_ref().map(|s| &s.node);
+                        let in_unit = if same {
+                            from.expr.eval() + k as f64 * step.expr.eval()
+                        } else {
+                            (x * t.factor + t.offset) / u.factor
+                        };
+                        let shown = format!("{}{}", fmt_num(tidy(in_unit)), u.name);
                         values.push((plan::Value::Real(x), shown));
                         continue;
                     }
@@ -100,6 +105,15 @@ impl Checker<'_, '_> {
                         values.push((plan::Value::Real(x), fmt_num(x)));
                     }
                 }
+            }
+            ast::SweepValues::Tuples(list) => {
+                let at = list.first().map_or(a.target.span, |t| t.span);
+                return Err(vec![self
+                    .err(f, at, "a list of tuples sweeps a tied axis")
+                    .with_hint(format!(
+                        "name the variables that move together: `({}, ...) in [...]`",
+                        v.vref
+                    ))]);
             }
             ast::SweepValues::List(list) => {
                 let mut errs = Vec::new();
@@ -136,6 +150,7 @@ impl Checker<'_, '_> {
             }
         }
         Ok(Axis {
+            group: 0,
             key: v.vref.to_string(),
             short: v.vref.variable.clone(),
             values,
@@ -143,11 +158,107 @@ impl Checker<'_, '_> {
         })
     }
 
+    /// One `sweep` axis as the axes of its variables, all in `group`: one for a plain axis, one
+    /// per variable of a tied axis `(a, b) in ...`, whose values are the tuples' columns (a list
+    /// of tuples) or the same range for each variable.
+    pub(super) fn tied_axis(&self, f: usize, a: &ast::SweepAxis, group: usize) -> R<Vec<Axis>> {
+        let in_group = |mut ax: Axis| {
+            ax.group = group;
+            ax
+        };
+        if a.tied.is_empty() {
+            // `[(1 + 2) deg]` parses as one-value tuples: a parenthesized list value.
+            if let ast::SweepValues::Tuples(ts) = &a.values {
+                if ts.iter().all(|t| t.node.len() == 1) {
+                    let one = ast::SweepAxis {
+                        target: a.target.clone(),
+                        tied: Vec::new(),
+                        values: ast::SweepValues::List(
+                            ts.iter().map(|t| t.node[0].clone()).collect(),
+                        ),
+                    };
+                    return self.axis(f, &one).map(|ax| vec![in_group(ax)]);
+                }
+            }
+            return self.axis(f, a).map(|ax| vec![in_group(ax)]);
+        }
+        let vars: Vec<&ast::VarPath> = std::iter::once(&a.target).chain(&a.tied).collect();
+        let column = |j: usize| -> R<ast::SweepValues> {
+            match &a.values {
+                ast::SweepValues::Range { .. } => Ok(a.values.clone()),
+                ast::SweepValues::Tuples(ts) => {
+                    let mut errs = Vec::new();
+                    let mut col = Vec::new();
+                    for t in ts {
+                        match t.node.get(j) {
+                            Some(x) if t.node.len() == vars.len() => col.push(x.clone()),
+                            _ => errs.push(self.err(
+                                f,
+                                t.span,
+                                format!(
+                                    "this tuple has {} values; the axis ties {} variables",
+                                    t.node.len(),
+                                    vars.len()
+                                ),
+                            )),
+                        }
+                    }
+                    if errs.is_empty() {
+                        Ok(ast::SweepValues::List(col))
+                    } else {
+                        Err(errs)
+                    }
+                }
+                ast::SweepValues::List(l) => {
+                    let at = l.first().map_or(a.target.span, |x| x.span());
+                    Err(vec![self
+                        .err(f, at, "a tied axis takes a list of tuples or a range")
+                        .with_hint(
+                            "write `[(a1, b1), (a2, b2)]`, one tuple per point, or `A .. B step S`",
+                        )])
+                }
+            }
+        };
+        let mut out: Vec<Axis> = Vec::new();
+        for (j, vp) in vars.iter().enumerate() {
+            let one = ast::SweepAxis {
+                target: (*vp).clone(),
+                tied: Vec::new(),
+                values: column(j)?,
+            };
+            let ax = self.axis(f, &one)?;
+            if let Some(first) = out.first() {
+                if first.values.len() != ax.values.len() {
+                    return Err(vec![self.err(
+                        f,
+                        vp.span,
+                        format!(
+                            "`{}` gets {} points from the range but `{}` gets {}",
+                            ax.target,
+                            ax.values.len(),
+                            first.target,
+                            first.values.len()
+                        ),
+                    )]);
+                }
+            }
+            out.push(in_group(ax));
+        }
+        Ok(out)
+    }
+
     /// Variants × sweep grid × seeds → runs.
     pub(super) fn expand(&mut self, low: &mut Lowered) -> Option<Vec<plan::Run>> {
         let n_var = low.variants.len().max(1);
-        let n_pts: usize = low
+        // One factor per group: the first axis of each (a tied group's axes have equal lengths).
+        let factors: Vec<&Axis> = low
             .axes
+            .iter()
+            .enumerate()
+            .filter(|(i, a)| *i == 0 || low.axes[i - 1].group != a.group)
+            .map(|(_, a)| a)
+            .collect();
+        let n_pts: usize = factors
             .iter()
             .map(|a| a.values.len())
             .try_fold(1usize, |acc, n| acc.checked_mul(n))
@@ -181,13 +292,14 @@ impl Checker<'_, '_> {
         let mut names = BTreeSet::new();
         for v in &variants {
             for p in 0..n_pts {
-                // Mixed-radix index: the first axis varies slowest.
-                let mut idx = vec![0; low.axes.len()];
+                // Mixed-radix index over the groups: the first axis varies slowest.
+                let mut at_group = BTreeMap::new();
                 let mut rem = p;
-                for (i, a) in low.axes.iter().enumerate().rev() {
-                    idx[i] = rem % a.values.len();
+                for a in factors.iter().rev() {
+                    at_group.insert(a.group, rem % a.values.len());
                     rem /= a.values.len();
                 }
+                let idx: Vec<usize> = low.axes.iter().map(|a| at_group[&a.group]).collect();
                 for s in &seeds {
                     let mut labels = BTreeMap::new();
                     let mut overrides = Vec::new();

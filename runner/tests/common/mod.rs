@@ -150,6 +150,7 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
             algorithm: Algorithm::GaussSeidel,
         },
         logging: Logging {
+            output: dipc_plan::LogOutput::Mcap,
             file: "{run}.mcap".into(),
             variables: vec![],
             decimation: 1,

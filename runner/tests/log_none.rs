@@ -1,0 +1,122 @@
+//! `log none` (`Logging::output = none`): a run writes no file and keeps no logged rows, and its
+//! metrics are those of the same run with an MCAP file, bit for bit.
+
+mod common;
+
+use common::*;
+use dipc_plan::*;
+use dipc_runner::exec::{execute, ExecOptions, RunStatus};
+
+fn plan(output: LogOutput) -> Plan {
+    let mut p = lag_plan(&["lag"], 3.0, 0.01);
+    p.logging.output = output;
+    p.stimuli = vec![Stimulus {
+        target: var("lag", "u"),
+        signal: Signal::Sine {
+            amplitude: 2.0,
+            freq_hz: 0.5,
+            phase: 0.0,
+            offset: 0.2,
+        },
+        mode: StimulusMode::Set,
+    }];
+    let metric = |name: &str, kind| Metric {
+        name: name.into(),
+        signal: var("lag", "y"),
+        kind,
+        reference: 0.0,
+        window: None,
+    };
+    p.metrics = vec![
+        metric("rmse", MetricKind::Rmse),
+        metric(
+            "ts",
+            MetricKind::SettlingTime {
+                band: Band::PercentOfPeak(2.0),
+            },
+        ),
+        metric(
+            "rec",
+            MetricKind::Recovered {
+                limit: Some(5.0),
+                band: 2.0,
+                tail: 0.5,
+                also: vec![],
+            },
+        ),
+        metric(
+            "cross",
+            MetricKind::FirstCrossing {
+                level: 0.3,
+                direction: CrossingDirection::Exceeds,
+            },
+        ),
+    ];
+    p.runs = [0.5, 2.0]
+        .iter()
+        .map(|a| Run {
+            name: format!("a={a}"),
+            overrides: vec![real("lag", "a", *a)],
+            seed_offset: 0,
+            labels: Default::default(),
+        })
+        .collect();
+    p
+}
+
+#[test]
+fn log_none_writes_no_file_and_computes_the_metrics_of_the_logged_run_bit_for_bit() {
+    let run = |output| {
+        let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+        let opts = ExecOptions {
+            out_dir: Some(out.path().to_path_buf()),
+            jobs: 2,
+            keep_traces: true,
+            ..Default::default()
+        };
+        let report = execute(&plan(output), &opts, None, None).unwrap();
+        let files = std::fs::read_dir(out.path()).unwrap().count();
+        (report, files)
+    };
+    let (logged, logged_files) = run(LogOutput::Mcap);
+    let (bare, bare_files) = run(LogOutput::None);
+    assert_eq!(logged_files, 2, "one MCAP per run when logging");
+    assert_eq!(bare_files, 0, "`log none` creates no file");
+    for (l, b) in logged.runs.iter().zip(&bare.runs) {
+        assert_eq!(b.status, RunStatus::Completed);
+        assert!(l.mcap.is_some() && b.mcap.is_none());
+        assert_eq!(l.metrics.len(), 4);
+        for ((name, lv), (_, bv)) in l.metrics.iter().zip(&b.metrics) {
+            let (lv, bv) = (lv.as_ref().unwrap(), bv.as_ref().unwrap());
+            assert_eq!(lv.to_bits(), bv.to_bits(), "{}: {name}", l.name);
+        }
+        // No logged rows are kept; the metric's own signal is.
+        let trace = b.trace.as_ref().unwrap();
+        assert!(trace.instances.iter().all(|i| i.vars.is_empty()));
+        assert_eq!(trace.signals.len(), 1);
+        let logged_vars: usize = l
+            .trace
+            .as_ref()
+            .unwrap()
+            .instances
+            .iter()
+            .map(|i| i.vars.len())
+            .sum();
+        assert!(logged_vars > 0);
+    }
+    // The sine drives y through 0.3 early and a = 0.5 lets y grow past a band of 2 less often:
+    // the metrics differ between the runs, so equality above is not a trivial one.
+    let cross = |r: &dipc_runner::exec::RunReport| r.metric("cross").unwrap();
+    assert!(cross(&bare.runs[0]).is_finite());
+    assert_ne!(cross(&bare.runs[0]), cross(&bare.runs[1]));
+}
+
+#[test]
+fn an_old_plan_without_output_still_reads_and_logs_to_mcap() {
+    let mut json: serde_json::Value =
+        serde_json::from_str(&plan(LogOutput::Mcap).to_json()).unwrap();
+    json["logging"].as_object_mut().unwrap().remove("output");
+    let back = Plan::from_json(&json.to_string()).unwrap();
+    assert_eq!(back.logging.output, LogOutput::Mcap);
+    assert!(back.logging.writes_file());
+}
