@@ -13,6 +13,7 @@ pub mod decimate;
 pub mod load;
 pub mod paper;
 pub mod plots;
+pub mod robustness;
 pub mod sections;
 pub mod stats;
 pub mod tables;

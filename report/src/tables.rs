@@ -107,6 +107,7 @@ impl Ctx {
         self.hgo_scan(&mut md);
         self.constants(&mut md);
         self.fuzzy_surface(&mut md);
+        crate::robustness::sections(self, &mut md);
         self.others(&mut md);
         if !self.warnings.is_empty() {
             md.push_str("## Warnings\n\n");
@@ -1122,6 +1123,7 @@ impl Ctx {
             .experiments
             .values()
             .filter(|e| !known.contains(&e.name.as_str()))
+            .filter(|e| !crate::robustness::is_robustness(&e.name))
             .cloned()
             .collect();
         if others.is_empty() {
