@@ -3,7 +3,7 @@
 //! Each subcommand lives in its own module with an `Args` struct and a `run` function; `main`
 //! only parses and dispatches: `fmu` packages the FMUs (linux64, and win64 when `win64` finds
 //! the cross toolchain), `test` runs every check CI runs, `demo` runs the paper's experiments
-//! and writes the report, `bench` runs the benchmarks, `wine` tests the win64 binaries under
+//! and writes the report, `robustness` runs the robustness study, `bench` runs the benchmarks, `wine` tests the win64 binaries under
 //! wine. `cmd` holds the process and directory helpers every module uses; it uses none of them.
 
 use clap::{Parser, Subcommand};
@@ -13,6 +13,7 @@ mod bench;
 mod cmd;
 mod demo;
 mod fmu;
+mod robustness;
 mod test;
 mod win64;
 mod wine;
@@ -37,6 +38,8 @@ enum Command {
     Demo(demo::Args),
     /// Run the benchmarks (release) and print ratios against baselines measured in the same run
     Bench(bench::Args),
+    /// Run the robustness study (docs/robustness.md) into out/robustness/ and write its report
+    Robustness(robustness::Args),
     /// Test the win64 DLLs under wine: their C-ABI suites, and a closed loop equal to linux64's
     Wine(wine::Args),
 }
@@ -47,6 +50,7 @@ fn main() -> anyhow::Result<()> {
         Command::Test(args) => test::run_all(args),
         Command::Demo(args) => demo::run_demo(args),
         Command::Bench(args) => bench::run_bench(args),
+        Command::Robustness(args) => robustness::run_robustness(args),
         Command::Wine(args) => wine::run_wine(args),
     }
 }
