@@ -537,6 +537,121 @@ fn noise_levels(ctx: &mut Ctx, md: &mut String, exps: &[&Experiment]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
+    use std::path::Path;
+
+    fn write(dir: &Path, plan: &str, runs: Vec<serde_json::Value>) {
+        let names = [
+            "recovered",
+            "fell_at",
+            "ts_theta1",
+            "ts_theta2",
+            "rmse_theta1",
+        ];
+        let v = json!({"plan": plan, "runner_version": "0.1.0", "metrics": names,
+                       "runs": runs, "expectations": [], "success": true});
+        std::fs::write(dir.join(format!("{plan}.metrics.json")), v.to_string()).unwrap();
+    }
+
+    fn run(
+        name: String,
+        labels: serde_json::Value,
+        rec: bool,
+        ts: f64,
+        rmse: f64,
+    ) -> serde_json::Value {
+        json!({"name": name, "labels": labels, "status": "ok", "error": null, "mcap": null,
+               "metric_errors": {},
+               "metrics": {"recovered": if rec { 1.0 } else { 0.0 },
+                           "fell_at": if rec { json!("inf") } else { json!(0.2) },
+                           "ts_theta1": ts, "ts_theta2": ts + 0.5, "rmse_theta1": rmse}})
+    }
+
+    #[test]
+    fn roa_mismatch_and_noise_sections_come_from_the_runs() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        // ROA on a 5 × 5 grid: LQR recovers the inner 3 × 3 square, FLQR the inner columns.
+        let mut runs = Vec::new();
+        for v in ["LQR", "FLQR"] {
+            for a in [-6i32, -3, 0, 3, 6] {
+                for b in [-6i32, -3, 0, 3, 6] {
+                    let rec = if v == "LQR" {
+                        a.abs() <= 3 && b.abs() <= 3
+                    } else {
+                        a.abs() <= 3
+                    };
+                    runs.push(run(
+                        format!("{v}#{a},{b}"),
+                        json!({"variant": v, "plant.theta1_start": format!("{a}deg"),
+                               "plant.theta2_start": format!("{b}deg")}),
+                        rec,
+                        2.0,
+                        0.1,
+                    ));
+                }
+            }
+        }
+        write(d, "robustness_roa", runs);
+        // Mismatch: m1 scaled 0.9, 1, 1.1; LQR falls at 0.9.
+        let mut runs = Vec::new();
+        for v in ["LQR", "FLQR"] {
+            for m1 in ["0.45", "0.5", "0.55"] {
+                runs.push(run(
+                    format!("{v}#{m1}"),
+                    json!({"variant": v, "plant.m1": format!("{m1}kg"), "plant.m2": "0.3kg",
+                           "plant.L1": "0.3m", "plant.L2": "0.2m"}),
+                    !(v == "LQR" && m1 == "0.45"),
+                    5.0,
+                    0.12,
+                ));
+            }
+        }
+        write(d, "robustness_mismatch", runs);
+        // Noise at 40 dB: 5 seeds, FLQG settles 0.2 s sooner on every seed (paired).
+        let mut runs = Vec::new();
+        for s in 1..=5 {
+            let ts = 5.0 + 0.1 * (s % 3) as f64;
+            let labels = |v: &str| json!({"variant": v, "seed": s.to_string()});
+            runs.push(run(format!("LQG#seed{s}"), labels("LQG"), true, ts, 0.12));
+            runs.push(run(
+                format!("FLQG#seed{s}"),
+                labels("FLQG"),
+                s != 5,
+                ts - 0.2,
+                0.11,
+            ));
+        }
+        write(d, "robustness_noise_snr40", runs);
+
+        let summary = crate::generate(d).unwrap();
+        let md = std::fs::read_to_string(&summary.report).unwrap();
+        assert!(
+            md.contains("| LQR | 9 of 25 | 36.0 % | 3° | 3° | 3° |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| FLQR | 15 of 25 | 60.0 % | 3° | 3° | 6° |"),
+            "{md}"
+        );
+        assert!(md.contains("FLQR recovers and LQR does not at **6** grid points; LQR recovers and FLQR does not at **0**"));
+        for f in [
+            "robustness_roa_LQR",
+            "robustness_roa_FLQR",
+            "robustness_roa_difference",
+        ] {
+            assert!(d.join(format!("figures/{f}.png")).is_file(), "{f}");
+        }
+        assert!(md.contains("| m1 | 1, 1.1 | all (0.9–1.1) |"), "{md}");
+        // FLQG recovered on 4 seeds, 1 fell; the paired ΔTs is exactly −0.2 on those 4.
+        assert!(
+            md.contains("| 40 | 5 | 5/5 (0 fell) | 4/5 (1 fell) |"),
+            "{md}"
+        );
+        assert!(md.contains("**-0.2000 ± 0.0000**"), "{md}");
+        // The robustness experiments are not listed again under "Other experiments".
+        assert!(!md.contains("### `robustness_roa`"), "{md}");
+    }
 
     #[test]
     fn labels_read_as_their_leading_number() {
