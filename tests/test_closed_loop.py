@@ -46,6 +46,8 @@ def shorten(plan: dict, stop: float, max_runs: int | None = None) -> dict:
         plan["metrics"] = [m for m in plan.get("metrics", [])
                            if m.get("window") is None or m["window"]["to"] <= end]
     plan["expectations"] = []
+    # The referee compares logged trajectories: a metrics-only plan (`log none`) is logged here.
+    plan["logging"]["output"] = "mcap"
     if max_runs is not None:
         plan["runs"] = plan["runs"][:max_runs]
     return plan
