@@ -215,6 +215,10 @@ def test_paper_examples_exist():
     assert paper_examples(), "no examples/paper_*.dipc to validate"
 
 
+# Robustness scripts (docs/robustness.md) whose first runs are noisy and fall within 0.2 s.
+NOISY_FALLING = {"robustness_roa_noisy", "robustness_mismatch_noisy"}
+
+
 def example_stop(plan: dict) -> float:
     """Short, but long enough to reach the example's first event (+2 s) so events are exercised."""
     firsts = []
@@ -229,6 +233,9 @@ def example_stop(plan: dict) -> float:
 @pytest.mark.parametrize("example", top_examples() + feature_examples(),
                          ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_example_matches_python_master(example, dipc, tmp_path):
+    if example.stem in NOISY_FALLING:
+        pytest.skip("its first runs fall under noise: a falling pendulum amplifies the few-ulp "
+                    "differences of the regenerated noise; paper_realistic compares this loop")
     plan = dipc.plan(example)
     report = compare_plan(dipc, tmp_path, plan, stop=example_stop(plan), max_runs=3)
     (tmp_path / "report.json").write_text(json.dumps(report, indent=1))
