@@ -11,6 +11,7 @@ runner's output. `Result.samples` keeps the stimulus part of every stimulated or
 
 from __future__ import annotations
 
+import csv
 import math
 import shutil
 import tempfile
@@ -49,10 +50,30 @@ def signal_value(sig: dict, t: float) -> float:
         since = t - sig.get("start", 0.0)
         if since < -EDGE:
             return 0.0
-        k = math.floor((since + EDGE) / sig["period"])
-        phase = since - k * sig["period"]
+        period = sig.get("period")  # absent: one pulse
+        phase = since if period is None else since - math.floor((since + EDGE) / period) * period
         return float(sig["amplitude"]) if phase < sig["width"] - EDGE else 0.0
+    if kind == "table":
+        times, values = _table(sig["file"], sig["column"])
+        i = max((j for j, tj in enumerate(times) if tj <= t + EDGE), default=0)
+        if i == len(times) - 1 or t <= times[0] or sig.get("interpolation", "linear") == "hold":
+            return values[i]
+        t0, t1, v0, v1 = times[i], times[i + 1], values[i], values[i + 1]
+        return v0 if t <= t0 else v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
     raise ValueError(f"signal kind {kind!r} has no deterministic value")
+
+
+_TABLES: dict = {}
+
+
+def _table(path: str, column: str) -> tuple[list[float], list[float]]:
+    """A `table` signal's CSV (docs/stimuli.md, "Tables"): header row, time in the first column."""
+    if (path, column) not in _TABLES:
+        with open(path, newline="") as f:
+            rows = [[c.strip() for c in r] for r in csv.reader(f)]
+        j = rows[0].index(column, 1)
+        _TABLES[(path, column)] = ([float(r[0]) for r in rows[1:]], [float(r[j]) for r in rows[1:]])
+    return _TABLES[(path, column)]
 
 
 def event_points(ev: dict, start: float, h: float, n: int) -> list[int]:
@@ -115,6 +136,27 @@ def _get_typed(fmu: FMU2Slave, variables: dict, names: list) -> dict:
 def _value_of(v: dict):
     (tag, val), = v.items()
     return tag, val
+
+
+def _event_value(v):
+    """An event's value (plan/src/lib.rs `Event::value`): a Real as a plain number, other types
+    tagged like assignments; Booleans as 0/1, as the held values of numeric targets are kept."""
+    if isinstance(v, dict):
+        tag, val = _value_of(v)
+        return float(val) if tag == "boolean" else val
+    return float(v)
+
+
+def _start_of(var):
+    """A variable's modelDescription start as the master holds it: a number, or a str for a
+    String (fmpy keeps start values as text)."""
+    if var.start is None:
+        return "" if var.type == "String" else 0.0
+    if var.type == "String":
+        return str(var.start)
+    if var.type == "Boolean":
+        return 1.0 if str(var.start).lower() in ("true", "1") else 0.0
+    return float(var.start)
 
 
 @dataclass
@@ -242,11 +284,12 @@ class PlanMaster:
             held: dict[tuple, float] = {}
             for tgt in targets:
                 v = insts[tgt[0]].vars[tgt[1]]
-                held[tgt] = float(v.start) if v.start is not None else 0.0
+                held[tgt] = _start_of(v)
             for a in assignments:
                 key = (a["target"]["instance"], a["target"]["variable"])
                 if key in held:
-                    held[key] = float(_value_of(a["value"])[1])
+                    tag, val = _value_of(a["value"])
+                    held[key] = val if tag == "string" else float(val)
 
             due: dict[int, list[int]] = {}
             for ei, ev in enumerate(events):
@@ -279,7 +322,9 @@ class PlanMaster:
 
             current: dict[tuple, float] = {}
             sample: dict[tuple, float] = {}  # random/stimulus part of each target at point k
-            applied_log = {key: np.full(n + 1, np.nan) for key in targets}
+            applied_log = {key: np.full(n + 1, np.nan,
+                                        dtype=object if isinstance(held.get(key), str) else float)
+                           for key in targets}
             stimulated = [key for key in targets if key in noisy or key in set_stim or key in add_stims]
             sample_log = {key: np.full(n, np.nan) for key in stimulated}
 
@@ -288,7 +333,8 @@ class PlanMaster:
                 for ei in due.get(k, []):
                     ev = events[ei]
                     key = (ev["target"]["instance"], ev["target"]["variable"])
-                    held[key] = ev["value"] if ev["action"] == "set" else held[key] + ev["value"]
+                    value = _event_value(ev["value"])
+                    held[key] = value if ev["action"] == "set" else held[key] + value
                 for key in targets:
                     # the runner's order: connection noise or `set` stimulus, then each `add`
                     part = 0.0

@@ -196,3 +196,48 @@ def test_connected_reference_fmus_match_the_python_master(pair, algorithm, refer
         np.testing.assert_array_equal(echo, source)
     else:
         np.testing.assert_array_equal(echo[1:], source[:-1])
+
+
+@pytest.mark.parametrize("algorithm", ["gauss_seidel", "jacobi"])
+def test_typed_events_on_feedthrough_match_the_python_master(algorithm, reference_fmus, dipc,
+                                                             tmp_path):
+    """`at`/`every` events set Integer, Boolean, Enumeration and String inputs (and add to an
+    Integer); the Real one is written as a plain number, as plans before typed events were."""
+    fmu = reference_fmus["Feedthrough"]
+    plan = base_plan("ref_typed_events", [("ft", fmu)], stop=1.0, step=0.1)
+    plan["simulation"]["algorithm"] = algorithm
+    at = lambda *ts: {"at": list(ts)}  # noqa: E731
+    plan["events"] = [
+        {"target": ref("ft", "Int32_input"), "action": "set", "value": {"integer": 7},
+         "when": at(0.3)},
+        {"target": ref("ft", "Int32_input"), "action": "add", "value": {"integer": -2},
+         "when": {"every": {"first": 0.4, "period": 0.2}}},
+        {"target": ref("ft", "Boolean_input"), "action": "set", "value": {"boolean": True},
+         "when": at(0.2)},
+        {"target": ref("ft", "Boolean_input"), "action": "set", "value": {"boolean": False},
+         "when": at(0.7)},
+        {"target": ref("ft", "String_input"), "action": "set", "value": {"string": "héllo"},
+         "when": at(0.5)},
+        {"target": ref("ft", "Enumeration_input"), "action": "set", "value": {"integer": 2},
+         "when": at(0.0)},
+        {"target": ref("ft", "Float64_continuous_input"), "action": "set", "value": 2.5,
+         "when": at(0.3)},
+    ]
+    proc, log, metrics = run_dipc(dipc, plan, tmp_path / "out")
+    assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr}"
+    ref_res = PlanMaster(plan).run_all()
+    series = log.fmu["ft"]
+    np.testing.assert_array_equal(series.t, ref_res.t)
+    for name, col in series.columns.items():
+        expect = ref_res.values[("ft", name)]
+        if col.dtype == object:
+            assert list(col) == list(expect), name
+        else:
+            np.testing.assert_array_equal(col, expect.astype(float), err_msg=name)
+    # What the events did, as Feedthrough echoes an input at the end of the step from t_k.
+    ints = [0, 0, 0, 0, 7, 5, 5, 3, 3, 1, 1]
+    np.testing.assert_array_equal(series["Int32_output"], ints)
+    np.testing.assert_array_equal(series["Boolean_output"], [0, 0, 0, 1, 1, 1, 1, 1, 0, 0, 0])
+    assert list(series["String_output"]) == ["Set me!"] * 6 + ["héllo"] * 5
+    np.testing.assert_array_equal(series["Enumeration_output"][1:], 2)
+    np.testing.assert_array_equal(series["Float64_continuous_output"][4:], 2.5)

@@ -75,7 +75,7 @@ pub fn paper_realistic(plant_fmu: &Path, ctrl_fmu: &Path, stop: f64, step: f64, 
         vec![Event {
             target: var("plant", "shift_theta0"),
             action: EventAction::Add,
-            value: SHIFT,
+            value: dipc_plan::Value::Real(SHIFT),
             when: EventTimes::Every {
                 first: SHIFT_PERIOD,
                 period: SHIFT_PERIOD,

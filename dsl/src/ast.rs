@@ -90,14 +90,14 @@ pub enum Stmt {
         times: Vec<Quantity>,
         target: VarPath,
         op: AssignOp,
-        value: Quantity,
+        value: Value,
     },
     Every {
         period: Quantity,
         from: Option<Quantity>,
         target: VarPath,
         op: AssignOp,
-        value: Quantity,
+        value: Value,
     },
     Simulate {
         from: Option<Quantity>,
@@ -172,8 +172,18 @@ pub struct Call {
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum CallArg {
-    Named { key: Ident, value: Quantity },
+    Named {
+        key: Ident,
+        value: Quantity,
+    },
+    /// `key "text"` or `key word` (a table's `column "F"`, `interpolation linear`).
+    Word {
+        key: Ident,
+        value: Value,
+    },
     Var(VarPath),
+    /// A positional string (a table's file).
+    Str(Spanned<String>),
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -77,7 +77,7 @@ fn statement(s: &Stmt) -> String {
                 ts.join(", "),
                 path(target),
                 assign(*op),
-                quantity(value)
+                self::value(value)
             );
         }
         Stmt::Every {
@@ -91,7 +91,13 @@ fn statement(s: &Stmt) -> String {
             if let Some(f) = from {
                 let _ = write!(o, " from {}", quantity(f));
             }
-            let _ = write!(o, ": {} {} {}", path(target), assign(*op), quantity(value));
+            let _ = write!(
+                o,
+                ": {} {} {}",
+                path(target),
+                assign(*op),
+                self::value(value)
+            );
         }
         Stmt::Simulate {
             from,
@@ -256,7 +262,9 @@ fn call(c: &Call) -> String {
         .iter()
         .map(|a| match a {
             CallArg::Named { key, value } => format!("{} {}", key.node, quantity(value)),
+            CallArg::Word { key, value: v } => format!("{} {}", key.node, value(v)),
             CallArg::Var(v) => path(v),
+            CallArg::Str(s) => string(&s.node),
         })
         .collect();
     format!("{}({})", c.name.node, args.join(", "))

@@ -285,7 +285,7 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::assign_op => "`=` or `+=`",
         Rule::cmp_op => "a comparison (`<`, `<=`, `>`, `>=`)",
         Rule::call => "a call such as `pulse(amplitude 5 N, period 40 s)`",
-        Rule::named_arg => "an argument `name value`",
+        Rule::named_arg | Rule::named_word => "an argument `name value`",
         Rule::noise_spec => "`noise`",
         Rule::gain_opt => "`gain`",
         Rule::offset_opt => "`offset`",
@@ -502,6 +502,17 @@ fn call(p: Pair<'_, Rule>, base: usize) -> Call {
                 let value = quantity(i.next().expect("grammar: arg value"), base);
                 CallArg::Named { key, value }
             }
+            Rule::named_word => {
+                let mut i = a.into_inner();
+                let key = ident(i.next().expect("grammar: key"), base);
+                let w = i.next().expect("grammar: word");
+                let value = match w.as_rule() {
+                    Rule::string => Value::Str(string(w, base)),
+                    _ => Value::Enum(ident(w, base)),
+                };
+                CallArg::Word { key, value }
+            }
+            Rule::string => CallArg::Str(string(a, base)),
             _ => CallArg::Var(var_path(a, base)),
         })
         .collect();
@@ -596,7 +607,7 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
             for c in meaningful(p) {
                 match c.as_rule() {
                     Rule::quantity if target.is_none() => times.push(quantity(c, base)),
-                    Rule::quantity => val = Some(quantity(c, base)),
+                    Rule::value => val = Some(value(c, base)),
                     Rule::var_ref => target = Some(var_path(c, base)),
                     Rule::assign_op => op = assign_op(&c),
                     _ => {}
@@ -619,7 +630,7 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
                 match c.as_rule() {
                     Rule::kw_from => has_from = true,
                     Rule::quantity if target.is_none() => qs.push(quantity(c, base)),
-                    Rule::quantity => val = Some(quantity(c, base)),
+                    Rule::value => val = Some(value(c, base)),
                     Rule::var_ref => target = Some(var_path(c, base)),
                     Rule::assign_op => op = assign_op(&c),
                     _ => {}

@@ -164,7 +164,7 @@ fn stimuli_lower_with_their_mode_and_signal() {
         p.stimuli[0].signal,
         Signal::PulseTrain {
             amplitude: 5.0,
-            period: 40.0,
+            period: Some(40.0),
             width: 0.01,
             start: 40.0
         }
@@ -194,7 +194,7 @@ fn events_lower_to_times_or_periods() {
     .unwrap();
     assert_eq!(p.events[0].when, EventTimes::At(vec![40.0, 80.0]));
     assert_eq!(p.events[0].action, EventAction::Add);
-    assert_eq!(p.events[0].value, 0.5);
+    assert_eq!(p.events[0].value, Value::Real(0.5));
     assert_eq!(
         p.events[1].when,
         EventTimes::Every {
@@ -757,9 +757,13 @@ fn connections_between_different_units_convert_through_gain_and_offset() {
          simulate to 1 s step 1 ms\n",
     )
     .unwrap();
-    assert!((p.events[0].value - 1.0).abs() < 1e-12, "{:?}", p.events[0]);
     assert!(
-        (p.events[1].value + 180.0).abs() < 1e-9,
+        (real(p.events[0].value.clone()) - 1.0).abs() < 1e-12,
+        "{:?}",
+        p.events[0]
+    );
+    assert!(
+        (real(p.events[1].value.clone()) + 180.0).abs() < 1e-9,
         "{:?}",
         p.events[1]
     );
@@ -842,12 +846,131 @@ fn non_real_connections_copy_values_and_strings_are_neither_connected_nor_logged
             "sw.on"
         ]
     );
-    // Events drive Real inputs; constants cannot be set.
+    // Events take a value of their input's type (below); constants cannot be set.
     let d = errors(&format!("{SW}at 0.5 s: sw.on = 1\n"));
     assert_eq!(
         first(&d),
-        "5:11: an event drives Real inputs; `sw.on` is a Boolean"
+        "5:19: `sw.on` is a Boolean: expected `true` or `false`"
     );
     let d = errors(&format!("{SW}set sw.limit = 4\n"));
     assert_eq!(first(&d), "5:5: cannot set `sw.limit`: it is a constant");
+}
+
+#[test]
+fn events_set_integer_boolean_and_string_inputs_and_add_only_to_numbers() {
+    const SW: &str = "fmu sw = \"Switch.fmu\"\nsimulate to 1 s step 1 ms\n";
+    let p = compile(&format!(
+        "{SW}at 0.5 s: sw.on = true\n\
+         every 0.1 s: sw.count_in += 2\n\
+         at 0.2 s, 0.4 s: sw.label_in = \"go \\\"now\\\"\"\n"
+    ))
+    .unwrap();
+    let values: Vec<&Value> = p.events.iter().map(|e| &e.value).collect();
+    assert_eq!(
+        values,
+        [
+            &Value::Boolean(true),
+            &Value::Integer(2),
+            &Value::String("go \"now\"".into())
+        ]
+    );
+    assert_eq!(p.events[1].action, EventAction::Add);
+    // `+=` is arithmetic: refused on a Boolean or a String, at the target.
+    for (stmt, ty) in [
+        ("at 0.5 s: sw.on += true", "a Boolean"),
+        ("every 0.1 s: sw.label_in += \"x\"", "a String"),
+    ] {
+        let d = errors(&format!("{SW}{stmt}\n"));
+        let col = stmt.find("sw.").unwrap() + 1;
+        let var = &stmt[col - 1..].split(' ').next().unwrap().to_string();
+        assert_eq!(
+            first(&d),
+            format!(
+                "5:{col}: `+=` adds to Real and Integer inputs; `{var}` is {ty} (set it with `=`)"
+            )
+        );
+    }
+    // A value of the wrong type is reported at the value.
+    let d = errors(&format!("{SW}at 0.5 s: sw.count_in = 1.5\n"));
+    assert_eq!(first(&d), "5:25: `sw.count_in` must be an integer, got 1.5");
+    let d = errors(&format!("{SW}at 0.5 s: sw.label_in = 3\n"));
+    assert_eq!(
+        first(&d),
+        "5:25: `sw.label_in` is a String: expected a quoted string"
+    );
+}
+
+#[test]
+fn a_pulse_without_period_is_one_pulse() {
+    let p = compile(
+        "stimulus plant.F_dist = pulse(amplitude 5 N, width 100 ms, start 2 s)\n\
+         simulate to 10 s step 1 ms\n",
+    )
+    .unwrap();
+    assert_eq!(
+        p.stimuli[0].signal,
+        Signal::PulseTrain {
+            amplitude: 5.0,
+            period: None,
+            width: 0.1,
+            start: 2.0
+        }
+    );
+    let d = errors("stimulus plant.F_dist = pulse(amplitude 5 N, width 0 s)\nsimulate to 1 s\n");
+    assert_eq!(first(&d), "3:25: a pulse needs 0 < width <= period");
+}
+
+#[test]
+fn a_table_stimulus_resolves_its_file_next_to_the_script() {
+    let dir = std::env::temp_dir().join(format!("dipc-dsl-table-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("data")).unwrap();
+    std::fs::write(dir.join("data/wind.csv"), "time,F\n0,1\n").unwrap();
+    let script = |sig: &str| {
+        format!("fmu plant = \"DipcPlant.fmu\"\nstimulus plant.F_dist = {sig}\nsimulate to 1 s step 1 ms\n")
+    };
+    let compile_in = |sig: &str| dipc_dsl::compile_str("t.dipc", &script(sig), &dir, &options());
+    let p = compile_in("table(\"data/wind.csv\", column \"F\", interpolation hold)").unwrap();
+    let want = std::fs::canonicalize(dir.join("data/wind.csv")).unwrap();
+    assert_eq!(
+        p.stimuli[0].signal,
+        Signal::Table {
+            file: want.to_string_lossy().into_owned(),
+            column: "F".into(),
+            interpolation: Interpolation::Hold,
+        }
+    );
+    let p = compile_in("table(\"data/wind.csv\", column F)").unwrap();
+    assert!(matches!(
+        p.stimuli[0].signal,
+        Signal::Table {
+            interpolation: Interpolation::Linear,
+            ..
+        }
+    ));
+    let first_of = |sig: &str| first(&compile_in(sig).unwrap_err());
+    assert_eq!(
+        first_of("table(\"nope.csv\", column \"F\")"),
+        format!(
+            "2:31: no table file `nope.csv` (looked at {})",
+            dir.join("nope.csv").display()
+        )
+    );
+    assert_eq!(
+        first_of("table(\"data/wind.csv\", column \"F\", interpolation cubic)"),
+        "2:74: `interpolation` is `linear` or `hold`"
+    );
+    assert_eq!(
+        first_of("table(column \"F\")"),
+        "2:25: `table` needs the CSV file as its first argument"
+    );
+    assert_eq!(
+        first_of("table(\"data/wind.csv\")"),
+        "2:25: `table` needs `column`"
+    );
+    // Words and strings are a table's only: other signals take numbers.
+    assert_eq!(
+        first_of("step(time 1 s, after \"x\")"),
+        "2:46: `step` takes numbers: its arguments are `name value` with a number"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

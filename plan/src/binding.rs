@@ -10,7 +10,7 @@
 //! about FMI causality, variability and base types, which is exactly what `fmi2-md` models, and
 //! both users already hold `ScalarVariable`s.
 
-use crate::{Connection, Value, VarRef};
+use crate::{Connection, EventAction, Value, VarRef};
 use fmi2_md::{BaseType, Causality, ScalarVariable, Variability};
 
 /// What drives an input: a connection, a stimulus (an `=`/`set` one for the one-driver rule),
@@ -77,6 +77,8 @@ pub enum BindingError {
     OptionsOnNonReal { from: VarRef, ty: String },
     #[error("{} drives Real inputs; `{var}` is {ty}", .by.with_article())]
     NotRealInput { var: VarRef, by: Driver, ty: String },
+    #[error("`+=` adds to Real and Integer inputs; `{var}` is {ty} (set it with `=`)")]
+    AddToNonNumber { var: VarRef, ty: String },
     #[error("metrics need a Real signal; `{var}` is {ty}")]
     NotRealSignal { var: VarRef, ty: String },
     #[error("`{var}` is already driven by the {previous}{}", at(.previous_at))]
@@ -286,6 +288,38 @@ pub fn drivable(var: &VarRef, sv: &ScalarVariable, by: Driver) -> Result<(), Bin
             ty: type_phrase(sv),
         })
     }
+}
+
+/// The value an event sets or adds, in the input's base type: an event drives an input of any
+/// base type with a value of that type ([`assigned_value`]'s rule: an Integer widens to a Real,
+/// an enumeration takes an Integer, the item's value), and `add` is arithmetic, so it applies
+/// to Real and Integer inputs only (not to enumerations, Booleans or Strings).
+pub fn event_value(
+    var: &VarRef,
+    sv: &ScalarVariable,
+    action: EventAction,
+    value: &Value,
+) -> Result<Value, BindingError> {
+    event_target(var, sv, action)?;
+    assigned_value(var, sv, value)
+}
+
+/// The target half of [`event_value`]: an input, and for `add` a Real or an Integer. Returns
+/// the input's base type.
+pub fn event_target(
+    var: &VarRef,
+    sv: &ScalarVariable,
+    action: EventAction,
+) -> Result<BaseType, BindingError> {
+    driven_input(var, sv, Driver::Event)?;
+    let ty = base_type(var, sv)?;
+    if action == EventAction::Add && !matches!(ty, BaseType::Real | BaseType::Integer) {
+        return Err(BindingError::AddToNonNumber {
+            var: var.clone(),
+            ty: type_phrase(sv),
+        });
+    }
+    Ok(ty)
 }
 
 /// One driver per input: a connection or a `set` stimulus takes an input no other connection or
@@ -501,6 +535,42 @@ mod tests {
             e.to_string(),
             "an event drives Real inputs; `m.b` is a Boolean"
         );
+    }
+
+    #[test]
+    fn events_set_inputs_of_every_type_and_add_only_to_reals_and_integers() {
+        let disc = |t| sv(Causality::Input, Variability::Discrete, t);
+        let (set, add) = (EventAction::Set, EventAction::Add);
+        let r = real(Causality::Input);
+        assert_eq!(
+            event_value(&vr("u"), &r, add, &Value::Integer(2)),
+            Ok(Value::Real(2.0))
+        );
+        let i = disc(BaseType::Integer);
+        assert_eq!(
+            event_value(&vr("n"), &i, add, &Value::Integer(-3)),
+            Ok(Value::Integer(-3))
+        );
+        let e = event_value(&vr("n"), &i, set, &Value::Real(0.5)).unwrap_err();
+        assert!(matches!(e, BindingError::WrongValue { .. }), "{e}");
+        let b = disc(BaseType::Boolean);
+        assert_eq!(
+            event_value(&vr("b"), &b, set, &Value::Boolean(true)),
+            Ok(Value::Boolean(true))
+        );
+        let e = event_value(&vr("b"), &b, add, &Value::Boolean(true)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`+=` adds to Real and Integer inputs; `m.b` is a Boolean (set it with `=`)"
+        );
+        let s = disc(BaseType::String);
+        assert_eq!(
+            event_value(&vr("s"), &s, set, &Value::String("on".into())),
+            Ok(Value::String("on".into()))
+        );
+        assert!(event_value(&vr("s"), &s, add, &Value::String("x".into())).is_err());
+        let e = event_value(&vr("y"), &real(Causality::Output), set, &Value::Real(1.0));
+        assert!(matches!(e, Err(BindingError::NotInput { .. })), "{e:?}");
     }
 
     #[test]

@@ -95,6 +95,18 @@ pub enum Value {
     String(String),
 }
 
+impl std::fmt::Display for Value {
+    /// As a script writes it: `0.5`, `3`, `true`, `"text"` (an enumeration shows its integer).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Real(x) => write!(f, "{x}"),
+            Value::Integer(i) => write!(f, "{i}"),
+            Value::Boolean(b) => write!(f, "{b}"),
+            Value::String(s) => write!(f, "{s:?}"),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Assignment {
@@ -239,15 +251,39 @@ pub enum Signal {
         #[serde(default)]
         offset: f64,
     },
-    /// `amplitude` during [start + k·period, start + k·period + width), else 0.
+    /// `amplitude` during [start + k·period, start + k·period + width), else 0; without a
+    /// period, one pulse: `amplitude` during [start, start + width).
     PulseTrain {
         amplitude: f64,
-        period: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        period: Option<f64>,
         width: f64,
         #[serde(default)]
         start: f64,
     },
     Noise(Noise),
+    /// A column of a CSV file, read once when the run is set up: the first column is the time
+    /// in s (strictly increasing), the first row names the columns, `column` is one of them (its
+    /// values in the input's unit). Between rows: [`Interpolation`]; before the first and after
+    /// the last row the end values hold (`docs/stimuli.md`).
+    Table {
+        /// Absolute path of the CSV file (the DSL resolves it against the script's directory).
+        file: String,
+        column: String,
+        #[serde(default)]
+        interpolation: Interpolation,
+    },
+}
+
+/// How a [`Signal::Table`] goes from one row to the next.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// Straight lines between the rows.
+    #[default]
+    Linear,
+    /// Each row's value until the next row's time (zero-order hold).
+    Hold,
 }
 
 /// At given times (or every period), set or add a value to an input.
@@ -256,8 +292,40 @@ pub enum Signal {
 pub struct Event {
     pub target: VarRef,
     pub action: EventAction,
-    pub value: f64,
+    /// The value set or added, in the input's base type (enumeration items as their integer;
+    /// `add` only on Reals and Integers, [`binding::event_value`]). In JSON a Real is a plain
+    /// number, as in plans before typed events; the other types are written like
+    /// [`Value`]s (`{"integer": 2}`, `{"boolean": true}`, `{"string": "on"}`).
+    #[serde(with = "event_value")]
+    pub value: Value,
     pub when: EventTimes,
+}
+
+/// `Event::value` in JSON: a Real as a plain number, any other [`Value`] tagged.
+mod event_value {
+    use super::Value;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Number(f64),
+        Typed(Value),
+    }
+
+    pub fn serialize<S: Serializer>(v: &Value, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Value::Real(x) => s.serialize_f64(*x),
+            other => other.serialize(s),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Value, D::Error> {
+        Ok(match Repr::deserialize(d)? {
+            Repr::Number(x) => Value::Real(x),
+            Repr::Typed(v) => v,
+        })
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -799,6 +867,47 @@ mod tests {
                 labels: Default::default(),
             }],
         }
+    }
+
+    #[test]
+    fn an_event_value_is_a_plain_number_for_reals_and_tagged_for_other_types() {
+        let ev = |value| Event {
+            target: VarRef {
+                instance: "plant".into(),
+                variable: "u".into(),
+            },
+            action: EventAction::Set,
+            value,
+            when: EventTimes::At(vec![0.5]),
+        };
+        let json = |e: &Event| serde_json::to_value(e).unwrap()["value"].clone();
+        assert_eq!(json(&ev(Value::Real(0.1))), serde_json::json!(0.1));
+        assert_eq!(
+            json(&ev(Value::Integer(3))),
+            serde_json::json!({"integer": 3})
+        );
+        assert_eq!(
+            json(&ev(Value::String("on".into()))),
+            serde_json::json!({"string": "on"})
+        );
+        for v in [
+            Value::Real(0.1),
+            Value::Real(-1e300),
+            Value::Integer(-7),
+            Value::Boolean(true),
+            Value::String("a \"b\"".into()),
+        ] {
+            let e = ev(v);
+            let back: Event = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
+            assert_eq!(back, e);
+        }
+        // Plans written before typed events: a bare number, also an integral one.
+        let old = r#"{"target": {"instance": "plant", "variable": "u"}, "action": "add",
+                      "value": 2, "when": {"at": [0.5]}}"#;
+        let e: Event = serde_json::from_str(old).unwrap();
+        assert_eq!(e.value, Value::Real(2.0));
+        let bad = old.replace("2,", r#"{"integer": 1.5},"#);
+        assert!(serde_json::from_str::<Event>(&bad).is_err());
     }
 
     #[test]

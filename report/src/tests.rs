@@ -90,7 +90,7 @@ fn plan_with_events(n: usize) -> dipc_plan::Plan {
         events: vec![Event {
             target: v("plant", "shift_theta0"),
             action: EventAction::Add,
-            value: 0.5,
+            value: dipc_plan::Value::Real(0.5),
             when: EventTimes::Every {
                 first: 10.0,
                 period: 10.0,

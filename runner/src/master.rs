@@ -23,6 +23,7 @@ use crate::column::{Column, StringColumn};
 use crate::stimuli::{EventSchedule, NoiseSource, SignalSource, StimulusError};
 use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 
+mod events;
 mod io;
 mod steps;
 mod timing;
@@ -479,9 +480,16 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     }
     let mut event_target = Vec::new();
     for e in &plan.events {
-        binding::drivable(&e.target, resolve(&e.target)?.1, Driver::Event)?;
-        let t = get_target(&e.target, Kind::Real, &mut targets, &mut ins)?;
+        let sv = resolve(&e.target)?.1;
+        let kind = events::event_kind(e, sv)?;
+        let known = targets.iter().any(|t| t.var == e.target);
+        let t = get_target(&e.target, kind, &mut targets, &mut ins)?;
         binding::one_driver(&e.target, Driver::Event, driver_of(&targets[t].drive))?;
+        if kind == Kind::Str && !known {
+            let assigned = plan.parameters.iter().chain(&run.overrides);
+            let s = events::initial_string(sv, assigned.map(|a| (&a.target, &a.value)), &e.target);
+            ins[targets[t].inst].s_val[targets[t].slot].store(s.as_bytes());
+        }
         event_target.push(t);
     }
     let schedule = EventSchedule::new(
@@ -864,16 +872,6 @@ impl Prepared {
         }
     }
 
-    fn apply_events(&mut self, k: u64) {
-        for e in self.schedule.due(k) {
-            let t = &mut self.targets[self.event_target[e.event_index]];
-            match e.action {
-                dipc_plan::EventAction::Set => t.held = e.value,
-                dipc_plan::EventAction::Add => t.held += e.value,
-            }
-        }
-    }
-
     /// Compute and set all input targets of instance `i`; `record` stores the stimulus samples.
     fn set_inputs(
         &mut self,
@@ -911,11 +909,11 @@ impl Prepared {
             }
         }
         if only_unconnected {
-            // Set only the unconnected Real targets, one value at a time (initialization only).
+            // Set only the unconnected targets, one value at a time (initialization only).
             for &ti in &self.targets_of[i] {
                 let t = &self.targets[ti];
-                if t.kind == Kind::Real && !matches!(t.drive, Drive::Connection { .. }) {
-                    inst.set_real(&ins.r_vr[t.slot..=t.slot], &ins.r_val[t.slot..=t.slot])?;
+                if !matches!(t.drive, Drive::Connection { .. }) {
+                    ins.write_one(inst, t.kind, t.slot)?;
                 }
             }
             return Ok(());

@@ -154,13 +154,13 @@ fn stimuli_events_and_noise_are_applied_and_recorded() {
         Event {
             target: var("a", "u"),
             action: EventAction::Add,
-            value: 2.0,
+            value: dipc_plan::Value::Real(2.0),
             when: EventTimes::At(vec![0.3]),
         },
         Event {
             target: var("a", "u"),
             action: EventAction::Set,
-            value: -1.0,
+            value: dipc_plan::Value::Real(-1.0),
             when: EventTimes::At(vec![0.6]),
         },
     ];
@@ -300,7 +300,7 @@ fn a_plan_breaking_a_binding_rule_is_refused_with_the_checkers_message() {
     p.events = vec![Event {
         target: var("b", "u"),
         action: EventAction::Set,
-        value: 1.0,
+        value: dipc_plan::Value::Real(1.0),
         when: EventTimes::At(vec![0.5]),
     }];
     let f = fmus(&p);
@@ -559,7 +559,7 @@ fn an_error_chain_prints_each_cause_once() {
     p.events = vec![Event {
         target: var("lag", "u"),
         action: EventAction::Set,
-        value: 1.0,
+        value: dipc_plan::Value::Real(1.0),
         when: EventTimes::At(vec![500.0]),
     }];
     let e = execute(&p, &ExecOptions::default(), None, None).unwrap_err();

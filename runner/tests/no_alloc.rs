@@ -70,7 +70,7 @@ fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
             target: var("b", "u"),
             signal: Signal::PulseTrain {
                 amplitude: 1.0,
-                period: 0.5,
+                period: Some(0.5),
                 width: 0.1,
                 start: 0.0,
             },
@@ -84,7 +84,7 @@ fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
     p.events = vec![Event {
         target: var("c", "u"),
         action: EventAction::Add,
-        value: 0.5,
+        value: dipc_plan::Value::Real(0.5),
         when: EventTimes::Every {
             first: stop - 0.5,
             period: 0.1,

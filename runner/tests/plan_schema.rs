@@ -241,7 +241,7 @@ fn full_plan() -> Plan {
         },
         Signal::PulseTrain {
             amplitude: 1.0,
-            period: 0.2,
+            period: Some(0.2),
             width: 0.05,
             start: 0.0,
         },
@@ -259,13 +259,13 @@ fn full_plan() -> Plan {
         Event {
             target: var("a", "u"),
             action: EventAction::Set,
-            value: 1.0,
+            value: dipc_plan::Value::Real(1.0),
             when: EventTimes::At(vec![0.5]),
         },
         Event {
             target: var("a", "u"),
             action: EventAction::Add,
-            value: 0.5,
+            value: dipc_plan::Value::Real(0.5),
             when: EventTimes::Every {
                 first: 0.1,
                 period: 0.2,

@@ -108,7 +108,7 @@ fn a_shift_event_moves_the_cart_by_its_value_at_the_next_step() {
     plan.events = vec![Event {
         target: var("plant", "shift_theta0"),
         action: EventAction::Add,
-        value: 0.5,
+        value: dipc_plan::Value::Real(0.5),
         when: EventTimes::At(vec![0.3]),
     }];
     let report = execute(

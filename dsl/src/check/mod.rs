@@ -364,7 +364,11 @@ fn var_list(md: &ModelDescription, keep: impl Fn(&ScalarVariable) -> bool) -> St
 /// A call's arguments, checked against the names it accepts.
 struct Args<'q> {
     named: BTreeMap<&'q str, &'q ast::Quantity>,
+    /// `key "text"` / `key word` arguments (table stimuli).
+    words: BTreeMap<&'q str, &'q ast::Value>,
     vars: Vec<&'q ast::VarPath>,
+    /// Positional strings (a table's file).
+    texts: Vec<&'q Spanned<String>>,
 }
 
 // ---- lowering -----------------------------------------------------------------------------

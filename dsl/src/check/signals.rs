@@ -82,7 +82,9 @@ impl Checker<'_, '_> {
         t: &Target,
         noise_sources: &mut u64,
     ) -> R<plan::Signal> {
-        const SIGNALS: [&str; 6] = ["constant", "step", "ramp", "sine", "pulse", "noise"];
+        const SIGNALS: [&str; 7] = [
+            "constant", "step", "ramp", "sine", "pulse", "noise", "table",
+        ];
         let time = Target::time();
         let per_second = Target {
             dim: t
@@ -101,6 +103,7 @@ impl Checker<'_, '_> {
             "sine" => &["amplitude", "freq", "phase", "offset"],
             "pulse" => &["amplitude", "period", "width", "start"],
             "noise" => &["std", "snr", "power", "seed"],
+            "table" => return self.table(file, call),
             other => {
                 return Err(vec![self.unknown_name(
                     file,
@@ -147,9 +150,13 @@ impl Checker<'_, '_> {
                 offset: opt("offset", t, 0.0)?,
             },
             "pulse" => {
-                let period = req("period", &time)?;
+                // Without a period: one pulse.
+                let period = match a.named.get("period") {
+                    Some(q) => Some(self.number(file, q, &time)?),
+                    None => None,
+                };
                 let width = req("width", &time)?;
-                if !(period > 0.0 && width > 0.0 && width <= period) {
+                if !(width > 0.0 && period.is_none_or(|p| p > 0.0 && width <= p)) {
                     return Err(vec![self.err(
                         file,
                         call.span,
@@ -181,6 +188,79 @@ impl Checker<'_, '_> {
                 };
                 plan::Signal::Noise(plan::Noise { level, seed })
             }
+        })
+    }
+
+    /// `table("file.csv", column "F", interpolation linear|hold)`: the file relative to the
+    /// script's directory, which must exist here; its contents are read and checked when a run
+    /// is set up (`dipc check` does that too), with errors at the file's line and column.
+    fn table(&self, file: usize, call: &ast::Call) -> R<plan::Signal> {
+        let a = self.args(file, call, &["column", "interpolation"])?;
+        self.no_vars(file, call, &a)?;
+        let usage = "write e.g. `table(\"wind.csv\", column \"F\", interpolation linear)`";
+        let Some(path) = a.texts.first() else {
+            return Err(vec![self
+                .err(
+                    file,
+                    call.span,
+                    "`table` needs the CSV file as its first argument",
+                )
+                .with_hint(usage)]);
+        };
+        if let Some(extra) = a.texts.get(1) {
+            return Err(vec![self
+                .err(file, extra.span, "`table` reads one file")
+                .with_hint(usage)]);
+        }
+        let column = match a.words.get("column") {
+            Some(ast::Value::Str(s)) => s.node.clone(),
+            Some(ast::Value::Enum(w)) => w.node.clone(),
+            Some(other) => {
+                return Err(vec![self
+                    .err(file, other.span(), "`column` names a column of the table")
+                    .with_hint(usage)])
+            }
+            None if a.named.contains_key("column") => {
+                let q = a.named["column"];
+                return Err(vec![self
+                    .err(file, q.span, "`column` names a column: write it in quotes")
+                    .with_hint(usage)]);
+            }
+            None => {
+                return Err(vec![self
+                    .err(file, call.span, "`table` needs `column`")
+                    .with_hint(usage)])
+            }
+        };
+        let interpolation = match a.words.get("interpolation") {
+            None if !a.named.contains_key("interpolation") => plan::Interpolation::Linear,
+            Some(ast::Value::Enum(w)) if w.node == "linear" => plan::Interpolation::Linear,
+            Some(ast::Value::Enum(w)) if w.node == "hold" => plan::Interpolation::Hold,
+            other => {
+                let span = other.map_or(call.span, |v| v.span());
+                let d = self.err(file, span, "`interpolation` is `linear` or `hold`");
+                return Err(vec![d]);
+            }
+        };
+        let full = self.dirs[file].join(&path.node);
+        if !full.is_file() {
+            return Err(vec![self
+                .err(
+                    file,
+                    path.span,
+                    format!(
+                        "no table file `{}` (looked at {})",
+                        path.node,
+                        full.display()
+                    ),
+                )
+                .with_hint("the path is relative to the script's directory")]);
+        }
+        let full = std::fs::canonicalize(&full).unwrap_or(full);
+        Ok(plan::Signal::Table {
+            file: full.to_string_lossy().into_owned(),
+            column,
+            interpolation,
         })
     }
 

@@ -8,7 +8,7 @@ use super::{
 use crate::ast::{self, AssignOp, CallArg, ExpectSubject, Span, Stmt};
 use crate::diag::{truncate, Diagnostic};
 use dipc_plan as plan;
-use dipc_plan::binding::Driver;
+use dipc_plan::binding::{self, Driver};
 
 fn action(op: AssignOp) -> plan::EventAction {
     match op {
@@ -18,6 +18,38 @@ fn action(op: AssignOp) -> plan::EventAction {
 }
 
 impl Checker<'_, '_> {
+    /// An event's value in its input's base type ([`binding::event_target`] first, so a `+=` on
+    /// a Boolean, enumeration or String is reported at the target): a Real takes a quantity in
+    /// the input's unit (a difference for `+=`), the other types what `set` takes for them.
+    fn event_value(
+        &self,
+        f: usize,
+        target: &ast::VarPath,
+        v: &super::Var,
+        op: AssignOp,
+        value: &ast::Value,
+    ) -> R<plan::Value> {
+        if let Err(e) = binding::event_target(&v.vref, &v.sv, action(op)) {
+            if matches!(e, binding::BindingError::NotInput { .. }) {
+                // The message and the hint listing the inputs.
+                self.check_drivable(f, target, v, Driver::Event)?;
+            }
+            let d = self.err(f, target.span, e.to_string());
+            return Err(vec![match e {
+                binding::BindingError::AddToNonNumber { .. } => {
+                    d.with_hint("`+=` adds a number; set a Boolean, enumeration or String with `=`")
+                }
+                _ => d,
+            }]);
+        }
+        match (v.sv.base_type(), value) {
+            (Some(fmi2_md::BaseType::Real), ast::Value::Quantity(q)) => Ok(plan::Value::Real(
+                self.number(f, q, &self.event_value_target(v, op))?,
+            )),
+            _ => self.value_for(f, v, value),
+        }
+    }
+
     /// The last `simulate` wins; without one, the first FMU's DefaultExperiment.
     pub(super) fn simulation(&mut self, stmts: &[Located]) -> Option<plan::Simulation> {
         let last = stmts
@@ -197,8 +229,7 @@ impl Checker<'_, '_> {
                 value,
             } => {
                 let v = self.var(f, target)?;
-                self.check_drivable(f, target, &v, Driver::Event)?;
-                let val = self.number(f, value, &self.event_value_target(&v, *op))?;
+                let val = self.event_value(f, target, &v, *op, value)?;
                 let mut ts = Vec::new();
                 for t in times {
                     let x = self.number(f, t, &Target::time())?;
@@ -226,8 +257,7 @@ impl Checker<'_, '_> {
                 value,
             } => {
                 let v = self.var(f, target)?;
-                self.check_drivable(f, target, &v, Driver::Event)?;
-                let val = self.number(f, value, &self.event_value_target(&v, *op))?;
+                let val = self.event_value(f, target, &v, *op, value)?;
                 let p = self.number(f, period, &Target::time())?;
                 if !(p > 0.0) {
                     return Err(vec![self.err(f, period.span, "the period must be > 0")]);

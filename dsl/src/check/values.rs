@@ -159,7 +159,14 @@ impl Checker<'_, '_> {
             (Some(BaseType::Boolean), _) => wrong("`true` or `false`"),
             (Some(BaseType::String), Value::Str(s)) => Ok(plan::Value::String(s.node.clone())),
             (Some(BaseType::String), _) => wrong("a quoted string"),
-            (Some(BaseType::Enumeration), Value::Enum(id)) => {
+            // An item by name: a bare word, or a string for names that are not words
+            // (the Reference FMUs' `"Option 1"`).
+            (Some(BaseType::Enumeration), Value::Enum(_) | Value::Str(_)) => {
+                let id = match val {
+                    Value::Enum(id) => id.clone(),
+                    Value::Str(s) => s.clone(),
+                    _ => unreachable!("matched above"),
+                };
                 let items = enum_items(self.md(v), &v.sv);
                 match items.iter().find(|i| i.name == id.node) {
                     Some(i) => Ok(plan::Value::Integer(i.value)),
@@ -235,36 +242,75 @@ impl Checker<'_, '_> {
     ) -> R<Args<'q>> {
         let mut errs = Vec::new();
         let mut named = BTreeMap::new();
+        let mut words = BTreeMap::new();
         let mut vars = Vec::new();
+        let mut texts = Vec::new();
+        // Only a table stimulus takes strings and words; every other call takes numbers.
+        let words_ok = call.name.node == "table";
         for a in &call.args {
-            match a {
-                CallArg::Named { key, value } => {
-                    if !allowed.contains(&key.node.as_str()) {
-                        let d = self.err(
-                            file,
-                            key.span,
-                            format!(
-                                "`{}` takes no argument `{}`",
-                                call.name.node,
-                                truncate(&key.node, 40)
-                            ),
-                        );
-                        errs.push(suggest(d, &key.node, allowed.iter().copied(), || {
-                            format!("its arguments: {}", allowed.join(", "))
-                        }));
-                    } else if named.insert(key.node.as_str(), value).is_some() {
-                        errs.push(self.err(
-                            file,
-                            key.span,
-                            format!("argument `{}` is given twice", key.node),
-                        ));
-                    }
+            let word_span = match a {
+                CallArg::Word { value, .. } => Some(value.span()),
+                CallArg::Str(s) => Some(s.span),
+                _ => None,
+            };
+            if let (Some(span), false) = (word_span, words_ok) {
+                errs.push(self.err(
+                    file,
+                    span,
+                    format!(
+                        "`{}` takes numbers: its arguments are `name value` with a number",
+                        call.name.node
+                    ),
+                ));
+                continue;
+            }
+            let key = match a {
+                CallArg::Named { key, .. } | CallArg::Word { key, .. } => key,
+                CallArg::Var(v) => {
+                    vars.push(v);
+                    continue;
                 }
-                CallArg::Var(v) => vars.push(v),
+                CallArg::Str(s) => {
+                    texts.push(s);
+                    continue;
+                }
+            };
+            if !allowed.contains(&key.node.as_str()) {
+                let d = self.err(
+                    file,
+                    key.span,
+                    format!(
+                        "`{}` takes no argument `{}`",
+                        call.name.node,
+                        truncate(&key.node, 40)
+                    ),
+                );
+                errs.push(suggest(d, &key.node, allowed.iter().copied(), || {
+                    format!("its arguments: {}", allowed.join(", "))
+                }));
+                continue;
+            }
+            let twice = match a {
+                CallArg::Named { value, .. } => named.insert(key.node.as_str(), value).is_some(),
+                CallArg::Word { value, .. } => words.insert(key.node.as_str(), value).is_some(),
+                _ => false,
+            };
+            let k = key.node.as_str();
+            if twice || (named.contains_key(k) && words.contains_key(k)) {
+                errs.push(self.err(
+                    file,
+                    key.span,
+                    format!("argument `{}` is given twice", key.node),
+                ));
             }
         }
         if errs.is_empty() {
-            Ok(Args { named, vars })
+            Ok(Args {
+                named,
+                words,
+                vars,
+                texts,
+            })
         } else {
             Err(errs)
         }
