@@ -1,6 +1,6 @@
 //! `dipc`: the command line (argument parsing and printing only). Every command is a call into a
 //! library: `dipc-dsl` (compile, `fmt`), `fmi2-import` (`info`, `validate`), `dipc-runner` (`check`,
-//! `run`) and `dipc-report` (`report`). `check` and `run` share one path, [`prepare`]: compile the
+//! `run`, and through `runfiles` `export`, in `export.rs`) and `dipc-report` (`report`). `check` and `run` share one path, [`prepare`]: compile the
 //! script (or read a plan), load its FMUs, print the timing warnings.
 
 use std::collections::BTreeMap;
@@ -8,6 +8,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+
+mod export;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -55,6 +57,21 @@ enum Cmd {
         /// `/log` channel and into the message of a failed call (the last 1024 per instance).
         #[arg(long = "fmu-logging")]
         fmu_logging: bool,
+        /// Also write each run's logged values as CSV next to its MCAP file (`<run>.csv`, the
+        /// format of `dipc export`).
+        #[arg(long)]
+        csv: bool,
+    },
+    /// Export a run's logged values from its MCAP file.
+    Export {
+        mcap: PathBuf,
+        /// The CSV file to write: `time,<instance>.<variable>,…`, one row per logged point (the
+        /// FMI Cross-Check `_out.csv` style; Reals exact).
+        #[arg(long)]
+        csv: PathBuf,
+        /// Only the variables whose `instance.variable` matches one of these patterns (`*`, `?`).
+        #[arg(long, num_args = 1..)]
+        variables: Vec<String>,
     },
     /// Check an experiment without running it.
     Check {
@@ -212,10 +229,12 @@ fn real_main() -> Result<std::process::ExitCode> {
             mcap_encoding,
             mcap_compression,
             fmu_logging,
+            csv,
         } => run(
             &exp,
             &out,
             quiet,
+            csv,
             &fmu_path,
             ExecOptions {
                 out_dir: Some(out.clone()),
@@ -281,6 +300,15 @@ fn real_main() -> Result<std::process::ExitCode> {
                 Ok(std::process::ExitCode::from(1))
             }
         }
+        Cmd::Export {
+            mcap,
+            csv,
+            variables,
+        } => {
+            let (cols, rows) = export::export_csv(&mcap, &csv, &variables)?;
+            eprintln!("wrote {} ({cols} columns, {rows} rows)", csv.display());
+            Ok(std::process::ExitCode::SUCCESS)
+        }
         Cmd::Report { dir } => {
             let summary = dipc_report::generate(&dir)?;
             print!("{}", summary.describe());
@@ -311,6 +339,7 @@ fn run(
     exp: &Path,
     out: &Path,
     quiet: bool,
+    csv: bool,
     fmu_path: &[PathBuf],
     opts: ExecOptions,
 ) -> Result<std::process::ExitCode> {
@@ -370,6 +399,13 @@ fn run(
                 eprintln!("run `{}` terminated: {e}", r.name)
             }
             _ => {}
+        }
+    }
+    if csv {
+        for mcap in report.runs.iter().filter_map(|r| r.mcap.as_ref()) {
+            let path = mcap.with_extension("csv");
+            export::export_csv(mcap, &path, &[])
+                .with_context(|| format!("cannot export `{}` as CSV", mcap.display()))?;
         }
     }
     let mut failed_expectations = 0;

@@ -1,11 +1,17 @@
 //! The public API for readers of the files a run leaves (`dipc-report`, scripts): what they need
 //! of the master's rules without reaching into its internals. [`event_times`] expands a plan's
 //! events by the master's own [`EventSchedule`] (for plot markers); [`ros1`] decodes the ROS 1
-//! messages [`crate::mcap_log`] writes (the schema text → field layout → values).
+//! messages [`crate::mcap_log`] writes (the schema text → field layout → values);
+//! [`read_fmu_channels`] reads the `/fmu/<instance>` channels back into values, in either
+//! encoding (`dipc export`).
 
 use dipc_plan::EventAction;
 
 use crate::stimuli::EventSchedule;
+
+mod fmu_channels;
+pub use crate::master::Kind;
+pub use fmu_channels::{read_fmu_channels, FmuChannel, Values};
 
 /// Decoding the ROS 1 messages of the `/fmu/<instance>` channels: [`ros1::Layout`] parses a
 /// channel's `ros1msg` schema, [`ros1::TIME_FIELD`] is the name of field 0.

@@ -1,0 +1,213 @@
+//! `dipc export RUN.mcap --csv OUT.csv [--variables PATTERN ...]` and `dipc run --csv`: a run's
+//! logged `/fmu/<instance>` values as one CSV table in the style of the FMI Cross-Check
+//! `_out.csv` files: a header row `"time","<instance>.<variable>",…`, one row per logged point,
+//! comma-separated, names and Strings quoted (the `csv` crate's non-numeric quoting).
+//!
+//! Numbers: a Real is written with Rust's `{:?}` for f64, the shortest decimal that parses back to
+//! the same bits (`0.1`, `1e-7`, `-0.0`; `NaN`, `inf`), so MCAP → CSV → f64 is exact; Integers
+//! and enumerations as integers, Booleans as 0 and 1. The MCAP is read through
+//! `dipc_runner::runfiles::read_fmu_channels`, which knows both encodings.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use dipc_runner::runfiles::{read_fmu_channels, FmuChannel, Kind, Values};
+
+/// `*` matches any run of characters, `?` one, over `instance.variable`.
+fn glob(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    let (mut i, mut j, mut star, mut mark) = (0, 0, None, 0);
+    while j < n.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some(i);
+            mark = j;
+            i += 1;
+        } else if let Some(s) = star {
+            i = s + 1;
+            mark += 1;
+            j = mark;
+        } else {
+            return false;
+        }
+    }
+    p[i..].iter().all(|&c| c == '*')
+}
+
+/// One cell of a numeric column.
+fn number(kind: Kind, x: f64) -> String {
+    match kind {
+        Kind::Real => format!("{x:?}"),
+        // Integers, enumerations and Booleans are exact integers in the f64 they travel in.
+        _ => format!("{}", x as i64),
+    }
+}
+
+/// The CSV text of `channels`, keeping the variables whose `instance.variable` matches one of
+/// `patterns` (all when empty). Returns the text and the number of value columns.
+pub fn to_csv(channels: &[FmuChannel], patterns: &[String]) -> Result<(String, usize)> {
+    let Some(first) = channels.first() else {
+        bail!("the file has no /fmu/<instance> channel: nothing was logged");
+    };
+    for c in channels {
+        if c.times.len() != first.times.len()
+            || c.times
+                .iter()
+                .zip(&first.times)
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            bail!(
+                "the instances `{}` and `{}` were logged at different times; export them one at a \
+                 time with --variables",
+                first.instance,
+                c.instance
+            );
+        }
+    }
+    let mut columns: Vec<(String, &Values)> = Vec::new();
+    for c in channels {
+        for (name, values) in &c.variables {
+            let full = format!("{}.{name}", c.instance);
+            if patterns.is_empty() || patterns.iter().any(|p| glob(p, &full)) {
+                columns.push((full, values));
+            }
+        }
+    }
+    if columns.is_empty() {
+        let names: Vec<String> = channels
+            .iter()
+            .flat_map(|c| {
+                c.variables
+                    .iter()
+                    .map(move |v| format!("{}.{}", c.instance, v.0))
+            })
+            .take(12)
+            .collect();
+        bail!(
+            "no logged variable matches {}; logged are: {}",
+            patterns.join(" "),
+            names.join(", ")
+        );
+    }
+    let mut w = csv::WriterBuilder::new()
+        .quote_style(csv::QuoteStyle::NonNumeric)
+        .from_writer(Vec::new());
+    let header = std::iter::once("time").chain(columns.iter().map(|c| c.0.as_str()));
+    w.write_record(header)?;
+    let mut row: Vec<String> = Vec::with_capacity(columns.len() + 1);
+    for (r, t) in first.times.iter().enumerate() {
+        row.clear();
+        row.push(format!("{t:?}"));
+        for (_, values) in &columns {
+            row.push(match values {
+                Values::Numbers(kind, v) => number(*kind, v[r]),
+                Values::Strings(v) => v[r].clone(),
+            });
+        }
+        w.write_record(&row)?;
+    }
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((String::from_utf8(bytes)?, columns.len()))
+}
+
+/// Read the MCAP file `mcap` and write its CSV to `out`; the number of value columns and rows.
+pub fn export_csv(mcap: &Path, out: &Path, patterns: &[String]) -> Result<(usize, usize)> {
+    let bytes = std::fs::read(mcap).with_context(|| format!("cannot read `{}`", mcap.display()))?;
+    let channels = read_fmu_channels(&bytes)
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .with_context(|| format!("cannot read the run file `{}`", mcap.display()))?;
+    let (text, columns) =
+        to_csv(&channels, patterns).with_context(|| format!("`{}`", mcap.display()))?;
+    std::fs::write(out, text).with_context(|| format!("cannot write `{}`", out.display()))?;
+    Ok((columns, channels.first().map_or(0, |c| c.times.len())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn channel(instance: &str, times: Vec<f64>, variables: Vec<(&str, Values)>) -> FmuChannel {
+        FmuChannel {
+            instance: instance.into(),
+            times,
+            variables: variables
+                .into_iter()
+                .map(|(n, v)| (n.to_string(), v))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn reals_round_trip_bit_for_bit_and_other_types_are_integers_or_quoted() {
+        let reals = vec![
+            0.1,
+            -0.0,
+            1e-300,
+            f64::MIN_POSITIVE / 3.0,
+            1.0 / 3.0,
+            123456789012345680.0,
+            f64::MAX,
+        ];
+        let n = reals.len();
+        let times: Vec<f64> = (0..n).map(|k| k as f64 * 0.1).collect();
+        let chans = [
+            channel(
+                "a",
+                times.clone(),
+                vec![
+                    ("x", Values::Numbers(Kind::Real, reals.clone())),
+                    ("n", Values::Numbers(Kind::Int, vec![-3.0; n])),
+                ],
+            ),
+            channel(
+                "b",
+                times.clone(),
+                vec![
+                    ("on", Values::Numbers(Kind::Bool, vec![1.0; n])),
+                    ("s", Values::Strings(vec!["a, \"b\"".into(); n])),
+                ],
+            ),
+        ];
+        let (text, cols) = to_csv(&chans, &[]).unwrap();
+        assert_eq!(cols, 4);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(r#""time","a.x","a.n","b.on","b.s""#));
+        assert_eq!(lines.next(), Some(r#"0.0,0.1,-3,1,"a, ""b""""#));
+        let mut rd = csv::Reader::from_reader(text.as_bytes());
+        for (k, rec) in rd.records().enumerate() {
+            let rec = rec.unwrap();
+            let t: f64 = rec[0].parse().unwrap();
+            let x: f64 = rec[1].parse().unwrap();
+            assert_eq!(t.to_bits(), times[k].to_bits());
+            assert_eq!(x.to_bits(), reals[k].to_bits(), "{}", &rec[1]);
+            assert_eq!(&rec[4], "a, \"b\"");
+        }
+        // Patterns select columns.
+        let (text, cols) = to_csv(&chans, &["b.*".into(), "a.x".into()]).unwrap();
+        assert_eq!(cols, 3);
+        assert!(
+            text.starts_with("\"time\",\"a.x\",\"b.on\",\"b.s\"\n"),
+            "{text}"
+        );
+        let e = to_csv(&chans, &["c.*".into()]).unwrap_err();
+        assert!(
+            e.to_string().starts_with("no logged variable matches c.*"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn instances_logged_at_different_times_are_refused() {
+        let chans = [
+            channel("a", vec![0.0, 1.0], vec![]),
+            channel("b", vec![0.0, 2.0], vec![]),
+        ];
+        assert!(to_csv(&chans, &[])
+            .unwrap_err()
+            .to_string()
+            .contains("different times"));
+        assert!(to_csv(&[], &[]).is_err());
+    }
+}
