@@ -3,14 +3,16 @@
 //! The FMUs are loaded by `fmi2-import` (safe unzip, modelDescription, `libloading`, a safe
 //! instance API with allocation-free logging). [`master`] runs one [`dipc_plan::Run`] exactly as
 //! `docs/master-algorithm.md` specifies (Gauss–Seidel or Jacobi, fixed integer-counted step,
-//! allocation-free step loop), driving inputs from [`stimuli`] and recording the trajectory in
+//! allocation-free step loop), driving inputs from [`stimuli`] (signals, noise, CSV tables read at
+//! setup, the event schedule with typed values) and recording the trajectory in
 //! memory: the logged rows and stimulus samples go into append-only [`column::Column`]s (logged Strings, on change, into
 //! [`column::StringColumn`]s), which [`mcap_log`]'s writer thread encodes (ROS 1 or JSON messages) into an MCAP file while the loop
 //! runs. [`metrics`] evaluates the plan's metrics on the trajectory; [`exec`] runs all runs of a
 //! plan in parallel and merges their results into `dipc_plan::results::Results` (the
 //! `<plan>.metrics.json` contract). Readers of the run files (`dipc-report`) use only the public
 //! APIs [`runfiles::event_times`] (the event markers, by the master's own schedule) and
-//! [`runfiles::ros1`] (decoding the ROS 1 messages this crate writes). The `dipc` binary lives in
+//! [`runfiles::ros1`] (decoding the ROS 1 messages this crate writes), and `dipc export` reads the
+//! logged values back with [`runfiles::read_fmu_channels`]. The `dipc` binary lives in
 //! `dipc-cli`.
 
 pub mod column;
