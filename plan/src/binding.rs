@@ -275,8 +275,8 @@ pub fn connection(
     Ok(ty)
 }
 
-/// Stimuli and events drive Real inputs (their signals and values are numbers in the input's
-/// unit).
+/// Stimuli drive Real inputs (their signals are numbers in the input's unit); events drive
+/// inputs of every type ([`event_value`]).
 pub fn drivable(var: &VarRef, sv: &ScalarVariable, by: Driver) -> Result<(), BindingError> {
     driven_input(var, sv, by)?;
     if sv.base_type() == Some(BaseType::Real) {
@@ -520,20 +520,19 @@ mod tests {
     }
 
     #[test]
-    fn stimuli_and_events_drive_real_inputs_only() {
+    fn stimuli_drive_real_inputs_only() {
         let inp = real(Causality::Input);
         assert_eq!(drivable(&vr("u"), &inp, Driver::Stimulus), Ok(()));
-        assert_eq!(drivable(&vr("u"), &inp, Driver::Event), Ok(()));
         let e = drivable(&vr("y"), &real(Causality::Output), Driver::Stimulus).unwrap_err();
         assert_eq!(
             e.to_string(),
             "a stimulus must drive an input, but `m.y` is an output"
         );
         let b = sv(Causality::Input, Variability::Discrete, BaseType::Boolean);
-        let e = drivable(&vr("b"), &b, Driver::Event).unwrap_err();
+        let e = drivable(&vr("b"), &b, Driver::Stimulus).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "an event drives Real inputs; `m.b` is a Boolean"
+            "a stimulus drives Real inputs; `m.b` is a Boolean"
         );
     }
 

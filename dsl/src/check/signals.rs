@@ -54,7 +54,7 @@ fn star_capture<'n>(pattern: &str, name: &'n str) -> Option<&'n str> {
 }
 
 impl Checker<'_, '_> {
-    /// Stimuli and events drive continuous Real inputs ([`binding::drivable`]).
+    /// Stimuli drive Real inputs ([`binding::drivable`]); events use it for its input rule and hint.
     pub(super) fn check_drivable(
         &self,
         file: usize,
