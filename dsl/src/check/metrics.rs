@@ -205,6 +205,20 @@ impl Checker<'_, '_> {
         for arg in &call.args {
             match arg {
                 ast::CallArg::Var(v) => groups.push((v, BTreeMap::new())),
+                ast::CallArg::Word { value, .. } => {
+                    errs.push(self.err(
+                        f,
+                        value.span(),
+                        "`recovered` takes signals and `name value` arguments with a quantity",
+                    ));
+                }
+                ast::CallArg::Str(s) => {
+                    errs.push(self.err(
+                        f,
+                        s.span,
+                        "`recovered` takes signals and `name value` arguments with a quantity",
+                    ));
+                }
                 ast::CallArg::Named { key, value } => {
                     let k = key.node.as_str();
                     let slot = match k {
