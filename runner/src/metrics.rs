@@ -70,161 +70,415 @@ pub enum MetricError {
 /// Evaluates `metric` on the samples `y[i]` taken at times `t[i]` (strictly increasing, seconds).
 ///
 /// Samples with `from ≤ t ≤ to` (tolerance [`WINDOW_TOLERANCE`]) make up the window; without a
-/// window it is `[t[0], t[last]]`. Only the window's `y` values need be finite.
+/// window it is `[t[0], t[last]]`. Only the window's `y` values need be finite. The same
+/// [`Accumulator`] the master feeds during a run, over whole slices.
 pub fn compute(metric: &Metric, t: &[f64], y: &[f64]) -> Result<f64, MetricError> {
-    let name = || metric.name.clone();
     if t.len() != y.len() {
         return Err(MetricError::LengthMismatch {
-            metric: name(),
+            metric: metric.name.clone(),
             t: t.len(),
             y: y.len(),
         });
     }
-    for (index, &v) in t.iter().enumerate() {
-        if !v.is_finite() {
+    let mut acc = Accumulator::new(metric, t.len(), None);
+    for (&t, &y) in t.iter().zip(y) {
+        acc.push(t, y);
+    }
+    acc.finish()
+}
+
+/// Candidates the settling-time stack holds before it grows (see [`Accumulator`]).
+pub const SETTLING_CANDIDATES: usize = 8192;
+
+/// One metric evaluated sample by sample, in memory that does not grow with the run: the master
+/// pushes `(t_k, y_k)` at every communication point ([`Accumulator::push`], no allocation) and
+/// asks for the value at the end ([`Accumulator::finish`]). The result is bit for bit that of
+/// evaluating the definitions of `docs/metrics.md` on the whole history (sums in sample order,
+/// the same operations), errors included and in the same precedence (`oracle`, in the tests).
+///
+/// What each kind keeps: a running max or sum (overshoot, max abs, RMSE, windowed steady-state
+/// error), the last sample (final), the trailing `tail` seconds when the window ends at the last
+/// sample (steady-state error without a window: its end is only known when the run ends), and for
+/// the settling time the samples that can still be the last one outside the band: those above
+/// the band of the peak so far that no later sample equals or exceeds (a stack of decreasing
+/// |e|). That is the transient, not the run: for a decay it holds the samples between the peak
+/// and the band; after the signal settles nothing is added. It starts with room for
+/// [`SETTLING_CANDIDATES`] and doubles beyond (the only allocation a metric can make in the loop,
+/// for a transient longer than that many samples outside the band).
+#[derive(Debug, Clone)]
+pub struct Accumulator {
+    name: String,
+    reference: f64,
+    window: Option<(f64, f64)>,
+    /// Samples pushed, the first and last time, the previous time (for the order check).
+    len: usize,
+    first_t: f64,
+    last_t: f64,
+    /// First non-finite time (index, value); first non-increasing time (index, previous, next).
+    bad_time: Option<(usize, f64)>,
+    unordered: Option<(usize, f64, f64)>,
+    /// Window samples so far; the first non-finite window value (index, value).
+    n: usize,
+    bad_value: Option<(usize, f64)>,
+    /// max |e| over the window so far (folded from 0 in sample order).
+    peak: f64,
+    last_y: f64,
+    kind: KindState,
+}
+
+/// The per-kind state of an [`Accumulator`]: one variant per [`MetricKind`].
+#[derive(Debug, Clone)]
+enum KindState {
+    Settling {
+        band: Band,
+        /// (t, e) of the candidates, |e| strictly decreasing, each with its next window sample.
+        stack: Vec<Candidate>,
+        /// Whether the newest window sample is the stack's top (it gets the next sample).
+        top_is_newest: bool,
+    },
+    Overshoot,
+    SteadyStateError {
+        tail: f64,
+        /// Window given: Σ|e| and count over window samples with t ≥ to − tail − tolerance.
+        sum: f64,
+        count: usize,
+        /// No window: (t, |e|) of the trailing samples, a ring of `tail` seconds (or all).
+        ring: Vec<(f64, f64)>,
+        ring_cap: usize,
+        ring_next: usize,
+    },
+    Rmse {
+        sum: f64,
+    },
+    MaxAbs {
+        max: f64,
+    },
+    Final,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    t: f64,
+    e: f64,
+    next: Option<(f64, f64)>,
+}
+
+impl Accumulator {
+    /// An accumulator for at most `points` samples; `step`, when the samples are on a uniform
+    /// grid of that step, bounds what the steady-state error without a window keeps to its tail
+    /// (else it keeps up to `points` samples).
+    pub fn new(metric: &Metric, points: usize, step: Option<f64>) -> Accumulator {
+        let kind = match metric.kind {
+            MetricKind::SettlingTime { ref band } => KindState::Settling {
+                band: band.clone(),
+                stack: Vec::with_capacity(points.min(SETTLING_CANDIDATES)),
+                top_is_newest: false,
+            },
+            MetricKind::Overshoot => KindState::Overshoot,
+            MetricKind::SteadyStateError { tail } => {
+                let ring_cap = if metric.window.is_some() {
+                    0
+                } else {
+                    match step {
+                        // Samples within tail + tolerance of the last one, and two more for
+                        // rounding: older ones are below the threshold whatever the last is.
+                        Some(h) if h > 0.0 && tail.is_finite() && tail >= 0.0 => {
+                            let span = ((tail + 2.0 * WINDOW_TOLERANCE) / h).floor();
+                            if span < points as f64 {
+                                (span as usize + 3).min(points)
+                            } else {
+                                points
+                            }
+                        }
+                        _ => points,
+                    }
+                    .max(1)
+                };
+                KindState::SteadyStateError {
+                    tail,
+                    sum: 0.0,
+                    count: 0,
+                    ring: Vec::with_capacity(ring_cap),
+                    ring_cap,
+                    ring_next: 0,
+                }
+            }
+            MetricKind::Rmse => KindState::Rmse { sum: 0.0 },
+            MetricKind::MaxAbs => KindState::MaxAbs { max: 0.0 },
+            MetricKind::Final => KindState::Final,
+        };
+        Accumulator {
+            name: metric.name.clone(),
+            reference: metric.reference,
+            window: metric.window.as_ref().map(|w| (w.from, w.to)),
+            len: 0,
+            first_t: f64::NAN,
+            last_t: f64::NAN,
+            bad_time: None,
+            unordered: None,
+            n: 0,
+            bad_value: None,
+            peak: 0.0,
+            last_y: f64::NAN,
+            kind,
+        }
+    }
+
+    /// The metric's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The next sample `y` at time `t` (times strictly increasing).
+    #[inline]
+    pub fn push(&mut self, t: f64, y: f64) {
+        let index = self.len;
+        self.len += 1;
+        if !t.is_finite() && self.bad_time.is_none() {
+            self.bad_time = Some((index, t));
+        }
+        if index == 0 {
+            self.first_t = t;
+        } else if t <= self.last_t && self.unordered.is_none() {
+            self.unordered = Some((index, self.last_t, t));
+        }
+        self.last_t = t;
+        if let Some((from, to)) = self.window {
+            if !(t >= from - WINDOW_TOLERANCE && t <= to + WINDOW_TOLERANCE) {
+                return;
+            }
+        }
+        self.n += 1;
+        if !y.is_finite() {
+            self.bad_value.get_or_insert((index, y));
+        }
+        if self.bad_value.is_some() {
+            return; // the result is that error
+        }
+        let e = y - self.reference;
+        self.peak = self.peak.max(e.abs());
+        self.last_y = y;
+        match &mut self.kind {
+            KindState::Settling {
+                band,
+                stack,
+                top_is_newest,
+            } => {
+                if *top_is_newest {
+                    if let Some(top) = stack.last_mut() {
+                        top.next = Some((t, e));
+                    }
+                }
+                // The band of the peak so far: the final band is at least this wide, so a
+                // sample inside it can never be the last one outside.
+                let b = match *band {
+                    Band::Absolute(a) => a,
+                    Band::PercentOfPeak(p) => p / 100.0 * self.peak,
+                };
+                let a = e.abs();
+                // A fixed band needs only the newest sample outside it.
+                let replaces_all = matches!(band, Band::Absolute(_)) && a > b;
+                while stack
+                    .last()
+                    .is_some_and(|c| replaces_all || c.e.abs() <= a || c.e.abs() <= b)
+                {
+                    stack.pop();
+                }
+                *top_is_newest = a > b;
+                if a > b {
+                    stack.push(Candidate { t, e, next: None });
+                }
+            }
+            KindState::Overshoot | KindState::Final => {}
+            KindState::SteadyStateError {
+                tail,
+                sum,
+                count,
+                ring,
+                ring_cap,
+                ring_next,
+            } => match self.window {
+                Some((_, to)) => {
+                    if t >= to - *tail - WINDOW_TOLERANCE {
+                        *sum += e.abs();
+                        *count += 1;
+                    }
+                }
+                None => {
+                    if ring.len() < *ring_cap {
+                        ring.push((t, e.abs()));
+                    } else {
+                        ring[*ring_next] = (t, e.abs());
+                        *ring_next = (*ring_next + 1) % *ring_cap;
+                    }
+                }
+            },
+            KindState::Rmse { sum } => *sum += e * e,
+            KindState::MaxAbs { max } => *max = max.max(y.abs()),
+        }
+    }
+
+    /// The metric over everything pushed (checks first, in the order of `docs/metrics.md`).
+    pub fn finish(&self) -> Result<f64, MetricError> {
+        let name = || self.name.clone();
+        if let Some((index, value)) = self.bad_time {
             return Err(MetricError::NotFinite {
                 metric: name(),
                 what: "time",
                 index,
-                value: v,
+                value,
             });
         }
-    }
-    if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
-        return Err(MetricError::NonMonotonicTime {
-            metric: name(),
-            index: i + 1,
-            previous: t[i],
-            next: t[i + 1],
-        });
-    }
-    let reference = metric.reference;
-    if !reference.is_finite() {
-        return Err(MetricError::InvalidParameter {
-            metric: name(),
-            field: "reference",
-            rule: "finite",
-            value: reference,
-        });
-    }
-    let (from, to) = match metric.window {
-        Some(ref w) => {
-            if !(w.from.is_finite() && w.to.is_finite() && w.from <= w.to) {
-                return Err(MetricError::InvalidWindow {
-                    metric: name(),
-                    from: w.from,
-                    to: w.to,
-                });
-            }
-            (w.from, w.to)
+        if let Some((index, previous, next)) = self.unordered {
+            return Err(MetricError::NonMonotonicTime {
+                metric: name(),
+                index,
+                previous,
+                next,
+            });
         }
-        None if t.is_empty() => (f64::NAN, f64::NAN),
-        None => (t[0], t[t.len() - 1]),
-    };
-    if let (Some(&first), Some(&last)) = (t.first(), t.last()) {
-        // A window past the data would silently measure less than it says (a run that failed
-        // midway, a typo in the window): refuse it.
-        if from < first - WINDOW_TOLERANCE || to > last + WINDOW_TOLERANCE {
+        if !self.reference.is_finite() {
+            return Err(MetricError::InvalidParameter {
+                metric: name(),
+                field: "reference",
+                rule: "finite",
+                value: self.reference,
+            });
+        }
+        let (from, to) = match self.window {
+            Some((from, to)) => {
+                if !(from.is_finite() && to.is_finite() && from <= to) {
+                    return Err(MetricError::InvalidWindow {
+                        metric: name(),
+                        from,
+                        to,
+                    });
+                }
+                (from, to)
+            }
+            None => (self.first_t, self.last_t),
+        };
+        if self.len > 0
+            && (from < self.first_t - WINDOW_TOLERANCE || to > self.last_t + WINDOW_TOLERANCE)
+        {
             return Err(MetricError::WindowOutsideSignal {
                 metric: name(),
                 from,
                 to,
-                first,
-                last,
+                first: self.first_t,
+                last: self.last_t,
             });
         }
-    }
-    let lo = t.partition_point(|&x| x < from - WINDOW_TOLERANCE);
-    let hi = t.partition_point(|&x| x <= to + WINDOW_TOLERANCE);
-    if lo >= hi {
-        let span = match (t.first(), t.last()) {
-            (Some(a), Some(b)) => format!(" over [{a}, {b}] s"),
-            _ => String::new(),
-        };
-        return Err(MetricError::EmptyWindow {
-            metric: name(),
-            from,
-            to,
-            len: t.len(),
-            span,
-        });
-    }
-    let (tw, yw) = (&t[lo..hi], &y[lo..hi]);
-    if let Some(i) = yw.iter().position(|v| !v.is_finite()) {
-        return Err(MetricError::NotFinite {
-            metric: name(),
-            what: "signal value",
-            index: lo + i,
-            value: yw[i],
-        });
-    }
-    let e = |i: usize| yw[i] - reference;
-    let n = yw.len();
-    let max_abs_e = || (0..n).map(|i| e(i).abs()).fold(0.0, f64::max);
-
-    let value = match metric.kind {
-        MetricKind::SettlingTime { ref band } => {
-            let (field, b) = match *band {
-                Band::Absolute(a) => ("band.absolute", a),
-                Band::PercentOfPeak(p) => ("band.percent_of_peak", p),
+        if self.n == 0 {
+            let span = if self.len > 0 {
+                format!(" over [{}, {}] s", self.first_t, self.last_t)
+            } else {
+                String::new()
             };
-            if !(b.is_finite() && b >= 0.0) {
-                return Err(MetricError::InvalidParameter {
-                    metric: name(),
-                    field,
-                    rule: "finite and >= 0",
-                    value: b,
-                });
+            return Err(MetricError::EmptyWindow {
+                metric: name(),
+                from,
+                to,
+                len: self.len,
+                span,
+            });
+        }
+        if let Some((index, value)) = self.bad_value {
+            return Err(MetricError::NotFinite {
+                metric: name(),
+                what: "signal value",
+                index,
+                value,
+            });
+        }
+        let n = self.n;
+        Ok(match &self.kind {
+            KindState::Settling { band, stack, .. } => {
+                let (field, b) = match *band {
+                    Band::Absolute(a) => ("band.absolute", a),
+                    Band::PercentOfPeak(p) => ("band.percent_of_peak", p),
+                };
+                if !(b.is_finite() && b >= 0.0) {
+                    return Err(MetricError::InvalidParameter {
+                        metric: name(),
+                        field,
+                        rule: "finite and >= 0",
+                        value: b,
+                    });
+                }
+                let b = match *band {
+                    Band::Absolute(a) => a,
+                    Band::PercentOfPeak(p) => p / 100.0 * self.peak,
+                };
+                // The last sample outside the band: the newest candidate outside it.
+                match stack.iter().rev().find(|c| c.e.abs() > b) {
+                    None => 0.0,
+                    Some(Candidate { next: None, .. }) => f64::INFINITY,
+                    Some(&Candidate {
+                        t: tj,
+                        e: e0,
+                        next: Some((tn, e1)),
+                    }) => {
+                        // e0 is outside the band and e1 inside: the chord crosses the edge on
+                        // e0's side once.
+                        let edge = b.copysign(e0);
+                        let s = (e0 - edge) / (e0 - e1);
+                        let crossing = tj + s * (tn - tj);
+                        (crossing - from).max(0.0)
+                    }
+                }
             }
-            let half_width = match *band {
-                Band::Absolute(a) => a,
-                Band::PercentOfPeak(p) => p / 100.0 * max_abs_e(),
-            };
-            settling_time(tw, yw, reference, half_width, from)
-        }
-        MetricKind::Overshoot => max_abs_e(),
-        MetricKind::SteadyStateError { tail } => {
-            if !(tail.is_finite() && tail >= 0.0) {
-                return Err(MetricError::InvalidParameter {
-                    metric: name(),
-                    field: "tail",
-                    rule: "finite and >= 0",
-                    value: tail,
-                });
+            KindState::Overshoot => self.peak,
+            KindState::SteadyStateError {
+                tail,
+                sum,
+                count,
+                ring,
+                ring_next,
+                ..
+            } => {
+                if !(tail.is_finite() && *tail >= 0.0) {
+                    return Err(MetricError::InvalidParameter {
+                        metric: name(),
+                        field: "tail",
+                        rule: "finite and >= 0",
+                        value: *tail,
+                    });
+                }
+                let last = (self.last_y - self.reference).abs();
+                if self.window.is_some() {
+                    // The tail always holds at least the last window sample.
+                    if *count == 0 {
+                        last
+                    } else {
+                        sum / *count as f64
+                    }
+                } else {
+                    let threshold = to - tail - WINDOW_TOLERANCE;
+                    // In sample order: from the oldest slot (`ring_next` once full) round.
+                    let (wrapped, oldest_first) = ring.split_at(*ring_next);
+                    let kept = oldest_first
+                        .iter()
+                        .chain(wrapped)
+                        .filter(|(t, _)| *t >= threshold);
+                    let count = kept.clone().count();
+                    if count == 0 {
+                        last
+                    } else {
+                        let s: f64 = kept.map(|(_, a)| a).sum();
+                        s / count as f64
+                    }
+                }
             }
-            // The tail always holds at least the last window sample.
-            let start = tw
-                .partition_point(|&x| x < to - tail - WINDOW_TOLERANCE)
-                .min(n - 1);
-            let s: f64 = (start..n).map(|i| e(i).abs()).sum();
-            s / (n - start) as f64
-        }
-        MetricKind::Rmse => {
-            let s: f64 = (0..n).map(|i| e(i) * e(i)).sum();
-            (s / n as f64).sqrt()
-        }
-        MetricKind::MaxAbs => yw.iter().fold(0.0, |m: f64, v| m.max(v.abs())),
-        MetricKind::Final => yw[n - 1],
-    };
-    Ok(value)
+            KindState::Rmse { sum } => (sum / n as f64).sqrt(),
+            KindState::MaxAbs { max } => *max,
+            KindState::Final => self.last_y,
+        })
+    }
 }
 
-/// Time from `from` until |e| enters the band `[-b, b]` for good, crossing interpolated linearly.
-fn settling_time(t: &[f64], y: &[f64], reference: f64, b: f64, from: f64) -> f64 {
-    let n = y.len();
-    let Some(j) = (0..n).rev().find(|&i| (y[i] - reference).abs() > b) else {
-        return 0.0;
-    };
-    if j == n - 1 {
-        return f64::INFINITY;
-    }
-    let (e0, e1) = (y[j] - reference, y[j + 1] - reference);
-    // e0 is outside the band and e1 inside, so the chord crosses the edge on e0's side once.
-    let edge = b.copysign(e0);
-    let s = (e0 - edge) / (e0 - e1);
-    let crossing = t[j] + s * (t[j + 1] - t[j]);
-    (crossing - from).max(0.0)
-}
+#[cfg(test)]
+mod oracle;
 
 #[cfg(test)]
 mod tests {
@@ -619,5 +873,131 @@ mod tests {
         }
         // Every branch was exercised (the counts are fixed by the seed; the bound is loose).
         assert!(branches.iter().all(|&c| c >= 20), "branches {branches:?}");
+    }
+
+    /// Every kind, window, band and reference on random signals (decays, noise, sign changes,
+    /// NaNs past the window, windows outside or between samples): the streaming accumulator —
+    /// over slices and as the master feeds it, with the grid step bounding what it keeps —
+    /// gives the very bits and errors of the whole-history implementation it replaced.
+    #[test]
+    fn the_accumulator_equals_the_whole_history_implementation_bit_for_bit() {
+        use rand_chacha::rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut values = 0;
+        for case in 0..3000 {
+            let n = 1 + (unit() * 600.0) as usize;
+            let dt = [0.001, 0.01, 0.1][case % 3];
+            let t0 = [0.0, 1.5, -2.0][case % 5 % 3];
+            let t = grid(t0, dt, n - 1);
+            let decay = unit();
+            let noise = unit() * 0.2;
+            let mut v = 4.0 * unit() - 2.0;
+            let mut y: Vec<f64> = (0..n)
+                .map(|_| {
+                    v = decay * v + noise * (2.0 * unit() - 1.0);
+                    v
+                })
+                .collect();
+            if case % 13 == 0 {
+                y[n - 1] = f64::NAN;
+            }
+            let (t_first, t_last) = (t[0], t[n - 1]);
+            let window = match case % 6 {
+                0 => None,
+                1 => Some((t_first, t_last)),
+                2 => Some((t_first - 0.5, t_last)),
+                3 => {
+                    let a = t_first + unit() * (t_last - t_first);
+                    Some((a, a + unit() * (t_last - a)))
+                }
+                4 => Some((t_first + dt * 0.3, t_first + dt * 0.6)),
+                _ => Some((t_first + 0.5 * (t_last - t_first), t_last)),
+            };
+            let kind = match case % 8 {
+                0 => MetricKind::SettlingTime {
+                    band: Band::Absolute(0.3 * unit()),
+                },
+                1 => MetricKind::SettlingTime {
+                    band: Band::PercentOfPeak(60.0 * unit()),
+                },
+                2 => MetricKind::Overshoot,
+                3 => MetricKind::SteadyStateError {
+                    tail: [0.0, unit() * (t_last - t_first), 1e3][case % 3],
+                },
+                4 => MetricKind::Rmse,
+                5 => MetricKind::MaxAbs,
+                6 => MetricKind::Final,
+                _ => MetricKind::SettlingTime {
+                    band: Band::PercentOfPeak(2.0),
+                },
+            };
+            let reference = if case % 4 == 0 { 0.0 } else { unit() - 0.5 };
+            let m = metric(kind, reference, window);
+            let want = oracle::compute_slices(&m, &t, &y);
+            let mut stream = Accumulator::new(&m, n, Some(dt));
+            for (&t, &y) in t.iter().zip(&y) {
+                stream.push(t, y);
+            }
+            for (how, got) in [("slices", compute(&m, &t, &y)), ("stream", stream.finish())] {
+                match (&want, &got) {
+                    (Ok(a), Ok(b)) => {
+                        values += 1;
+                        assert_eq!(
+                            a.to_bits(),
+                            b.to_bits(),
+                            "case {case} {how} {m:?}: {a} vs {b}"
+                        )
+                    }
+                    // Debug, not ==: an error may carry a NaN value.
+                    (a, b) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "case {case} {how}"),
+                }
+            }
+        }
+        assert!(values > 3000, "mostly values, not errors: {values}");
+    }
+
+    #[test]
+    fn the_accumulator_reports_errors_as_the_whole_history_one_does() {
+        let m = metric(MetricKind::Rmse, 0.0, None);
+        for (t, y) in [
+            (vec![0.0, f64::NAN, 0.5], vec![1.0; 3]),
+            (vec![0.0, 1.0, 1.0], vec![1.0; 3]),
+            (vec![0.0, 2.0, 1.0, f64::INFINITY], vec![1.0; 4]),
+            (vec![], vec![]),
+            (vec![0.0, 1.0], vec![1.0, f64::NAN]),
+        ] {
+            assert_eq!(
+                format!("{:?}", compute(&m, &t, &y)),
+                format!("{:?}", oracle::compute_slices(&m, &t, &y))
+            );
+            assert!(compute(&m, &t, &y).is_err());
+        }
+        let bad = metric(MetricKind::SteadyStateError { tail: -1.0 }, 0.0, None);
+        assert_eq!(
+            compute(&bad, &[0.0, 1.0], &[1.0, 2.0]),
+            oracle::compute_slices(&bad, &[0.0, 1.0], &[1.0, 2.0])
+        );
+    }
+
+    #[test]
+    fn the_settling_stack_keeps_the_transient_not_the_run() {
+        // A decay from 1 with tau = 1 s, then 1000 s of noise inside a 2 % band at 1 ms:
+        // the candidates are the ~3.9 s of decay above the band, never the 10^6 samples after.
+        let m = metric(settling(Band::PercentOfPeak(2.0)), 0.0, None);
+        let mut acc = Accumulator::new(&m, 1_000_001, Some(0.001));
+        let mut most = 0;
+        for k in 0..=1_000_000u32 {
+            let t = k as f64 * 0.001;
+            let y = (-t).exp() + 0.001 * (k as f64 * 0.7).sin();
+            acc.push(t, y);
+            if let KindState::Settling { stack, .. } = &acc.kind {
+                most = most.max(stack.len());
+            }
+        }
+        assert!(most < 4000, "{most} candidates");
+        let ts = acc.finish().unwrap();
+        // τ ln 50 = 3.91 s, delayed a little by the ripple of 0.001 against a band of 0.02.
+        assert!(ts > 50f64.ln() && ts < 4.0, "{ts}");
     }
 }
