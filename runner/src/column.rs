@@ -1,48 +1,125 @@
-//! [`Column`]: a fixed-capacity, append-only buffer of `f64` that one thread fills while others
-//! read what is already there: the storage of the logged rows and stimulus samples of a trace,
-//! so that the MCAP writer thread can encode them while the master loop is still running.
+//! [`Column`]: a fixed-capacity buffer of `f64` that one thread fills while another reads what
+//! is already there: the storage of the logged rows and stimulus samples of a trace, so that the
+//! MCAP writer thread can encode them while the master loop is still running.
 //!
 //! Lock-free and allocation-free after creation: each value is an `AtomicU64` (a plain store
 //! on x86-64 and AArch64 with `Relaxed`) and the length is published with `Release`, so a reader
 //! that loads the length with `Acquire` sees every value before it. Values are never changed
-//! once pushed. A full column refuses further values (the master sizes it for the whole run).
+//! while a reader may still need them. Three kinds ([`Retention`]):
+//! - [`Column::with_capacity`] keeps every value of the run (a full column refuses more);
+//! - [`Column::ring`] keeps a window of `capacity` values that slides as the reader
+//!   [`Column::release`]s them: memory independent of the run length. When the reader is a
+//!   whole ring behind, [`Column::push`] waits for it (spins, then yields the CPU) — the writer
+//!   sets the pace then anyway, and neither dropping values (holes in the MCAP) nor growing
+//!   (memory that follows the lag, allocation in the loop) is acceptable. A reader that stops
+//!   ([`Column::close`], e.g. on an I/O error) ends every wait; values are then overwritten;
+//! - [`Column::discard`] keeps nothing (no reader: a run without MCAP that keeps no trace).
+//!
 //! Safe code only: a second, misbehaving writer could garble values but never cause UB.
 //! [`StringColumn`] does the same for String values of any length, in a fixed byte arena.
 
-use std::sync::atomic::{AtomicU64, AtomicU8, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, AtomicUsize, Ordering};
+
+/// What a run keeps of its logged rows and stimulus samples (the master's choice, by caller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Retention {
+    /// Everything, for the whole run (callers that read the trace afterwards: tests, exports).
+    Whole,
+    /// A ring of this many points per column, released by the MCAP writer thread as it writes
+    /// them (the run's memory no longer depends on its length).
+    Stream { points: usize },
+    /// Nothing (no MCAP file, no trace kept).
+    Discard,
+}
+
+/// Points a [`Retention::Stream`] ring holds by default: ~33 ms of loop at 1 µs per step
+/// ahead of the writer before the loop waits, a few MiB for the paper's channels.
+pub const STREAM_POINTS: usize = 1 << 15;
 
 #[derive(Debug, Default)]
 pub struct Column {
     values: Box<[AtomicU64]>,
+    /// Index mask: `capacity − 1` for a ring (a power of two), all ones otherwise.
+    mask: usize,
+    ring: bool,
+    discard: bool,
     len: AtomicUsize,
+    /// Ring: values the reader is done with (published by the reader with `Release`).
+    released: AtomicUsize,
+    /// Ring: the reader has stopped; pushes no longer wait.
+    closed: AtomicBool,
+    /// Ring: pushes that found the ring full and waited.
+    waits: AtomicU64,
 }
 
 impl Column {
     /// An empty column for up to `capacity` values; `None` if the memory is not available.
     pub fn with_capacity(capacity: usize) -> Option<Column> {
-        let mut v: Vec<AtomicU64> = Vec::new();
-        v.try_reserve_exact(capacity).ok()?;
-        v.resize_with(capacity, || AtomicU64::new(0));
         Some(Column {
-            values: v.into_boxed_slice(),
-            len: AtomicUsize::new(0),
+            values: atomic_zeros(capacity)?,
+            mask: usize::MAX,
+            ..Column::default()
         })
     }
 
-    /// Append `x` (the single writer); `false` when the column is full.
+    /// A ring of at least `capacity` values (rounded up to a power of two) that the reader
+    /// frees with [`Column::release`]; `None` if the memory is not available.
+    pub fn ring(capacity: usize) -> Option<Column> {
+        let capacity = capacity.max(1).checked_next_power_of_two()?;
+        Some(Column {
+            values: atomic_zeros(capacity)?,
+            mask: capacity - 1,
+            ring: true,
+            ..Column::default()
+        })
+    }
+
+    /// A column that keeps nothing (pushes succeed, the length stays 0).
+    pub fn discard() -> Column {
+        Column {
+            discard: true,
+            ..Column::default()
+        }
+    }
+
+    /// Append `x` (the single writer); `false` when a whole-run column is full. A full ring
+    /// waits for the reader (see the module documentation).
     #[inline]
     #[must_use = "a full column drops the value"]
     pub fn push(&self, x: f64) -> bool {
+        if self.discard {
+            return true;
+        }
         let n = self.len.load(Ordering::Relaxed);
-        let Some(slot) = self.values.get(n) else {
+        if self.ring {
+            if n - self.released.load(Ordering::Acquire) > self.mask {
+                self.wait_for_room(n);
+            }
+        } else if n >= self.values.len() {
             return false;
-        };
-        slot.store(x.to_bits(), Ordering::Relaxed);
+        }
+        self.values[n & self.mask].store(x.to_bits(), Ordering::Relaxed);
         self.len.store(n + 1, Ordering::Release);
         true
     }
 
-    /// Values published so far.
+    #[cold]
+    fn wait_for_room(&self, n: usize) {
+        self.waits.fetch_add(1, Ordering::Relaxed);
+        let mut spins = 0u32;
+        while n - self.released.load(Ordering::Acquire) > self.mask
+            && !self.closed.load(Ordering::Acquire)
+        {
+            if spins < 64 {
+                std::hint::spin_loop();
+                spins += 1;
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+
+    /// Values published so far (for a ring: ever, including the released ones).
     #[inline]
     pub fn len(&self) -> usize {
         self.len.load(Ordering::Acquire)
@@ -52,27 +129,62 @@ impl Column {
         self.len() == 0
     }
 
+    /// Values it can hold at once.
     pub fn capacity(&self) -> usize {
         self.values.len()
     }
 
-    /// Value `i`; call only for `i < len()` (else whatever the slot holds, 0.0 if never written).
+    /// Whether this is a ring (older values are gone once released).
+    pub fn is_ring(&self) -> bool {
+        self.ring
+    }
+
+    /// Value `i`; call only for `i < len()` (and, for a ring, not yet released); else whatever
+    /// the slot holds, 0.0 if never written.
     #[inline]
     pub fn get(&self, i: usize) -> f64 {
-        f64::from_bits(self.values[i].load(Ordering::Relaxed))
+        f64::from_bits(self.values[i & self.mask].load(Ordering::Relaxed))
     }
 
-    /// Values `range` (within `len()`), in order.
+    /// Values `range` (within `len()`, not released), in order.
     pub fn range(&self, range: std::ops::Range<usize>) -> impl Iterator<Item = f64> + '_ {
-        self.values[range]
-            .iter()
-            .map(|v| f64::from_bits(v.load(Ordering::Relaxed)))
+        range.map(|i| self.get(i))
     }
 
-    /// The published values, copied.
+    /// The published values, copied (a ring: those not released yet).
     pub fn to_vec(&self) -> Vec<f64> {
-        self.range(0..self.len()).collect()
+        let n = self.len();
+        let from = if self.ring {
+            self.released.load(Ordering::Acquire)
+        } else {
+            0
+        };
+        self.range(from..n).collect()
     }
+
+    /// The reader is done with values `0..upto` (a ring reuses their slots; otherwise a no-op).
+    pub fn release(&self, upto: usize) {
+        if self.ring {
+            self.released.fetch_max(upto, Ordering::Release);
+        }
+    }
+
+    /// The reader stops reading: pushes into a full ring no longer wait.
+    pub fn close(&self) {
+        self.closed.store(true, Ordering::Release);
+    }
+
+    /// How many pushes found the ring full and waited for the reader.
+    pub fn waits(&self) -> u64 {
+        self.waits.load(Ordering::Relaxed)
+    }
+}
+
+fn atomic_zeros(n: usize) -> Option<Box<[AtomicU64]>> {
+    let mut v: Vec<AtomicU64> = Vec::new();
+    v.try_reserve_exact(n).ok()?;
+    v.resize_with(n, || AtomicU64::new(0));
+    Some(v.into_boxed_slice())
 }
 
 /// [`StringColumn`]: the String counterpart of [`Column`], for String outputs logged on change.
@@ -87,6 +199,9 @@ pub struct StringColumn {
     entries: Column,
     /// Index of the first value refused for lack of room (`usize::MAX`: none).
     refused_at: AtomicUsize,
+    /// The communication point of the first row that could not keep its value (`u64::MAX`:
+    /// none); set by the master, so the note needs no row history.
+    refused_point: AtomicU64,
 }
 
 impl StringColumn {
@@ -100,6 +215,7 @@ impl StringColumn {
             used: AtomicUsize::new(0),
             entries: Column::with_capacity(entries.checked_mul(2)?)?,
             refused_at: AtomicUsize::new(usize::MAX),
+            refused_point: AtomicU64::new(u64::MAX),
         })
     }
 
@@ -165,6 +281,19 @@ impl StringColumn {
         (r != usize::MAX).then_some(r)
     }
 
+    /// Remember point `k` as the first whose value was not kept (later calls keep the first).
+    pub fn note_refused_point(&self, k: u64) {
+        let _ =
+            self.refused_point
+                .compare_exchange(u64::MAX, k, Ordering::Relaxed, Ordering::Relaxed);
+    }
+
+    /// The first point noted by [`StringColumn::note_refused_point`].
+    pub fn refused_point(&self) -> Option<u64> {
+        let k = self.refused_point.load(Ordering::Relaxed);
+        (k != u64::MAX).then_some(k)
+    }
+
     /// Bytes of the arena.
     pub fn byte_capacity(&self) -> usize {
         self.bytes.len()
@@ -222,6 +351,51 @@ mod tests {
             assert!(c.push(i as f64 * 0.5));
         }
         assert_eq!(reader.join().unwrap(), N);
+    }
+
+    #[test]
+    fn a_ring_keeps_a_sliding_window_and_its_reader_sees_every_value_in_order() {
+        const N: usize = 300_000;
+        let c = Arc::new(Column::ring(1000).unwrap());
+        assert_eq!(c.capacity(), 1024, "rounded up to a power of two");
+        let reader = {
+            let c = Arc::clone(&c);
+            std::thread::spawn(move || {
+                let mut seen = 0;
+                while seen < N {
+                    let n = c.len();
+                    assert!(n - seen <= 1024, "never more than a ring ahead");
+                    for (i, x) in c.range(seen..n).enumerate() {
+                        assert_eq!(x, (seen + i) as f64, "value {}", seen + i);
+                    }
+                    seen = n;
+                    c.release(seen);
+                    if seen % 7 == 0 {
+                        std::thread::sleep(std::time::Duration::from_micros(50));
+                    }
+                }
+                seen
+            })
+        };
+        for i in 0..N {
+            assert!(c.push(i as f64));
+        }
+        assert_eq!(reader.join().unwrap(), N);
+        assert_eq!(c.len(), N);
+        assert!(c.waits() > 0, "the slow reader made the writer wait");
+    }
+
+    #[test]
+    fn a_closed_ring_no_longer_waits_and_a_discarding_column_keeps_nothing() {
+        let c = Column::ring(4).unwrap();
+        for i in 0..4 {
+            assert!(c.push(i as f64));
+        }
+        c.close();
+        assert!(c.push(4.0), "full, but the reader is gone: no wait");
+        assert_eq!(c.len(), 5);
+        let d = Column::discard();
+        assert!(d.push(1.0) && d.is_empty() && d.to_vec().is_empty());
     }
 
     #[test]

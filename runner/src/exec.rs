@@ -10,6 +10,7 @@ use dipc_plan::results::{
 };
 use dipc_plan::{Plan, Run};
 
+use crate::column::{Retention, STREAM_POINTS};
 use crate::master::{simulate_with, RunContext, SetupError, Trace};
 use crate::mcap_log::{
     BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata,
@@ -430,6 +431,20 @@ pub fn execute_loaded(
     })
 }
 
+/// What a run keeps in memory: everything when the caller wants the trace, else a ring the MCAP
+/// writer releases (memory independent of the run length), else nothing.
+fn retention(opts: &ExecOptions, mcap: bool) -> Retention {
+    if opts.keep_traces {
+        Retention::Whole
+    } else if mcap {
+        Retention::Stream {
+            points: STREAM_POINTS,
+        }
+    } else {
+        Retention::Discard
+    }
+}
+
 fn execute_run(
     plan: &Plan,
     run: &Run,
@@ -443,11 +458,17 @@ fn execute_run(
         .as_ref()
         .map(|dir| dir.join(mcap_file_name(plan, run)));
     let mut writer: Option<Result<BackgroundWriter, McapLogError>> = None;
-    let result = simulate_with(plan, run, ctx, |trace| {
-        writer = mcap_path.as_ref().map(|path| {
-            McapStream::create(path, trace, opts.mcap).and_then(BackgroundWriter::spawn)
-        });
-    });
+    let result = simulate_with(
+        plan,
+        run,
+        ctx,
+        retention(opts, mcap_path.is_some()),
+        |trace| {
+            writer = mcap_path.as_ref().map(|path| {
+                McapStream::create(path, trace, opts.mcap).and_then(BackgroundWriter::spawn)
+            });
+        },
+    );
     // simulate_with fails only before it calls the hook, so no file exists then.
     let result = result.map_err(|e| ExecError::Setup {
         run: run.name.clone(),
@@ -464,16 +485,10 @@ fn execute_run(
         (None, false, None) => RunStatus::Completed,
     };
     let metrics = if status.ran_to_its_end() {
-        let t = trace.times();
-        plan.metrics
-            .iter()
-            .map(|m| {
-                let y = trace.signal(&m.signal).unwrap_or(&[]);
-                (
-                    m.name.clone(),
-                    crate::metrics::compute(m, &t, y).map_err(|e| e.to_string()),
-                )
-            })
+        trace
+            .metric_values()
+            .into_iter()
+            .map(|(name, v)| (name, v.map_err(|e| e.to_string())))
             .collect()
     } else {
         plan.metrics

@@ -19,7 +19,8 @@ use dipc_plan::binding::{self, BindingError, Driver};
 use dipc_plan::{Algorithm, NoiseSourceId, Plan, Run, StimulusMode, Value, VarRef};
 use fmi2_md::{BaseType, Causality, Initial, ModelDescription, ScalarVariable};
 
-use crate::column::{Column, StringColumn};
+use crate::column::{Column, Retention, StringColumn};
+use crate::metrics::{Accumulator, MetricError};
 use crate::stimuli::{EventSchedule, NoiseSource, SignalSource, StimulusError};
 use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 
@@ -194,11 +195,12 @@ impl LoggedInstance {
     }
 }
 
-/// A full-rate trajectory of one signal (metric inputs), points `0 ..= completed`.
+/// One metric of the plan, evaluated while the run goes on from its signal's full-rate values at
+/// points `0 ..= completed` (in bounded memory: [`Accumulator`]).
 #[derive(Debug, Clone)]
-pub struct SignalTrace {
+pub struct MetricTrace {
     pub var: VarRef,
-    pub values: Vec<f64>,
+    pub accumulator: Accumulator,
     slot: Slot,
 }
 
@@ -226,7 +228,8 @@ pub struct Trace {
     /// after the rows' values: its length is the number of complete rows.
     pub logged_k: Arc<Column>,
     pub instances: Vec<LoggedInstance>,
-    pub signals: Vec<SignalTrace>,
+    /// The plan's metrics, in plan order.
+    pub metrics: Vec<MetricTrace>,
     pub stimuli: Vec<StimulusTrace>,
     pub messages: Vec<LogRecord>,
 }
@@ -243,14 +246,19 @@ impl Trace {
             None => Vec::new(),
         }
     }
-    pub fn signal(&self, v: &VarRef) -> Option<&[f64]> {
-        self.signals
+    /// Each metric's value over the points that ran (plan order).
+    pub fn metric_values(&self) -> Vec<(String, Result<f64, MetricError>)> {
+        self.metrics
             .iter()
-            .find(|s| &s.var == v)
-            .map(|s| s.values.as_slice())
+            .map(|m| (m.accumulator.name().to_string(), m.accumulator.finish()))
+            .collect()
     }
-    /// Logged values of `instance.variable` at the logged points.
+    /// Logged values of `instance.variable` at the logged points (`None` also when the trace
+    /// kept no whole rows: [`Retention::Stream`] or [`Retention::Discard`]).
     pub fn logged(&self, instance: &str, variable: &str) -> Option<Vec<f64>> {
+        if self.logged_k.is_ring() || self.logged_k.capacity() == 0 {
+            return None;
+        }
         let li = self.instances.iter().find(|i| i.instance == instance)?;
         let j = li.vars.iter().position(|v| v.name == variable)?;
         let w = li.vars.len();
@@ -555,19 +563,19 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         });
         log_slots.push(slots);
     }
-    // Metric signals, full rate, deduplicated.
-    let mut signals: Vec<SignalTrace> = Vec::new();
+    // Metrics, fed at full rate.
+    let mut metrics: Vec<MetricTrace> = Vec::new();
+    let points = usize::try_from(n_steps)
+        .unwrap_or(usize::MAX)
+        .saturating_add(1);
     for m in &plan.metrics {
-        if signals.iter().any(|s| s.var == m.signal) {
-            continue;
-        }
         let (i, sv) = resolve(&m.signal)?;
         binding::metric_signal(&m.signal, sv)?;
         let kind = Kind::Real;
         let idx = outs[i].slot(kind, sv.value_reference);
-        signals.push(SignalTrace {
+        metrics.push(MetricTrace {
             var: m.signal.clone(),
-            values: Vec::new(),
+            accumulator: Accumulator::new(m, points, Some(plan.simulation.step)),
             slot: Slot { inst: i, kind, idx },
         });
     }
@@ -575,7 +583,6 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         n_steps,
         n_rows: n_rows as u64,
         stimuli: stimuli.len() as u64,
-        signals: signals.len() as u64,
         logged_values: instances.iter().map(|i| i.vars.len() as u64).sum(),
         logged_strings: instances
             .iter()
@@ -583,7 +590,6 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             .filter(|v| v.kind == Kind::Str)
             .count() as u64,
     };
-    trace_capacity.check(trace_memory_limit())?;
 
     let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
     Ok(Prepared {
@@ -610,7 +616,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             decimation,
             logged_k: Default::default(),
             instances,
-            signals,
+            metrics,
             stimuli,
             messages: Vec::new(),
         },
@@ -637,8 +643,6 @@ struct TraceCapacity {
     n_rows: u64,
     /// Recorded stimulus targets (two values per point each).
     stimuli: u64,
-    /// Full-rate metric signals (one value per point each).
-    signals: u64,
     /// Logged variables over all instances (one value per logged row each).
     logged_values: u64,
     /// Logged String variables (an arena and two values per logged row each, on top).
@@ -649,27 +653,53 @@ struct TraceCapacity {
 /// this (values are stored when they change; the run's `/log` says when a variable ran out).
 pub const STRING_LOG_BYTES: u64 = 1 << 20;
 
+/// Logged String values (changes) kept per variable when streaming: at most this many.
+pub const STRING_LOG_ENTRIES: u64 = 1 << 16;
+
 impl TraceCapacity {
-    /// Bytes of all buffers, computed without overflow.
-    fn bytes(&self) -> u128 {
-        let n = self.n_steps as u128;
-        let rows = self.n_rows as u128;
-        8 * (2 * self.stimuli as u128 * n
-            + self.signals as u128 * (n + 1)
-            + rows * self.logged_values as u128
-            + rows
-            + 2 * rows * self.logged_strings as u128)
-            + self.logged_strings as u128 * self.string_arena() as u128
+    /// Points (stimulus samples) and rows each buffer holds under `retention`.
+    fn held(&self, retention: Retention) -> (u64, u64) {
+        match retention {
+            Retention::Whole => (self.n_steps, self.n_rows),
+            Retention::Stream { points } => {
+                let ring = (points.max(1) as u64).next_power_of_two();
+                (self.n_steps.min(ring), self.n_rows.min(ring))
+            }
+            Retention::Discard => (0, 0),
+        }
     }
 
-    fn string_arena(&self) -> u64 {
+    /// String values (changes) kept per logged String.
+    fn string_entries(&self, retention: Retention) -> u64 {
+        match retention {
+            Retention::Whole => self.n_rows,
+            Retention::Stream { .. } => self.n_rows.min(STRING_LOG_ENTRIES),
+            Retention::Discard => 0,
+        }
+    }
+
+    /// Bytes of all buffers, computed without overflow (the metrics' bounded state aside).
+    fn bytes(&self, retention: Retention) -> u128 {
+        let (n, rows) = self.held(retention);
+        let (n, rows) = (n as u128, rows as u128);
+        8 * (2 * self.stimuli as u128 * n
+            + rows * self.logged_values as u128
+            + rows
+            + 2 * self.string_entries(retention) as u128 * self.logged_strings as u128)
+            + self.logged_strings as u128 * self.string_arena(retention) as u128
+    }
+
+    fn string_arena(&self, retention: Retention) -> u64 {
+        if retention == Retention::Discard {
+            return 0;
+        }
         self.n_rows
             .saturating_mul(STRING_CAPACITY as u64)
             .min(STRING_LOG_BYTES)
     }
 
-    fn check(&self, limit: u64) -> Result<(), SetupError> {
-        let bytes = self.bytes();
+    fn check(&self, limit: u64, retention: Retention) -> Result<(), SetupError> {
+        let bytes = self.bytes(retention);
         if bytes <= limit as u128 {
             return Ok(());
         }
@@ -677,41 +707,43 @@ impl TraceCapacity {
             needed_gib: bytes as f64 / (1u64 << 30) as f64,
             limit_gib: limit as f64 / (1u64 << 30) as f64,
             n_steps: self.n_steps,
-            full_rate: 2 * self.stimuli + self.signals,
+            full_rate: 2 * self.stimuli,
             n_rows: self.n_rows,
             logged: self.logged_values,
         })
     }
 
     /// Allocate every buffer now, reporting an allocation failure instead of aborting.
-    fn reserve(&self, trace: &mut Trace) -> Result<(), SetupError> {
+    fn reserve(&self, trace: &mut Trace, retention: Retention) -> Result<(), SetupError> {
         let oom = |_| SetupError::OutOfMemory {
-            needed_gib: self.bytes() as f64 / (1u64 << 30) as f64,
+            needed_gib: self.bytes(retention) as f64 / (1u64 << 30) as f64,
         };
-        let n = usize::try_from(self.n_steps).map_err(|_| oom(()))?;
-        let rows = usize::try_from(self.n_rows).map_err(|_| oom(()))?;
+        let (n, rows) = self.held(retention);
+        let n = usize::try_from(n).map_err(|_| oom(()))?;
+        let rows = usize::try_from(rows).map_err(|_| oom(()))?;
         let column = |len: usize| {
-            Column::with_capacity(len)
-                .map(Arc::new)
-                .ok_or_else(|| oom(()))
+            match retention {
+                Retention::Whole => Column::with_capacity(len),
+                Retention::Stream { .. } => Column::ring(len),
+                Retention::Discard => Some(Column::discard()),
+            }
+            .map(Arc::new)
+            .ok_or_else(|| oom(()))
         };
         for s in &mut trace.stimuli {
             s.values = column(n)?;
             s.applied = column(n)?;
         }
-        for s in &mut trace.signals {
-            s.values
-                .try_reserve_exact(n.saturating_add(1))
-                .map_err(|_| oom(()))?;
-        }
-        let arena = usize::try_from(self.string_arena()).map_err(|_| oom(()))?;
+        let arena = usize::try_from(self.string_arena(retention)).map_err(|_| oom(()))?;
+        let entries = usize::try_from(self.string_entries(retention)).map_err(|_| oom(()))?;
         for i in &mut trace.instances {
+            // A ring of whole rows: `rows` (a power of two) times the width.
             i.rows = column(rows.saturating_mul(i.vars.len()))?;
             i.strings = i
                 .vars
                 .iter()
                 .map(|v| match v.kind {
-                    Kind::Str => StringColumn::with_capacity(arena, rows)
+                    Kind::Str => StringColumn::with_capacity(arena, entries)
                         .map(|c| Some(Arc::new(c)))
                         .ok_or_else(|| oom(())),
                     _ => Ok(None),
@@ -952,16 +984,17 @@ impl Prepared {
     }
 
     fn record_point(&mut self, k: u64) {
-        for s in &mut self.trace.signals {
-            s.values
-                .push(self.outs[s.slot.inst].get(s.slot.kind, s.slot.idx));
+        let t = self.trace.time(k);
+        for m in &mut self.trace.metrics {
+            m.accumulator
+                .push(t, self.outs[m.slot.inst].get(m.slot.kind, m.slot.idx));
         }
         if k.is_multiple_of(self.trace.decimation as u64) {
             for (i, li) in self.trace.instances.iter().enumerate() {
                 for (j, &(kind, slot)) in self.log_slots[i].iter().enumerate() {
                     let x = match (kind, &li.strings[j]) {
                         (Kind::Str, Some(col)) => {
-                            log_string(col, self.outs[i].s_val[slot].as_bytes())
+                            log_string(col, self.outs[i].s_val[slot].as_bytes(), k)
                         }
                         _ => self.outs[i].get(kind, slot),
                     };
@@ -998,9 +1031,9 @@ impl Prepared {
 }
 
 /// The row value of a logged String: the index of `value` in `col`, stored anew only when it
-/// differs from the last one; NaN from the first value that found no room on.
+/// differs from the last one; NaN from the first value that found no room on (point `k`).
 #[inline]
-fn log_string(col: &StringColumn, value: &[u8]) -> f64 {
+fn log_string(col: &StringColumn, value: &[u8], k: u64) -> f64 {
     if col.refused_at().is_some() {
         return f64::NAN;
     }
@@ -1008,33 +1041,56 @@ fn log_string(col: &StringColumn, value: &[u8]) -> f64 {
     if n > 0 && col.equals(n - 1, value) {
         return (n - 1) as f64;
     }
-    col.push(value).map_or(f64::NAN, |e| e as f64)
+    col.push(value).map_or_else(
+        || {
+            col.note_refused_point(k);
+            f64::NAN
+        },
+        |e| e as f64,
+    )
 }
 
 /// Resolve a run against the FMUs' descriptions (names, types, causalities, stimuli, events)
 /// without instantiating anything: what `dipc check` reports.
+/// The memory limit applies as `dipc run` keeps the trace: streamed to the MCAP file.
 pub fn check_run(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<(), SetupError> {
-    prepare(plan, run, fmus).map(drop)
+    let points = crate::column::STREAM_POINTS;
+    check_run_as(plan, run, fmus, Retention::Stream { points })
+}
+
+/// [`check_run`] for a run that will keep `retention` of its trace (the memory limit depends on
+/// it: streaming runs are bounded whatever their length).
+pub fn check_run_as(
+    plan: &Plan,
+    run: &Run,
+    fmus: &BTreeMap<String, Fmu>,
+    retention: Retention,
+) -> Result<(), SetupError> {
+    let p = prepare(plan, run, fmus)?;
+    p.trace_capacity.check(trace_memory_limit(), retention)
 }
 
 /// Execute one run of the plan. `Err` means the plan does not fit the FMUs (nothing ran); a run
 /// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
 pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {
-    simulate_with(plan, run, ctx, |_| {})
+    simulate_with(plan, run, ctx, Retention::Whole, |_| {})
 }
 
-/// [`simulate`], calling `on_start` once with the (empty, fully allocated) trace before the first
-/// FMI call: the hook through which the MCAP writer thread shares the trace's buffers while the
-/// loop fills them ([`crate::mcap_log::BackgroundWriter`]). An `Err` is returned only before
-/// `on_start` is called.
+/// [`simulate`], keeping `retention` of the logged rows and stimulus samples, and calling
+/// `on_start` once with the (empty, fully allocated) trace before the first FMI call: the hook
+/// through which the MCAP writer thread shares the trace's buffers while the loop fills them
+/// ([`crate::mcap_log::BackgroundWriter`]; with [`Retention::Stream`] it must release what it
+/// wrote, or the loop waits for it). An `Err` is returned only before `on_start` is called.
 pub fn simulate_with(
     plan: &Plan,
     run: &Run,
     ctx: &RunContext<'_>,
+    retention: Retention,
     on_start: impl FnOnce(&Trace),
 ) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
-    p.trace_capacity.reserve(&mut p.trace)?;
+    p.trace_capacity.check(trace_memory_limit(), retention)?;
+    p.trace_capacity.reserve(&mut p.trace, retention)?;
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut warnings = StepWarnings::new(p.names.len());

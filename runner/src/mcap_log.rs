@@ -301,6 +301,19 @@ impl McapStream {
         })
     }
 
+    /// Every column this stream reads.
+    fn columns(&self) -> Vec<Arc<Column>> {
+        let mut out = vec![Arc::clone(&self.logged_k)];
+        for ic in &self.instances {
+            out.push(Arc::clone(&ic.logged.rows));
+        }
+        for sc in &self.stimuli {
+            out.push(Arc::clone(&sc.stimulus.values));
+            out.push(Arc::clone(&sc.stimulus.applied));
+        }
+        out
+    }
+
     fn time(&self, k: f64) -> f64 {
         self.start + k * self.step
     }
@@ -364,6 +377,11 @@ impl McapStream {
             }
         }
         self.rows_done = rows;
+        // Written: a streaming trace may reuse the slots now.
+        for ic in &self.instances {
+            ic.logged.rows.release(rows * ic.logged.vars.len());
+        }
+        self.logged_k.release(rows);
         for sc in &mut self.stimuli {
             let st = &sc.stimulus;
             // `applied` is pushed after `values`: its length is what is complete.
@@ -392,6 +410,8 @@ impl McapStream {
                 written += 1;
             }
             sc.done = n;
+            st.values.release(n);
+            st.applied.release(n);
         }
         Ok(written)
     }
@@ -455,9 +475,13 @@ impl BackgroundWriter {
     pub fn spawn(mut stream: McapStream) -> Result<BackgroundWriter, McapLogError> {
         let done = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&done);
+        let close = CloseOnExit(stream.columns());
         let handle = std::thread::Builder::new()
             .name("dipc-mcap".into())
             .spawn(move || loop {
+                // However this thread ends (an I/O error, a panic), the loop must not wait for
+                // it on a full ring.
+                let _close = &close;
                 // Read the flag before draining: whatever was pushed before it was set is then
                 // visible to this (last) drain.
                 let finished = flag.load(Ordering::Acquire);
@@ -491,6 +515,17 @@ impl BackgroundWriter {
                 .unwrap_or_default();
             McapLogError::Thread(format!("it panicked: {what}"))
         })?
+    }
+}
+
+/// Closes the columns a writer thread reads when the thread ends.
+struct CloseOnExit(Vec<Arc<Column>>);
+
+impl Drop for CloseOnExit {
+    fn drop(&mut self) {
+        for c in &self.0 {
+            c.close();
+        }
     }
 }
 
@@ -769,7 +804,7 @@ mod tests {
                 rows: Arc::new(Column::with_capacity(2 * rows).unwrap()),
                 strings: vec![None, None],
             }],
-            signals: vec![],
+            metrics: vec![],
             stimuli: vec![],
             messages: vec![],
         }

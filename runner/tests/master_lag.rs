@@ -541,16 +541,24 @@ fn a_plan_too_large_to_keep_in_memory_is_refused_in_setup_instead_of_aborting() 
     assert!(err.contains("(limit 8.0 GiB)"), "{err}");
     assert!(err.contains("10000000000 steps"), "{err}");
     assert!(err.contains("raise `logging.decimation`"), "{err}");
-    // `dipc check` (check_run) refuses it as well, and execute reports it as an error before
-    // running.
-    assert!(dipc_runner::master::check_run(&p, &p.runs[0], &f).is_err());
-    let e = execute(&p, &ExecOptions::default(), None, None).unwrap_err();
+    // The same check without running keeping the whole trace refuses it as well, and execute
+    // reports it as an error before running when it is asked to keep the trace.
+    let whole = dipc_runner::column::Retention::Whole;
+    assert!(dipc_runner::master::check_run_as(&p, &p.runs[0], &f, whole).is_err());
+    let keep = ExecOptions {
+        keep_traces: true,
+        ..Default::default()
+    };
+    let e = execute(&p, &keep, None, None).unwrap_err();
     let text = dipc_runner::exec::error_chain(&e);
     assert!(text.starts_with("run `main`: the run would keep"), "{text}");
-    // Decimated and without full-rate signals it fits: accepted by the check,
-    // which allocates nothing (a 10^10-step simulate would reserve only 240 KB).
-    p.logging.decimation = 1_000_000;
+    // Streamed to an MCAP file, as `dipc run` does (and `dipc check` checks), its memory does
+    // not depend on its length: accepted.
     dipc_runner::master::check_run(&p, &p.runs[0], &f).unwrap();
+    // Decimated it fits whole: accepted by the check, which allocates nothing (a 10^10-step
+    // simulate would reserve only 240 KB).
+    p.logging.decimation = 1_000_000;
+    dipc_runner::master::check_run_as(&p, &p.runs[0], &f, whole).unwrap();
 }
 
 #[test]

@@ -78,23 +78,18 @@ pub(super) fn string_notes(p: &Prepared, fmus: &BTreeMap<String, Fmu>) -> Vec<Lo
             }
         }
     }
-    let rows = p.trace.logged_k.len();
     for li in &p.trace.instances {
-        let w = li.vars.len();
         for (j, col) in li.strings.iter().enumerate() {
             let Some(col) = col else { continue };
-            if col.refused_at().is_none() {
-                continue;
-            }
-            let Some(row) = (0..rows).find(|&r| li.rows.get(r * w + j).is_nan()) else {
+            let Some(k) = col.refused_point() else {
                 continue;
             };
-            let t = p.trace.time(p.trace.logged_k.get(row) as u64);
+            let t = p.trace.time(k);
             out.push(note(
                 &li.instance,
                 t,
                 format!(
-                    "String output `{}` changed more than its log holds ({} bytes of changes): \
+                    "String output `{}` changed more than its log holds ({} bytes of changes, or too many): \
                      from t = {t} s on it is logged as an empty string",
                     li.vars[j].name,
                     col.byte_capacity()
