@@ -75,6 +75,8 @@ struct Budget {
     sweep_trials: usize,
     alloc_n: u64,
     codec_trials: usize,
+    /// The long run of the memory section (one simulated hour).
+    long_stop: f64,
 }
 
 impl Budget {
@@ -91,6 +93,7 @@ impl Budget {
                 sweep_trials: 1,
                 alloc_n: 1_000,
                 codec_trials: 1,
+                long_stop: 240.0,
             }
         } else {
             Budget {
@@ -104,6 +107,7 @@ impl Budget {
                 sweep_trials: 3,
                 alloc_n: 5_000,
                 codec_trials: 3,
+                long_stop: 3600.0,
             }
         }
     }
@@ -280,7 +284,9 @@ fn real_main() -> Result<()> {
     if both {
         let run_plan =
             plans::paper_realistic(&plant_path, &ctrl_path, b.run_stop, H, plans::LAW_FLQR);
-        memory(&mut r, &run_plan, sweep_plan.as_ref(), &scratch)?;
+        let long_plan =
+            plans::paper_realistic(&plant_path, &ctrl_path, b.long_stop, H, plans::LAW_FLQR);
+        memory(&mut r, &run_plan, &long_plan, sweep_plan.as_ref(), &scratch)?;
         allocations(&mut r, &run_plan, b.alloc_n)?;
     } else {
         r.skip("memory and allocations", "needs both FMUs");
@@ -771,6 +777,7 @@ fn child_peak(plan: &dipc_plan::Plan, jobs: usize, scratch: &Path) -> Result<u64
 fn memory(
     r: &mut Report,
     run_plan: &dipc_plan::Plan,
+    long_plan: &dipc_plan::Plan,
     sweep_plan: Option<&dipc_plan::Plan>,
     scratch: &Path,
 ) -> Result<()> {
@@ -782,6 +789,25 @@ fn memory(
         ),
         format!("{:.1} MiB", kib as f64 / 1024.0),
         "whole process: binary, 2 FMUs, trace, MCAP writer".into(),
+    );
+    let long_kib = child_peak(long_plan, 1, scratch)?;
+    let mib = long_kib as f64 / 1024.0;
+    r.row(
+        &format!(
+            "peak RSS, one paper_realistic run ({} s, every output at full rate to MCAP)",
+            long_plan.simulation.stop
+        ),
+        format!("{mib:.1} MiB"),
+        format!(
+            "{:.2}× the {} s run's",
+            long_kib as f64 / kib as f64,
+            run_plan.simulation.stop
+        ),
+    );
+    r.target(
+        &format!("peak RSS of a {} s run < 64 MiB", long_plan.simulation.stop),
+        format!("{mib:.1} MiB"),
+        Some(mib < 64.0),
     );
     if let Some(sp) = sweep_plan {
         let kib = child_peak(sp, 0, scratch)?;

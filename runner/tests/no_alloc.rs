@@ -10,7 +10,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use common::*;
 use dipc_plan::*;
-use dipc_runner::master::{simulate, RunContext};
+use dipc_runner::column::{Column, Retention};
+use dipc_runner::master::{simulate, simulate_with, RunContext};
 
 struct Counting;
 
@@ -101,6 +102,12 @@ fn busy_plan(stop: f64, alg: Algorithm) -> Plan {
 }
 
 fn count_allocations(plan: &Plan, logging_on: bool) -> usize {
+    count_allocations_as(plan, logging_on, false)
+}
+
+/// `stream`: the trace is a ring of 16 points that a reader thread (allocating nothing) releases
+/// as the loop publishes, so the loop also waits for it now and then.
+fn count_allocations_as(plan: &Plan, logging_on: bool, stream: bool) -> usize {
     let fmus = dipc_runner::exec::load_fmus(plan).unwrap();
     let ctx = RunContext {
         fmus: &fmus,
@@ -113,10 +120,48 @@ fn count_allocations(plan: &Plan, logging_on: bool) -> usize {
     };
     ALLOCS.store(0, Ordering::SeqCst);
     COUNTING.store(true, Ordering::SeqCst);
-    let r = simulate(plan, &plan.runs[0], &ctx).unwrap();
+    let r = if stream {
+        let done = std::sync::Arc::new(AtomicBool::new(false));
+        let mut reader = None;
+        let r = simulate_with(
+            plan,
+            &plan.runs[0],
+            &ctx,
+            Retention::Stream { points: 16 },
+            |trace| {
+                let mut cols: Vec<std::sync::Arc<Column>> = vec![trace.logged_k.clone()];
+                cols.extend(trace.instances.iter().map(|i| i.rows.clone()));
+                for s in &trace.stimuli {
+                    cols.extend([s.values.clone(), s.applied.clone()]);
+                }
+                let done = done.clone();
+                reader = Some(std::thread::spawn(move || loop {
+                    let finished = done.load(Ordering::Acquire);
+                    for c in &cols {
+                        c.release(c.len());
+                    }
+                    if finished {
+                        return cols[0].len();
+                    }
+                    std::hint::spin_loop();
+                }));
+            },
+        )
+        .unwrap();
+        done.store(true, Ordering::Release);
+        let rows = reader.unwrap().join().unwrap();
+        assert!(rows > 16, "the ring wrapped: {rows} rows");
+        r
+    } else {
+        simulate(plan, &plan.runs[0], &ctx).unwrap()
+    };
     COUNTING.store(false, Ordering::SeqCst);
     assert!(r.failure.is_none(), "{:?}", r.failure);
     assert_eq!(r.trace.completed, Some(plan.step_count()));
+    if stream {
+        assert!(r.trace.logged("c", "y").is_none(), "a ring keeps no rows");
+        return ALLOCS.load(Ordering::SeqCst);
+    }
     // The events ran: `c` starts at rest with u = 0, so only they can move its state.
     let y_c = r.trace.logged("c", "y").unwrap();
     assert!(
@@ -152,6 +197,15 @@ fn the_step_loop_allocates_nothing_for_either_algorithm() {
     // An FMU that logs on every step (every instance; 2000 and 4000 messages each, more than
     // the log ring holds): the messages go into preallocated slots, so the count is still
     // independent of the run length, and the kept messages are bounded.
+    // Streaming into rings a reader releases (the loop waits for it when it is a ring behind).
+    for alg in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
+        let n = count_allocations_as(&busy_plan(3.0, alg), false, true);
+        let n2 = count_allocations_as(&busy_plan(6.0, alg), false, true);
+        assert_eq!(
+            n, n2,
+            "{alg:?} streaming: {n} allocations for 300 steps, {n2} for 600"
+        );
+    }
     let n = count_allocations(&busy_plan(20.0, Algorithm::GaussSeidel), true);
     let n2 = count_allocations(&busy_plan(40.0, Algorithm::GaussSeidel), true);
     assert_eq!(
