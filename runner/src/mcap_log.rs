@@ -784,6 +784,11 @@ mod tests {
 
     /// A trace being filled row by row from this thread while the writer thread drains it.
     fn growing_trace(rows: usize) -> Trace {
+        growing_trace_in(rows, |n| Column::with_capacity(n).unwrap())
+    }
+
+    /// [`growing_trace`] with its columns made by `column(values)`.
+    fn growing_trace_in(rows: usize, column: impl Fn(usize) -> Column) -> Trace {
         let var = |name: &str, kind| LoggedVar {
             name: name.into(),
             kind,
@@ -796,12 +801,12 @@ mod tests {
             n_steps: rows as u64 - 1,
             completed: None,
             decimation: 1,
-            logged_k: Arc::new(Column::with_capacity(rows).unwrap()),
+            logged_k: Arc::new(column(rows)),
             instances: vec![LoggedInstance {
                 instance: "a".into(),
                 model_name: "M".into(),
                 vars: vec![var("x", Kind::Real), var("n", Kind::Int)],
-                rows: Arc::new(Column::with_capacity(2 * rows).unwrap()),
+                rows: Arc::new(column(2 * rows)),
                 strings: vec![None, None],
             }],
             metrics: vec![],
@@ -866,6 +871,63 @@ mod tests {
             .metadata_indexes
             .iter()
             .any(|i| i.name == "dipc.run"));
+    }
+
+    #[test]
+    fn a_writer_streaming_from_rings_releases_them_and_writes_every_row_once_in_order() {
+        const ROWS: usize = 50_000;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ring.mcap");
+        // Rings of 64 rows and 64 samples: the loop below laps them hundreds of times, waiting for
+        // the writer.
+        let mut trace = growing_trace_in(ROWS, |n| Column::ring(n.min(128)).unwrap());
+        trace.stimuli = vec![StimulusTrace {
+            target: dipc_plan::VarRef {
+                instance: "a".into(),
+                variable: "u".into(),
+            },
+            values: Arc::new(Column::ring(64).unwrap()),
+            applied: Arc::new(Column::ring(64).unwrap()),
+        }];
+        let writer = BackgroundWriter::spawn(
+            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+        )
+        .unwrap();
+        let li = &trace.instances[0];
+        let st = &trace.stimuli[0];
+        for k in 0..ROWS {
+            assert!(st.values.push(-(k as f64)) && st.applied.push(k as f64 * 2.0));
+            assert!(li.rows.push(k as f64 * 0.25) && li.rows.push((k % 1000) as f64));
+            assert!(trace.logged_k.push(k as f64));
+        }
+        let waits = [&st.values, &st.applied, &li.rows, &trace.logged_k].map(|c| c.waits());
+        assert!(waits.iter().sum::<u64>() > 0, "the loop lapped the writer");
+        trace.completed = Some(ROWS as u64 - 1);
+        writer.stop().unwrap().finish(&trace, &meta(), &[]).unwrap();
+
+        let bytes = std::fs::read(&path).unwrap();
+        let row = ros1::Layout::parse("float64 t\nfloat64 x\nint32 n\n").unwrap();
+        let stim = ros1::Layout::parse("float64 t\nfloat64 value\nfloat64 applied\n").unwrap();
+        let (mut k, mut j) = (0, 0);
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            match m.channel.topic.as_str() {
+                "/fmu/a" => {
+                    assert_eq!(m.sequence, k as u32);
+                    assert_eq!(row.value(&m.data, 1), Some(k as f64 * 0.25));
+                    assert_eq!(row.value(&m.data, 2), Some((k % 1000) as f64));
+                    k += 1;
+                }
+                "/stimulus/a/u" => {
+                    assert_eq!(m.sequence, j as u32);
+                    assert_eq!(stim.value(&m.data, 1), Some(-(j as f64)));
+                    assert_eq!(stim.value(&m.data, 2), Some(j as f64 * 2.0));
+                    j += 1;
+                }
+                _ => {}
+            }
+        }
+        assert_eq!((k, j), (ROWS, ROWS), "every row and sample, once");
     }
 
     #[test]
