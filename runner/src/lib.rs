@@ -4,9 +4,11 @@
 //! instance API with allocation-free logging). [`master`] runs one [`dipc_plan::Run`] exactly as
 //! `docs/master-algorithm.md` specifies (Gauss–Seidel or Jacobi, fixed integer-counted step,
 //! allocation-free step loop), driving inputs from [`stimuli`] and recording the trajectory in
-//! memory: the logged rows and stimulus samples go into append-only [`column::Column`]s (logged Strings, on change, into
+//! memory: the logged rows and stimulus samples go into [`column::Column`]s (logged Strings, on change, into
 //! [`column::StringColumn`]s), which [`mcap_log`]'s writer thread encodes (ROS 1 or JSON messages) into an MCAP file while the loop
-//! runs. [`metrics`] evaluates the plan's metrics on the trajectory; [`exec`] runs all runs of a
+//! runs — rings it releases as it writes when nobody keeps the trace ([`column::Retention`]), so a
+//! run's memory does not depend on its length. [`metrics`] evaluates the plan's metrics as
+//! streaming accumulators fed at every point; [`exec`] runs all runs of a
 //! plan in parallel and merges their results into `dipc_plan::results::Results` (the
 //! `<plan>.metrics.json` contract). Readers of the run files (`dipc-report`) use only the public
 //! APIs [`runfiles::event_times`] (the event markers, by the master's own schedule) and

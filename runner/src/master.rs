@@ -2,9 +2,10 @@
 //! specified in `docs/master-algorithm.md` (the fmpy referee replicates that document).
 //!
 //! [`simulate`] resolves the plan against the modelDescriptions (type and causality checks),
-//! preallocates every buffer (value references, values, full-rate signal history, decimated log
-//! rows, stimulus samples), initializes the instances and then runs the step loop, which neither
-//! allocates nor locks. The result is a [`Trace`] in memory; [`crate::mcap_log`] writes it.
+//! preallocates every buffer (value references, values, metric accumulators, decimated log rows,
+//! stimulus samples: whole, or rings the MCAP writer releases, per [`Retention`]), initializes
+//! the instances and then runs the step loop, which neither allocates nor locks. The result is a
+//! [`Trace`]; [`crate::mcap_log`] writes it while it grows.
 //!
 //! Parts: `io` holds the typed value buffers (Strings in fixed-size buffers, so the loop copies
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
