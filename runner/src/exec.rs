@@ -467,6 +467,9 @@ fn execute_run(
             writer = mcap_path.as_ref().map(|path| {
                 McapStream::create(path, trace, opts.mcap).and_then(BackgroundWriter::spawn)
             });
+            if matches!(writer, Some(Err(_))) {
+                trace.close_columns(); // no reader: the loop must not wait for one
+            }
         },
     );
     // simulate_with fails only before it calls the hook, so no file exists then.

@@ -247,6 +247,19 @@ impl Trace {
             None => Vec::new(),
         }
     }
+    /// Tell the loop that nobody reads the rows and samples (e.g. the MCAP file could not be
+    /// created): streaming pushes then never wait for a reader.
+    pub fn close_columns(&self) {
+        self.logged_k.close();
+        for i in &self.instances {
+            i.rows.close();
+        }
+        for s in &self.stimuli {
+            s.values.close();
+            s.applied.close();
+        }
+    }
+
     /// Each metric's value over the points that ran (plan order).
     pub fn metric_values(&self) -> Vec<(String, Result<f64, MetricError>)> {
         self.metrics

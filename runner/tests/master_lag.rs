@@ -754,3 +754,31 @@ fn an_mcap_that_cannot_be_written_fails_the_run_keeps_its_metrics_and_leaves_no_
     assert!(rmse > 0.0, "{rmse}");
     assert_eq!(ok.runs[0].metric("rmse_y"), Some(rmse));
 }
+
+#[test]
+fn a_streaming_run_whose_mcap_cannot_be_created_still_runs_to_its_end() {
+    // 50 000 steps: more than a stream ring holds, so a loop waiting for a writer that never
+    // started would hang here.
+    let mut p = lag_plan(&["lag"], 50.0, 0.001);
+    assert!(p.step_count() > dipc_runner::column::STREAM_POINTS as u64);
+    p.metrics = vec![Metric {
+        name: "y_end".into(),
+        signal: var("lag", "y"),
+        kind: MetricKind::Final,
+        reference: 0.0,
+        window: None,
+    }];
+    let out = tempfile::tempdir_in(scratch_dir()).unwrap();
+    std::fs::create_dir(out.path().join("main.mcap")).unwrap();
+    let opts = ExecOptions {
+        out_dir: Some(out.path().to_path_buf()),
+        ..Default::default()
+    };
+    let report = execute(&p, &opts, None, None).unwrap();
+    let run = &report.runs[0];
+    let RunStatus::Failed(msg) = &run.status else {
+        panic!("{:?}", run.status)
+    };
+    assert!(msg.contains("cannot create"), "{msg}");
+    assert!(run.metric("y_end").is_some(), "the simulation completed");
+}
