@@ -675,6 +675,32 @@ impl Metric {
         };
         std::iter::once(&self.signal).chain(also.iter().map(|b| &b.signal))
     }
+
+    /// A recovery metric's further bounds (`also`), each as the one-signal `recovered` metric
+    /// whose verdict it is (same name, window and tail); the metric's value is the minimum of
+    /// its own verdict and theirs. Empty for every other kind.
+    pub fn recovery_bounds(&self) -> Vec<(VarRef, Metric)> {
+        let MetricKind::Recovered { tail, also, .. } = &self.kind else {
+            return Vec::new();
+        };
+        also.iter()
+            .map(|b| {
+                let metric = Metric {
+                    name: self.name.clone(),
+                    signal: b.signal.clone(),
+                    kind: MetricKind::Recovered {
+                        limit: b.limit,
+                        band: b.band,
+                        tail: *tail,
+                        also: Vec::new(),
+                    },
+                    reference: self.reference,
+                    window: self.window.clone(),
+                };
+                (b.signal.clone(), metric)
+            })
+            .collect()
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

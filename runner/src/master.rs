@@ -2,9 +2,10 @@
 //! specified in `docs/master-algorithm.md` (the fmpy referee replicates that document).
 //!
 //! [`simulate`] resolves the plan against the modelDescriptions (type and causality checks),
-//! preallocates every buffer (value references, values, full-rate signal history, decimated log
-//! rows, stimulus samples), initializes the instances and then runs the step loop, which neither
-//! allocates nor locks. The result is a [`Trace`] in memory; [`crate::mcap_log`] writes it.
+//! preallocates every buffer (value references, values, metric accumulators, decimated log rows,
+//! stimulus samples: whole, or rings the MCAP writer releases, per [`Retention`]), initializes
+//! the instances and then runs the step loop, which neither allocates nor locks. The result is a
+//! [`Trace`]; [`crate::mcap_log`] writes it while it grows.
 //!
 //! Parts: `io` holds the typed value buffers (Strings in fixed-size buffers, so the loop copies
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
@@ -19,14 +20,18 @@ use dipc_plan::binding::{self, BindingError, Driver};
 use dipc_plan::{Algorithm, NoiseSourceId, Plan, Run, StimulusMode, Value, VarRef};
 use fmi2_md::{BaseType, Causality, Initial, ModelDescription, ScalarVariable};
 
-use crate::column::{Column, StringColumn};
+use crate::column::{Column, Retention, StringColumn};
+use crate::metrics::{Accumulator, MetricError};
 use crate::stimuli::{EventSchedule, NoiseSource, SignalSource, StimulusError};
 use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 
+mod capacity;
 mod events;
 mod io;
 mod steps;
 mod timing;
+use capacity::{trace_memory_limit, TraceCapacity};
+pub use capacity::{STRING_LOG_BYTES, STRING_LOG_ENTRIES, TRACE_MEMORY_LIMIT};
 use io::IoBuf;
 pub use io::STRING_CAPACITY;
 pub use steps::Termination;
@@ -195,11 +200,21 @@ impl LoggedInstance {
     }
 }
 
-/// A full-rate trajectory of one signal (metric inputs), points `0 ..= completed`.
+/// One metric of the plan, evaluated while the run goes on from its signal's full-rate values at
+/// points `0 ..= completed` (in bounded memory: [`Accumulator`]).
 #[derive(Debug, Clone)]
-pub struct SignalTrace {
+pub struct MetricTrace {
     pub var: VarRef,
-    pub values: Vec<f64>,
+    pub accumulator: Accumulator,
+    /// A `recovered` metric's further signals (`Metric::recovery_bounds`), in plan order.
+    pub bounds: Vec<BoundTrace>,
+    slot: Slot,
+}
+
+/// One further signal of a `recovered` metric, with the accumulator of its own verdict.
+#[derive(Debug, Clone)]
+pub struct BoundTrace {
+    pub accumulator: Accumulator,
     slot: Slot,
 }
 
@@ -227,7 +242,8 @@ pub struct Trace {
     /// after the rows' values: its length is the number of complete rows.
     pub logged_k: Arc<Column>,
     pub instances: Vec<LoggedInstance>,
-    pub signals: Vec<SignalTrace>,
+    /// The plan's metrics, in plan order.
+    pub metrics: Vec<MetricTrace>,
     pub stimuli: Vec<StimulusTrace>,
     pub messages: Vec<LogRecord>,
 }
@@ -244,14 +260,40 @@ impl Trace {
             None => Vec::new(),
         }
     }
-    pub fn signal(&self, v: &VarRef) -> Option<&[f64]> {
-        self.signals
-            .iter()
-            .find(|s| &s.var == v)
-            .map(|s| s.values.as_slice())
+    /// Tell the loop that nobody reads the rows and samples (e.g. the MCAP file could not be
+    /// created): streaming pushes then never wait for a reader.
+    pub fn close_columns(&self) {
+        self.logged_k.close();
+        for i in &self.instances {
+            i.rows.close();
+        }
+        for s in &self.stimuli {
+            s.values.close();
+            s.applied.close();
+        }
     }
-    /// Logged values of `instance.variable` at the logged points.
+
+    /// Each metric's value over the points that ran (plan order).
+    pub fn metric_values(&self) -> Vec<(String, Result<f64, MetricError>)> {
+        self.metrics
+            .iter()
+            .map(|m| {
+                // Recovered only if every bound recovered: the minimum of the 1/0 verdicts.
+                let value = m.accumulator.finish().and_then(|own| {
+                    m.bounds
+                        .iter()
+                        .try_fold(own, |all, b| Ok(all.min(b.accumulator.finish()?)))
+                });
+                (m.accumulator.name().to_string(), value)
+            })
+            .collect()
+    }
+    /// Logged values of `instance.variable` at the logged points (`None` also when the trace
+    /// kept no whole rows: [`Retention::Stream`] or [`Retention::Discard`]).
     pub fn logged(&self, instance: &str, variable: &str) -> Option<Vec<f64>> {
+        if self.logged_k.is_ring() || self.logged_k.capacity() == 0 {
+            return None;
+        }
         let li = self.instances.iter().find(|i| i.instance == instance)?;
         let j = li.vars.iter().position(|v| v.name == variable)?;
         let w = li.vars.len();
@@ -565,19 +607,35 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         });
         log_slots.push(slots);
     }
-    // Metric signals, full rate, deduplicated.
-    let mut signals: Vec<SignalTrace> = Vec::new();
-    for var in plan.metrics.iter().flat_map(|m| m.signals()) {
-        if signals.iter().any(|s| &s.var == var) {
-            continue;
-        }
-        let (i, sv) = resolve(var)?;
-        binding::metric_signal(var, sv)?;
+    // Metrics, fed at full rate.
+    let mut metrics: Vec<MetricTrace> = Vec::new();
+    let points = usize::try_from(n_steps)
+        .unwrap_or(usize::MAX)
+        .saturating_add(1);
+    for m in &plan.metrics {
+        let (i, sv) = resolve(&m.signal)?;
+        binding::metric_signal(&m.signal, sv)?;
         let kind = Kind::Real;
         let idx = outs[i].slot(kind, sv.value_reference);
-        signals.push(SignalTrace {
-            var: var.clone(),
-            values: Vec::new(),
+        // `recovered` also bounds further signals: one accumulator each, the verdict their min.
+        let mut bounds = Vec::new();
+        for (bound_var, bound_metric) in m.recovery_bounds() {
+            let (bi, bsv) = resolve(&bound_var)?;
+            binding::metric_signal(&bound_var, bsv)?;
+            let bidx = outs[bi].slot(Kind::Real, bsv.value_reference);
+            bounds.push(BoundTrace {
+                accumulator: Accumulator::new(&bound_metric, points, Some(plan.simulation.step)),
+                slot: Slot {
+                    inst: bi,
+                    kind: Kind::Real,
+                    idx: bidx,
+                },
+            });
+        }
+        metrics.push(MetricTrace {
+            var: m.signal.clone(),
+            accumulator: Accumulator::new(m, points, Some(plan.simulation.step)),
+            bounds,
             slot: Slot { inst: i, kind, idx },
         });
     }
@@ -585,7 +643,6 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         n_steps,
         n_rows: n_rows as u64,
         stimuli: stimuli.len() as u64,
-        signals: signals.len() as u64,
         logged_values: instances.iter().map(|i| i.vars.len() as u64).sum(),
         logged_strings: instances
             .iter()
@@ -593,7 +650,6 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             .filter(|v| v.kind == Kind::Str)
             .count() as u64,
     };
-    trace_capacity.check(trace_memory_limit())?;
 
     let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
     Ok(Prepared {
@@ -620,117 +676,13 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             decimation,
             logged_k: Default::default(),
             instances,
-            signals,
+            metrics,
             stimuli,
             messages: Vec::new(),
         },
         log_slots,
         trace_capacity,
     })
-}
-
-/// Default bound on a run's preallocated trace buffers; `DIPC_TRACE_LIMIT_GIB` overrides it.
-pub const TRACE_MEMORY_LIMIT: u64 = 8 << 30;
-
-fn trace_memory_limit() -> u64 {
-    std::env::var("DIPC_TRACE_LIMIT_GIB")
-        .ok()
-        .and_then(|v| v.trim().parse::<f64>().ok())
-        .filter(|g| *g > 0.0)
-        .map_or(TRACE_MEMORY_LIMIT, |g| (g * (1u64 << 30) as f64) as u64)
-}
-
-/// The sizes of a run's preallocated buffers (the step loop only writes into them).
-#[derive(Debug, Clone, Copy)]
-struct TraceCapacity {
-    n_steps: u64,
-    n_rows: u64,
-    /// Recorded stimulus targets (two values per point each).
-    stimuli: u64,
-    /// Full-rate metric signals (one value per point each).
-    signals: u64,
-    /// Logged variables over all instances (one value per logged row each).
-    logged_values: u64,
-    /// Logged String variables (an arena and two values per logged row each, on top).
-    logged_strings: u64,
-}
-
-/// Bytes of logged String values kept per variable: [`STRING_CAPACITY`] per logged row, at most
-/// this (values are stored when they change; the run's `/log` says when a variable ran out).
-pub const STRING_LOG_BYTES: u64 = 1 << 20;
-
-impl TraceCapacity {
-    /// Bytes of all buffers, computed without overflow.
-    fn bytes(&self) -> u128 {
-        let n = self.n_steps as u128;
-        let rows = self.n_rows as u128;
-        8 * (2 * self.stimuli as u128 * n
-            + self.signals as u128 * (n + 1)
-            + rows * self.logged_values as u128
-            + rows
-            + 2 * rows * self.logged_strings as u128)
-            + self.logged_strings as u128 * self.string_arena() as u128
-    }
-
-    fn string_arena(&self) -> u64 {
-        self.n_rows
-            .saturating_mul(STRING_CAPACITY as u64)
-            .min(STRING_LOG_BYTES)
-    }
-
-    fn check(&self, limit: u64) -> Result<(), SetupError> {
-        let bytes = self.bytes();
-        if bytes <= limit as u128 {
-            return Ok(());
-        }
-        Err(SetupError::TooLarge {
-            needed_gib: bytes as f64 / (1u64 << 30) as f64,
-            limit_gib: limit as f64 / (1u64 << 30) as f64,
-            n_steps: self.n_steps,
-            full_rate: 2 * self.stimuli + self.signals,
-            n_rows: self.n_rows,
-            logged: self.logged_values,
-        })
-    }
-
-    /// Allocate every buffer now, reporting an allocation failure instead of aborting.
-    fn reserve(&self, trace: &mut Trace) -> Result<(), SetupError> {
-        let oom = |_| SetupError::OutOfMemory {
-            needed_gib: self.bytes() as f64 / (1u64 << 30) as f64,
-        };
-        let n = usize::try_from(self.n_steps).map_err(|_| oom(()))?;
-        let rows = usize::try_from(self.n_rows).map_err(|_| oom(()))?;
-        let column = |len: usize| {
-            Column::with_capacity(len)
-                .map(Arc::new)
-                .ok_or_else(|| oom(()))
-        };
-        for s in &mut trace.stimuli {
-            s.values = column(n)?;
-            s.applied = column(n)?;
-        }
-        for s in &mut trace.signals {
-            s.values
-                .try_reserve_exact(n.saturating_add(1))
-                .map_err(|_| oom(()))?;
-        }
-        let arena = usize::try_from(self.string_arena()).map_err(|_| oom(()))?;
-        for i in &mut trace.instances {
-            i.rows = column(rows.saturating_mul(i.vars.len()))?;
-            i.strings = i
-                .vars
-                .iter()
-                .map(|v| match v.kind {
-                    Kind::Str => StringColumn::with_capacity(arena, rows)
-                        .map(|c| Some(Arc::new(c)))
-                        .ok_or_else(|| oom(())),
-                    _ => Ok(None),
-                })
-                .collect::<Result<_, _>>()?;
-        }
-        trace.logged_k = column(rows)?;
-        Ok(())
-    }
 }
 
 /// Dependencies of an output at initialization: `Some(inputs' value references)` when known.
@@ -952,16 +904,21 @@ impl Prepared {
     }
 
     fn record_point(&mut self, k: u64) {
-        for s in &mut self.trace.signals {
-            s.values
-                .push(self.outs[s.slot.inst].get(s.slot.kind, s.slot.idx));
+        let t = self.trace.time(k);
+        for m in &mut self.trace.metrics {
+            m.accumulator
+                .push(t, self.outs[m.slot.inst].get(m.slot.kind, m.slot.idx));
+            for b in &mut m.bounds {
+                b.accumulator
+                    .push(t, self.outs[b.slot.inst].get(b.slot.kind, b.slot.idx));
+            }
         }
         if k.is_multiple_of(self.trace.decimation as u64) {
             for (i, li) in self.trace.instances.iter().enumerate() {
                 for (j, &(kind, slot)) in self.log_slots[i].iter().enumerate() {
                     let x = match (kind, &li.strings[j]) {
                         (Kind::Str, Some(col)) => {
-                            log_string(col, self.outs[i].s_val[slot].as_bytes())
+                            log_string(col, self.outs[i].s_val[slot].as_bytes(), k)
                         }
                         _ => self.outs[i].get(kind, slot),
                     };
@@ -998,9 +955,9 @@ impl Prepared {
 }
 
 /// The row value of a logged String: the index of `value` in `col`, stored anew only when it
-/// differs from the last one; NaN from the first value that found no room on.
+/// differs from the last one; NaN from the first value that found no room on (point `k`).
 #[inline]
-fn log_string(col: &StringColumn, value: &[u8]) -> f64 {
+fn log_string(col: &StringColumn, value: &[u8], k: u64) -> f64 {
     if col.refused_at().is_some() {
         return f64::NAN;
     }
@@ -1008,33 +965,56 @@ fn log_string(col: &StringColumn, value: &[u8]) -> f64 {
     if n > 0 && col.equals(n - 1, value) {
         return (n - 1) as f64;
     }
-    col.push(value).map_or(f64::NAN, |e| e as f64)
+    col.push(value).map_or_else(
+        || {
+            col.note_refused_point(k);
+            f64::NAN
+        },
+        |e| e as f64,
+    )
 }
 
 /// Resolve a run against the FMUs' descriptions (names, types, causalities, stimuli, events)
 /// without instantiating anything: what `dipc check` reports.
+/// The memory limit applies as `dipc run` keeps the trace: streamed to the MCAP file.
 pub fn check_run(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<(), SetupError> {
-    prepare(plan, run, fmus).map(drop)
+    let points = crate::column::STREAM_POINTS;
+    check_run_as(plan, run, fmus, Retention::Stream { points })
+}
+
+/// [`check_run`] for a run that will keep `retention` of its trace (the memory limit depends on
+/// it: streaming runs are bounded whatever their length).
+pub fn check_run_as(
+    plan: &Plan,
+    run: &Run,
+    fmus: &BTreeMap<String, Fmu>,
+    retention: Retention,
+) -> Result<(), SetupError> {
+    let p = prepare(plan, run, fmus)?;
+    p.trace_capacity.check(trace_memory_limit(), retention)
 }
 
 /// Execute one run of the plan. `Err` means the plan does not fit the FMUs (nothing ran); a run
 /// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
 pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {
-    simulate_with(plan, run, ctx, |_| {})
+    simulate_with(plan, run, ctx, Retention::Whole, |_| {})
 }
 
-/// [`simulate`], calling `on_start` once with the (empty, fully allocated) trace before the first
-/// FMI call: the hook through which the MCAP writer thread shares the trace's buffers while the
-/// loop fills them ([`crate::mcap_log::BackgroundWriter`]). An `Err` is returned only before
-/// `on_start` is called.
+/// [`simulate`], keeping `retention` of the logged rows and stimulus samples, and calling
+/// `on_start` once with the (empty, fully allocated) trace before the first FMI call: the hook
+/// through which the MCAP writer thread shares the trace's buffers while the loop fills them
+/// ([`crate::mcap_log::BackgroundWriter`]; with [`Retention::Stream`] it must release what it
+/// wrote, or the loop waits for it). An `Err` is returned only before `on_start` is called.
 pub fn simulate_with(
     plan: &Plan,
     run: &Run,
     ctx: &RunContext<'_>,
+    retention: Retention,
     on_start: impl FnOnce(&Trace),
 ) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
-    p.trace_capacity.reserve(&mut p.trace)?;
+    p.trace_capacity.check(trace_memory_limit(), retention)?;
+    p.trace_capacity.reserve(&mut p.trace, retention)?;
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut warnings = StepWarnings::new(p.names.len());

@@ -301,6 +301,19 @@ impl McapStream {
         })
     }
 
+    /// Every column this stream reads.
+    fn columns(&self) -> Vec<Arc<Column>> {
+        let mut out = vec![Arc::clone(&self.logged_k)];
+        for ic in &self.instances {
+            out.push(Arc::clone(&ic.logged.rows));
+        }
+        for sc in &self.stimuli {
+            out.push(Arc::clone(&sc.stimulus.values));
+            out.push(Arc::clone(&sc.stimulus.applied));
+        }
+        out
+    }
+
     fn time(&self, k: f64) -> f64 {
         self.start + k * self.step
     }
@@ -364,6 +377,11 @@ impl McapStream {
             }
         }
         self.rows_done = rows;
+        // Written: a streaming trace may reuse the slots now.
+        for ic in &self.instances {
+            ic.logged.rows.release(rows * ic.logged.vars.len());
+        }
+        self.logged_k.release(rows);
         for sc in &mut self.stimuli {
             let st = &sc.stimulus;
             // `applied` is pushed after `values`: its length is what is complete.
@@ -392,6 +410,8 @@ impl McapStream {
                 written += 1;
             }
             sc.done = n;
+            st.values.release(n);
+            st.applied.release(n);
         }
         Ok(written)
     }
@@ -455,9 +475,13 @@ impl BackgroundWriter {
     pub fn spawn(mut stream: McapStream) -> Result<BackgroundWriter, McapLogError> {
         let done = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&done);
+        let close = CloseOnExit(stream.columns());
         let handle = std::thread::Builder::new()
             .name("dipc-mcap".into())
             .spawn(move || loop {
+                // However this thread ends (an I/O error, a panic), the loop must not wait for
+                // it on a full ring.
+                let _close = &close;
                 // Read the flag before draining: whatever was pushed before it was set is then
                 // visible to this (last) drain.
                 let finished = flag.load(Ordering::Acquire);
@@ -491,6 +515,17 @@ impl BackgroundWriter {
                 .unwrap_or_default();
             McapLogError::Thread(format!("it panicked: {what}"))
         })?
+    }
+}
+
+/// Closes the columns a writer thread reads when the thread ends.
+struct CloseOnExit(Vec<Arc<Column>>);
+
+impl Drop for CloseOnExit {
+    fn drop(&mut self) {
+        for c in &self.0 {
+            c.close();
+        }
     }
 }
 
@@ -749,6 +784,11 @@ mod tests {
 
     /// A trace being filled row by row from this thread while the writer thread drains it.
     fn growing_trace(rows: usize) -> Trace {
+        growing_trace_in(rows, |n| Column::with_capacity(n).unwrap())
+    }
+
+    /// [`growing_trace`] with its columns made by `column(values)`.
+    fn growing_trace_in(rows: usize, column: impl Fn(usize) -> Column) -> Trace {
         let var = |name: &str, kind| LoggedVar {
             name: name.into(),
             kind,
@@ -761,15 +801,15 @@ mod tests {
             n_steps: rows as u64 - 1,
             completed: None,
             decimation: 1,
-            logged_k: Arc::new(Column::with_capacity(rows).unwrap()),
+            logged_k: Arc::new(column(rows)),
             instances: vec![LoggedInstance {
                 instance: "a".into(),
                 model_name: "M".into(),
                 vars: vec![var("x", Kind::Real), var("n", Kind::Int)],
-                rows: Arc::new(Column::with_capacity(2 * rows).unwrap()),
+                rows: Arc::new(column(2 * rows)),
                 strings: vec![None, None],
             }],
-            signals: vec![],
+            metrics: vec![],
             stimuli: vec![],
             messages: vec![],
         }
@@ -831,6 +871,63 @@ mod tests {
             .metadata_indexes
             .iter()
             .any(|i| i.name == "dipc.run"));
+    }
+
+    #[test]
+    fn a_writer_streaming_from_rings_releases_them_and_writes_every_row_once_in_order() {
+        const ROWS: usize = 50_000;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ring.mcap");
+        // Rings of 64 rows and 64 samples: the loop below laps them hundreds of times, waiting for
+        // the writer.
+        let mut trace = growing_trace_in(ROWS, |n| Column::ring(n.min(128)).unwrap());
+        trace.stimuli = vec![StimulusTrace {
+            target: dipc_plan::VarRef {
+                instance: "a".into(),
+                variable: "u".into(),
+            },
+            values: Arc::new(Column::ring(64).unwrap()),
+            applied: Arc::new(Column::ring(64).unwrap()),
+        }];
+        let writer = BackgroundWriter::spawn(
+            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+        )
+        .unwrap();
+        let li = &trace.instances[0];
+        let st = &trace.stimuli[0];
+        for k in 0..ROWS {
+            assert!(st.values.push(-(k as f64)) && st.applied.push(k as f64 * 2.0));
+            assert!(li.rows.push(k as f64 * 0.25) && li.rows.push((k % 1000) as f64));
+            assert!(trace.logged_k.push(k as f64));
+        }
+        let waits = [&st.values, &st.applied, &li.rows, &trace.logged_k].map(|c| c.waits());
+        assert!(waits.iter().sum::<u64>() > 0, "the loop lapped the writer");
+        trace.completed = Some(ROWS as u64 - 1);
+        writer.stop().unwrap().finish(&trace, &meta(), &[]).unwrap();
+
+        let bytes = std::fs::read(&path).unwrap();
+        let row = ros1::Layout::parse("float64 t\nfloat64 x\nint32 n\n").unwrap();
+        let stim = ros1::Layout::parse("float64 t\nfloat64 value\nfloat64 applied\n").unwrap();
+        let (mut k, mut j) = (0, 0);
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            match m.channel.topic.as_str() {
+                "/fmu/a" => {
+                    assert_eq!(m.sequence, k as u32);
+                    assert_eq!(row.value(&m.data, 1), Some(k as f64 * 0.25));
+                    assert_eq!(row.value(&m.data, 2), Some((k % 1000) as f64));
+                    k += 1;
+                }
+                "/stimulus/a/u" => {
+                    assert_eq!(m.sequence, j as u32);
+                    assert_eq!(stim.value(&m.data, 1), Some(-(j as f64)));
+                    assert_eq!(stim.value(&m.data, 2), Some(j as f64 * 2.0));
+                    j += 1;
+                }
+                _ => {}
+            }
+        }
+        assert_eq!((k, j), (ROWS, ROWS), "every row and sample, once");
     }
 
     #[test]

@@ -75,13 +75,20 @@ fn log_none_writes_no_file_and_computes_the_metrics_of_the_logged_run_bit_for_bi
             ..Default::default()
         };
         let report = execute(&plan(output), &opts, None, None).unwrap();
-        let files = std::fs::read_dir(out.path()).unwrap().count();
+        // The journal of finished runs (`<plan>.runs.jsonl`, for `--resume`) is written either way.
+        let files = std::fs::read_dir(out.path())
+            .unwrap()
+            .filter(|e| {
+                let path = e.as_ref().unwrap().path();
+                path.extension().is_some_and(|x| x == "mcap")
+            })
+            .count();
         (report, files)
     };
     let (logged, logged_files) = run(LogOutput::Mcap);
     let (bare, bare_files) = run(LogOutput::None);
     assert_eq!(logged_files, 2, "one MCAP per run when logging");
-    assert_eq!(bare_files, 0, "`log none` creates no file");
+    assert_eq!(bare_files, 0, "`log none` creates no MCAP file");
     for (l, b) in logged.runs.iter().zip(&bare.runs) {
         assert_eq!(b.status, RunStatus::Completed);
         assert!(l.mcap.is_some() && b.mcap.is_none());
@@ -90,10 +97,10 @@ fn log_none_writes_no_file_and_computes_the_metrics_of_the_logged_run_bit_for_bi
             let (lv, bv) = (lv.as_ref().unwrap(), bv.as_ref().unwrap());
             assert_eq!(lv.to_bits(), bv.to_bits(), "{}: {name}", l.name);
         }
-        // No logged rows are kept; the metric's own signal is.
+        // No logged rows are kept; the metrics are accumulated from their signals as they run.
         let trace = b.trace.as_ref().unwrap();
         assert!(trace.instances.iter().all(|i| i.vars.is_empty()));
-        assert_eq!(trace.signals.len(), 1);
+        assert_eq!(trace.metrics.len(), 4);
         let logged_vars: usize = l
             .trace
             .as_ref()

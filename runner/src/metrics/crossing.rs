@@ -12,18 +12,17 @@ pub struct CrossingAccumulator {
     level: f64,
     reference: f64,
     direction: CrossingDirection,
-    from: f64,
     previous: Option<(f64, f64)>,
+    /// The time of the crossing, once found.
     found: Option<f64>,
 }
 
 impl CrossingAccumulator {
-    pub fn new(level: f64, reference: f64, direction: CrossingDirection, from: f64) -> Self {
+    pub fn new(level: f64, reference: f64, direction: CrossingDirection) -> Self {
         CrossingAccumulator {
             level,
             reference,
             direction,
-            from,
             previous: None,
             found: None,
         }
@@ -56,30 +55,15 @@ impl CrossingAccumulator {
                     t0 + s * (t - t0)
                 }
             };
-            self.found = Some((at - self.from).max(0.0));
+            self.found = Some(at);
         }
         self.previous = Some((t, e));
     }
 
-    /// Seconds from the window start to the crossing; `+∞` if there was none.
-    pub fn time(&self) -> f64 {
-        self.found.unwrap_or(f64::INFINITY)
+    /// Seconds from the window start `from` to the crossing; `+∞` if there was none.
+    pub fn time_from(&self, from: f64) -> f64 {
+        self.found.map_or(f64::INFINITY, |at| (at - from).max(0.0))
     }
-}
-
-pub(super) fn first_crossing(
-    t: &[f64],
-    y: &[f64],
-    reference: f64,
-    level: f64,
-    direction: CrossingDirection,
-    from: f64,
-) -> f64 {
-    let mut acc = CrossingAccumulator::new(level, reference, direction, from);
-    for (&ti, &yi) in t.iter().zip(y) {
-        acc.push(ti, yi);
-    }
-    acc.time()
 }
 
 #[cfg(test)]

@@ -1,36 +1,32 @@
 //! `recovered`: did a run come back to rest? 1 when every bound's signal stayed within its limit
 //! over the whole window and ended inside its band over the window's trailing `tail` seconds,
-//! else 0 (`docs/metrics.md`). Written as an accumulator over `(t, y)` samples fed in time order,
-//! so that a streaming metrics pass can feed it one sample at a time; [`recovered`] drives it over
-//! a window slice.
+//! else 0 (`docs/metrics.md`). An accumulator over `(t, y)` samples fed in time order: the
+//! master's [`super::Accumulator`] feeds it one window sample per communication point.
 
-use super::{positive, MetricError};
-use dipc_plan::Metric;
-
-/// The verdict of one signal, built sample by sample: no history is kept.
+/// The verdict of one signal, built sample by sample: no history is kept. The tail's start
+/// (`to − tail`, at most the last sample) is known only at the end, so the accumulator keeps the
+/// time of the latest sample outside the band: the tail is inside iff that time is before it.
 #[derive(Debug, Clone)]
 pub struct RecoveryAccumulator {
     limit: Option<f64>,
     band: f64,
-    tail_start: f64,
     /// No sample so far beyond the limit (or non-finite).
     within_limit: bool,
-    /// No tail sample so far outside the band (or non-finite).
-    in_band: bool,
-    /// At least one tail sample has been seen.
-    tail_seen: bool,
+    /// Time of the latest sample outside the band (or NaN); −∞ if none.
+    last_outside: f64,
+    /// Time of the latest sample; NaN before the first.
+    last_t: f64,
 }
 
 impl RecoveryAccumulator {
-    /// `limit` bounds |y| everywhere (None: unbounded); `band` bounds |y| from `tail_start` on.
-    pub fn new(limit: Option<f64>, band: f64, tail_start: f64) -> Self {
+    /// `limit` bounds |y| everywhere (None: unbounded); `band` bounds |y| over the tail.
+    pub fn new(limit: Option<f64>, band: f64) -> Self {
         RecoveryAccumulator {
             limit,
             band,
-            tail_start,
             within_limit: true,
-            in_band: true,
-            tail_seen: false,
+            last_outside: f64::NEG_INFINITY,
+            last_t: f64::NAN,
         }
     }
 
@@ -41,50 +37,22 @@ impl RecoveryAccumulator {
         if !a.is_finite() || self.limit.is_some_and(|l| a > l) {
             self.within_limit = false;
         }
-        if t >= self.tail_start - super::WINDOW_TOLERANCE {
-            self.tail_seen = true;
-            if a.is_nan() || a > self.band {
-                self.in_band = false;
-            }
+        if a.is_nan() || a > self.band {
+            self.last_outside = t;
         }
+        self.last_t = t;
     }
 
-    /// Recovered: always within the limit and inside the band over a non-empty tail.
-    pub fn recovered(&self) -> bool {
-        self.within_limit && self.in_band && self.tail_seen
+    /// Recovered over a window ending at `to`: always within the limit, and inside the band
+    /// over the last `tail` seconds (which always hold the last sample, even when `tail` is
+    /// shorter than a step). False without samples.
+    pub fn recovered(&self, to: f64, tail: f64) -> bool {
+        if self.last_t.is_nan() {
+            return false;
+        }
+        let tail_start = (to - tail).min(self.last_t);
+        self.within_limit && self.last_outside < tail_start - super::WINDOW_TOLERANCE
     }
-}
-
-/// The verdict (1 or 0) over one signal's window samples `t`, `y`; the tail is the last `tail`
-/// seconds before the window end `to` (at least the last sample).
-pub(super) fn recovered(
-    metric: &Metric,
-    t: &[f64],
-    y: &[f64],
-    limit: Option<f64>,
-    band: f64,
-    tail: f64,
-    to: f64,
-) -> Result<f64, MetricError> {
-    positive(metric, "band", band)?;
-    if let Some(l) = limit {
-        positive(metric, "limit", l)?;
-    }
-    if !(tail.is_finite() && tail >= 0.0) {
-        return Err(MetricError::InvalidParameter {
-            metric: metric.name.clone(),
-            field: "tail",
-            rule: "finite and >= 0",
-            value: tail,
-        });
-    }
-    // The tail always holds the last window sample, even when `tail` is shorter than a step.
-    let last = t.last().copied().unwrap_or(to);
-    let mut acc = RecoveryAccumulator::new(limit, band, (to - tail).min(last));
-    for (&ti, &yi) in t.iter().zip(y) {
-        acc.push(ti, yi);
-    }
-    Ok(if acc.recovered() { 1.0 } else { 0.0 })
 }
 
 #[cfg(test)]
