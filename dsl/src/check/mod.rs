@@ -14,7 +14,8 @@
 //! - [`signals`]: stimulus signals, noise, connections, `log` patterns, driver conflicts;
 //! - [`statements`]: the simulation settings and each statement, event times on the grid;
 //! - [`metrics`]: metrics and expectations;
-//! - [`sweeps`]: sweep axes and the expansion into runs.
+//! - [`sweeps`]: sweep axes and the expansion into runs;
+//! - [`codes`]: Integer codes of Enumerations (`law_code` of `law`) set as one setting.
 
 // `!(x > 0.0)` is written on purpose: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -28,6 +29,7 @@ use fmi2_md::{ModelDescription, ScalarVariable};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+mod codes;
 mod metrics;
 mod names;
 mod signals;
@@ -409,7 +411,7 @@ impl Checker<'_, '_> {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "experiment".into());
-        Some(plan::Plan {
+        let mut plan = plan::Plan {
             version: plan::PLAN_VERSION,
             name: stem,
             source: Some(plan::Source {
@@ -437,7 +439,12 @@ impl Checker<'_, '_> {
             metrics: low.metrics.into_iter().map(|m| m.0).collect(),
             expectations: expectations?,
             runs: runs?,
-        })
+        };
+        if let Err(e) = self.mirror_codes(stmts, &mut plan) {
+            self.report(e);
+            return None;
+        }
+        Some(plan)
     }
 }
 

@@ -4,10 +4,12 @@
 //! them, and the runner and the DSL checker *read* any third-party FMU's XML into them. Attribute
 //! names follow the FMI 2.0 standard exactly (`@name` is an XML attribute in quick-xml's serde
 //! mapping). Unknown elements and attributes are ignored on reading, so vendor annotations do not
-//! break an import. [`rules`] checks the standard's semantic rules that an XML schema cannot.
+//! break an import. [`rules`] checks the standard's semantic rules that an XML schema cannot;
+//! [`codes`] recognises Integer codes of Enumeration variables (`law_code` of `law`).
 
 use serde::{Deserialize, Serialize};
 
+pub mod codes;
 pub mod rules;
 
 #[derive(Debug, thiserror::Error)]
