@@ -15,6 +15,8 @@ use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use dipc_runner::mcap_log::McapOptions;
 use fmi2_import::{Fmu, InstantiateOptions};
 
+mod ssp;
+
 #[derive(Parser)]
 #[command(
     name = "dipc",
@@ -77,6 +79,19 @@ enum Cmd {
     Validate { fmu: PathBuf },
     /// Write DIR/report.md and DIR/figures/ from the run files in DIR (the --out of `dipc run`).
     Report { dir: PathBuf },
+    /// Export one run as an SSP 1.0 archive (SystemStructure.ssd + the FMUs under resources/)
+    /// for fmpy, OSP libcosim and OMSimulator; warns about what SSP cannot express.
+    Ssp {
+        exp: PathBuf,
+        /// The archive to write (conventionally `NAME.ssp`).
+        #[arg(long)]
+        out: PathBuf,
+        /// The run whose parameter values go into the SSD (needed when the plan has several).
+        #[arg(long)]
+        run: Option<String>,
+        #[arg(long = "fmu-path")]
+        fmu_path: Vec<PathBuf>,
+    },
     /// Format an experiment script.
     Fmt {
         file: PathBuf,
@@ -280,6 +295,30 @@ fn real_main() -> Result<std::process::ExitCode> {
                 println!("{}: {} problem(s)", fmu.display(), v.problems.len());
                 Ok(std::process::ExitCode::from(1))
             }
+        }
+        Cmd::Ssp {
+            exp,
+            out,
+            run,
+            fmu_path,
+        } => {
+            let plan = load_plan(&exp, &fmu_path)?;
+            let mut mds = BTreeMap::new();
+            for i in &plan.instances {
+                let md = fmi2_import::read_model_description(Path::new(&i.fmu))
+                    .with_context(|| format!("instance `{}`", i.name))?;
+                mds.insert(i.name.clone(), md);
+            }
+            let export = ssp::export(&plan, &mds, run.as_deref())?;
+            ssp::write(&export, &out)?;
+            if !export.dropped.is_empty() {
+                eprintln!("warning: SSP 1.0 cannot express these parts of `{}`; the archive leaves them out (they are listed in its SystemStructure.ssd annotation):", plan.name);
+                for d in &export.dropped {
+                    eprintln!("  - {d}");
+                }
+            }
+            println!("wrote {}", out.display());
+            Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Report { dir } => {
             let summary = dipc_report::generate(&dir)?;
