@@ -15,6 +15,8 @@ use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use dipc_runner::mcap_log::McapOptions;
 use fmi2_import::{Fmu, InstantiateOptions};
 
+mod check;
+mod info;
 mod ssp;
 
 #[derive(Parser)]
@@ -42,7 +44,8 @@ enum Cmd {
         /// Runs executed in parallel (default: one per core).
         #[arg(long, default_value_t = 0)]
         jobs: usize,
-        /// Extra directories searched for FMUs named in the script.
+        /// Extra directories searched for FMUs named in the script (repeat the option, or join
+        /// directories with `:`, `;` on Windows).
         #[arg(long = "fmu-path")]
         fmu_path: Vec<PathBuf>,
         /// Message encoding of the /fmu and /stimulus channels: `ros1` (binary, Foxglove and
@@ -58,7 +61,8 @@ enum Cmd {
         #[arg(long = "fmu-logging")]
         fmu_logging: bool,
     },
-    /// Check an experiment without running it.
+    /// Check an experiment without running it: compile it, resolve every run against the FMUs,
+    /// and initialize each distinct configuration and try its first communication step.
     Check {
         exp: PathBuf,
         #[arg(long = "fmu-path")]
@@ -115,13 +119,22 @@ fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
     let loader =
         |p: &Path| fmi2_import::read_model_description(p).map_err(|e| fmi2_import::error_chain(&e));
     let opts = dipc_dsl::CompileOptions {
-        fmu_search_path: fmu_path.to_vec(),
+        fmu_search_path: search_path(fmu_path),
         load_description: &loader,
     };
     match dipc_dsl::compile_file(exp, &opts) {
         Ok(p) => Ok(p),
         Err(d) => bail!("{d}the experiment has errors; fix them and run `dipc check` again"),
     }
+}
+
+/// The FMU search path: each `--fmu-path` may hold several directories joined by the platform's
+/// separator (`:` on Unix, `;` on Windows), like `PATH`.
+fn search_path(args: &[PathBuf]) -> Vec<PathBuf> {
+    args.iter()
+        .flat_map(|a| std::env::split_paths(a).collect::<Vec<_>>())
+        .filter(|p| !p.as_os_str().is_empty())
+        .collect()
 }
 
 /// What `dipc check` and `dipc run` both do first: the plan (compiled or read), its FMUs loaded,
@@ -248,13 +261,20 @@ fn real_main() -> Result<std::process::ExitCode> {
         ),
         Cmd::Check { exp, fmu_path } => {
             let (plan, fmus) = prepare(&exp, &fmu_path)?;
-            // Also resolve against the FMUs (variables, types, causalities) without running.
-            for run in &plan.runs {
-                dipc_runner::master::check_run(&plan, run, &fmus)
-                    .with_context(|| format!("run `{}`", run.name))?;
+            let problems = check::check(&plan, &fmus)?;
+            if !problems.is_empty() {
+                for p in &problems {
+                    eprintln!("{p}");
+                }
+                eprintln!(
+                    "{}: {} configuration(s) fail at initialization or their first step",
+                    exp.display(),
+                    problems.len()
+                );
+                return Ok(std::process::ExitCode::from(1));
             }
             println!(
-                "{}: ok ({} instances, {} runs, {} steps each)",
+                "{}: ok ({} instances, {} runs, {} steps each; each configuration initialized and stepped once)",
                 exp.display(),
                 plan.instances.len(),
                 plan.runs.len(),
@@ -277,7 +297,7 @@ fn real_main() -> Result<std::process::ExitCode> {
         }
         Cmd::Info { fmu } => {
             let md = fmi2_import::read_model_description(&fmu)?;
-            print!("{}", fmi2_import::validate::describe(&md));
+            print!("{}", info::describe(&md));
             Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Validate { fmu } => {
@@ -445,7 +465,22 @@ fn run(
 
 #[cfg(test)]
 mod tests {
-    use super::plan_summary;
+    use super::{plan_summary, search_path};
+    use std::path::PathBuf;
+
+    #[test]
+    fn an_fmu_path_is_split_on_the_platform_separator() {
+        let joined = std::env::join_paths(["/a/fmus", "/b"]).unwrap();
+        let got = search_path(&[PathBuf::from(joined), PathBuf::from("/c")]);
+        assert_eq!(
+            got,
+            [
+                PathBuf::from("/a/fmus"),
+                PathBuf::from("/b"),
+                PathBuf::from("/c")
+            ]
+        );
+    }
     use dipc_plan::*;
 
     fn plan(runs: usize) -> Plan {

@@ -54,3 +54,60 @@ fn dipc_check_warns_on_stderr_when_the_controller_steps_before_the_plant() {
     );
     assert_eq!(err.lines().count(), 1, "{err}");
 }
+
+/// `dipc check SCRIPT --fmu-path PATH`, with the script written to a temporary directory.
+fn check_script(text: &str, fmu_path: &std::ffi::OsStr) -> std::process::Output {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exp.dipc");
+    std::fs::write(&path, text).unwrap();
+    std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
+        .arg("check")
+        .arg(&path)
+        .arg("--fmu-path")
+        .arg(fmu_path)
+        .output()
+        .unwrap()
+}
+
+const LOOP: &str = "fmu plant = \"DipcPlant.fmu\"\nfmu ctrl = \"FlqgController.fmu\"\n\
+    connect plant.theta* -> ctrl.y_theta*\nconnect plant.dtheta* -> ctrl.y_dtheta*\n\
+    connect ctrl.u -> plant.u\n";
+
+#[test]
+fn dipc_check_reports_a_step_the_controller_refuses_at_the_simulate_line() {
+    let fmus = plant_fmu().parent().unwrap().to_path_buf();
+    // Ts = 1 ms by default: a 1.5 ms step passes the DSL but not the controller's first doStep.
+    let out = check_script(
+        &format!("{LOOP}simulate to 1.5 s step 1.5 ms\n"),
+        fmus.as_os_str(),
+    );
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(
+        first.ends_with(
+            "exp.dipc:6:1: error: the first communication step (t = 0 s, step 0.0015 s) of run `main` fails: \
+             fmi2DoStep of instance `ctrl` returned fmi2Error at t = 0 s; the FMU said:"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("not a positive integer multiple of Ts = 0.001"),
+        "{err}"
+    );
+    // The same loop at 2 ms (a multiple of Ts) is fine.
+    let out = check_script(
+        &format!("{LOOP}simulate to 1 s step 2 ms\n"),
+        fmus.as_os_str(),
+    );
+    assert!(out.status.success(), "{out:?}");
+}
+
+#[test]
+fn an_fmu_path_joins_directories_with_the_platform_separator() {
+    let fmus = plant_fmu().parent().unwrap().to_path_buf();
+    let empty = tempfile::tempdir().unwrap();
+    let joined = std::env::join_paths([empty.path(), fmus.as_path()]).unwrap();
+    let out = check_script(&format!("{LOOP}simulate to 1 s step 1 ms\n"), &joined);
+    assert!(out.status.success(), "{out:?}");
+}
