@@ -18,13 +18,13 @@ import pytest
 from helpers import run_files
 from mcap_log import read_run
 
-libcosim = pytest.importorskip("libcosimpy", reason="libcosimpy is pinned in tests/requirements.txt")
-from libcosimpy import CosimConstants  # noqa: E402
-from libcosimpy.CosimEnums import CosimVariableType  # noqa: E402
-from libcosimpy.CosimExecution import CosimExecution  # noqa: E402
-from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E402
-from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
-from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
+# Pinned in tests/requirements.txt: a missing package is a broken venv, a failure, not a skip.
+from libcosimpy import CosimConstants
+from libcosimpy.CosimEnums import CosimVariableType
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+from libcosimpy.CosimSlave import CosimLocalSlave
 
 H = 1e-3
 SECONDS = 10.0

@@ -9,7 +9,6 @@ agreeing with `dipc run` of the same plan under Jacobi at the same step.
 
 from __future__ import annotations
 
-import json
 import math
 import zipfile
 from pathlib import Path
@@ -22,7 +21,8 @@ from conftest import write_plan
 from helpers import run_files
 from mcap_log import read_run
 
-xmlschema = pytest.importorskip("xmlschema", reason="xmlschema is pinned in tests/requirements.txt")
+# Pinned in tests/requirements.txt (like libcosimpy): missing means a broken venv, a failure.
+import xmlschema  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SCHEMA = Path(fmpy.__file__).parent / "ssp" / "schema"
