@@ -8,7 +8,8 @@
 //! communication step that is not a multiple of its `Ts` at its first `fmi2DoStep`, contradicting
 //! settings at `fmi2ExitInitializationMode` — and this is where they speak. A failure is reported
 //! at the statement that caused it: a refused step at the `simulate` statement, a failed
-//! initialization at the run's `variant` (or the script when there is none).
+//! initialization at the `set` of the variable the FMU names, else at the run's `variant` (or the
+//! script when there is none).
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -78,10 +79,12 @@ fn locate(plan: &Plan, run: &str, variant: Option<&String>, f: &RunFailure) -> S
     let place = if stepping {
         statement_line(&src.text, |l| l.starts_with("simulate ") || l == "simulate")
     } else {
-        variant.and_then(|v| {
-            statement_line(&src.text, |l| {
-                l.strip_prefix("variant ")
-                    .is_some_and(|rest| rest.trim_start().starts_with(v.as_str()))
+        offending_set(&src.text, f).or_else(|| {
+            variant.and_then(|v| {
+                statement_line(&src.text, |l| {
+                    l.strip_prefix("variant ")
+                        .is_some_and(|rest| rest.trim_start().starts_with(v.as_str()))
+                })
             })
         })
     };
@@ -89,6 +92,34 @@ fn locate(plan: &Plan, run: &str, variant: Option<&String>, f: &RunFailure) -> S
         Some((line, col)) => format!("{}:{line}:{col}: error: {what}", src.path),
         None => format!("{}: error: {what}", src.path),
     }
+}
+
+/// The last `set INSTANCE.VAR` of the failing instance whose variable the FMU's message names
+/// (`R must be finite and > 0` names `R`): line and column of the `set`.
+fn offending_set(text: &str, f: &RunFailure) -> Option<(usize, usize)> {
+    let (RunFailure::Fmi(e) | RunFailure::Discarded(e)) = f else {
+        return None;
+    };
+    let message = f.to_string();
+    let words: BTreeSet<&str> = message
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .filter(|w| !w.is_empty())
+        .collect();
+    let prefix = format!("set {}.", e.instance);
+    let mut found = None;
+    for (i, line) in text.lines().enumerate() {
+        let Some(at) = line.find(&prefix) else {
+            continue;
+        };
+        let var: String = line[at + prefix.len()..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        if words.contains(var.as_str()) {
+            found = Some((i + 1, line[..at].chars().count() + 1));
+        }
+    }
+    found
 }
 
 /// Line and column (1-based) of the first line of `text` whose trimmed start satisfies `is`.

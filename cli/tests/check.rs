@@ -111,3 +111,23 @@ fn an_fmu_path_joins_directories_with_the_platform_separator() {
     let out = check_script(&format!("{LOOP}simulate to 1 s step 1 ms\n"), &joined);
     assert!(out.status.success(), "{out:?}");
 }
+
+#[test]
+fn dipc_check_reports_a_refused_parameter_at_its_set_line() {
+    let fmus = plant_fmu().parent().unwrap().to_path_buf();
+    // R = 0 passes the DSL (a Real) but the controller's design refuses it.
+    let out = check_script(
+        &format!("{LOOP}set ctrl.Q1 = 1\nset ctrl.R = 0\nsimulate to 1 s step 1 ms\n"),
+        fmus.as_os_str(),
+    );
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.lines()
+            .next()
+            .unwrap_or_default()
+            .contains("exp.dipc:7:1: error: run `main` cannot be initialized:"),
+        "{err}"
+    );
+    assert!(err.contains("R must be finite and > 0"), "{err}");
+}
