@@ -154,6 +154,7 @@ pub fn paper_realistic(plant_fmu: &Path, ctrl_fmu: &Path, stop: f64, step: f64, 
             seed_offset: 0,
             labels: BTreeMap::new(),
         }],
+        presentation: Default::default(),
     }
 }
 

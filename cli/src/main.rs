@@ -443,6 +443,7 @@ mod tests {
                     labels: Default::default(),
                 })
                 .collect(),
+            presentation: Default::default(),
         }
     }
 

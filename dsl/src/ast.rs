@@ -118,7 +118,7 @@ pub enum Stmt {
         subject: ExpectSubject,
         op: Spanned<CmpOp>,
         value: Quantity,
-        runs: Vec<Ident>,
+        runs: Vec<RunSel>,
     },
     Variant {
         name: Ident,
@@ -131,6 +131,34 @@ pub enum Stmt {
         first: Spanned<u64>,
         last: Spanned<u64>,
     },
+    /// `plot "title" a.x, b.y* [for SEL, ...]`: a figure of the report.
+    Plot {
+        title: Spanned<String>,
+        signals: Vec<VarPath>,
+        runs: Vec<RunSel>,
+    },
+}
+
+/// Which runs a `for` clause selects.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunSel {
+    /// The runs of a variant.
+    Variant(Ident),
+    /// The runs at a sweep coordinate: label key (`alpha1` or `ctrl.alpha1`) = value as the
+    /// labels write it (`9`, `5deg`).
+    Label { key: Ident, value: Spanned<String> },
+    /// One run, by its exact name.
+    Name(Spanned<String>),
+}
+
+impl RunSel {
+    pub fn span(&self) -> Span {
+        match self {
+            RunSel::Variant(i) => i.span,
+            RunSel::Label { key, value } => key.span.start_to(value.span),
+            RunSel::Name(n) => n.span,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -141,10 +141,7 @@ fn statement(s: &Stmt) -> String {
                 ExpectSubject::Call(c) => call(c),
             };
             let _ = write!(o, "expect {subj} {} {}", op.node.symbol(), quantity(value));
-            if !runs.is_empty() {
-                let names: Vec<&str> = runs.iter().map(|r| r.node.as_str()).collect();
-                let _ = write!(o, " for {}", names.join(", "));
-            }
+            o.push_str(&for_clause(runs));
         }
         Stmt::Variant { name, body } => {
             let one_line = body.len() == 1 && matches!(body[0], BlockItem::Set(_));
@@ -191,8 +188,33 @@ fn statement(s: &Stmt) -> String {
         Stmt::Repeat { first, last } => {
             let _ = write!(o, "repeat seeds {} .. {}", first.node, last.node);
         }
+        Stmt::Plot {
+            title,
+            signals,
+            runs,
+        } => {
+            let sigs: Vec<String> = signals.iter().map(path).collect();
+            let _ = write!(o, "plot {} {}", string(&title.node), sigs.join(", "));
+            o.push_str(&for_clause(runs));
+        }
     }
     o
+}
+
+/// ` for A, alpha1=9, "run"` (empty without selectors).
+fn for_clause(runs: &[RunSel]) -> String {
+    if runs.is_empty() {
+        return String::new();
+    }
+    let sels: Vec<String> = runs
+        .iter()
+        .map(|r| match r {
+            RunSel::Variant(v) => v.node.clone(),
+            RunSel::Label { key, value } => format!("{}={}", key.node, value.node),
+            RunSel::Name(n) => string(&n.node),
+        })
+        .collect();
+    format!(" for {}", sels.join(", "))
 }
 
 fn set_stmt(s: &SetStmt) -> String {

@@ -203,7 +203,7 @@ fn syntax_error(
     d
 }
 
-const STATEMENTS: &str = "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `variant`, `sweep`, `repeat`, `include`) or a comment";
+const STATEMENTS: &str = "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `plot`, `variant`, `sweep`, `repeat`, `include`) or a comment";
 
 fn is_statement_kw(w: &str) -> bool {
     matches!(
@@ -222,6 +222,7 @@ fn is_statement_kw(w: &str) -> bool {
             | "`variant`"
             | "`sweep`"
             | "`repeat`"
+            | "`plot`"
     )
 }
 
@@ -300,7 +301,10 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::sim_using => "`using`",
         Rule::log_file => "`to`",
         Rule::log_every => "`every`",
-        Rule::expect_for => "`for`",
+        Rule::expect_for | Rule::plot_for => "`for`",
+        Rule::run_sel | Rule::label_sel => {
+            "a run selector (a variant, `var=value` of a sweep or a quoted run name)"
+        }
         Rule::set_stmt => "`set`",
         Rule::block_body => "`set`",
         _ => return None,
@@ -546,6 +550,7 @@ fn meaningful<'i>(p: Pair<'i, Rule>) -> impl Iterator<Item = Pair<'i, Rule>> {
                 | Rule::kw_in
                 | Rule::kw_repeat
                 | Rule::kw_seeds
+                | Rule::kw_plot
                 | Rule::arrow
         )
     })
@@ -699,10 +704,7 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
                 },
             };
             let v = quantity(i.next().expect("grammar: expect value"), base);
-            let runs = i
-                .next()
-                .map(|f| meaningful(f).map(|r| ident(r, base)).collect())
-                .unwrap_or_default();
+            let runs = i.next().map(|f| run_sels(f, base)).unwrap_or_default();
             Stmt::Expect {
                 subject,
                 op,
@@ -753,8 +755,50 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
             let last = uint(i.next().expect("grammar: last seed"), base);
             Stmt::Repeat { first, last }
         }
+        Rule::plot_stmt => {
+            let mut title = None;
+            let mut signals = Vec::new();
+            let mut runs = Vec::new();
+            for c in meaningful(p) {
+                match c.as_rule() {
+                    Rule::string => title = Some(string(c, base)),
+                    Rule::plot_for => runs = run_sels(c, base),
+                    _ => signals.push(var_path(c, base)),
+                }
+            }
+            Stmt::Plot {
+                title: title.expect("grammar: plot title"),
+                signals,
+                runs,
+            }
+        }
         other => unreachable!("grammar: unexpected statement rule {other:?}"),
     }
+}
+
+/// The selectors of a `for` clause (`expect_for`, `plot_for`).
+fn run_sels(p: Pair<'_, Rule>, base: usize) -> Vec<RunSel> {
+    meaningful(p)
+        .map(|sel| {
+            let c = sel.into_inner().next().expect("grammar: run selector");
+            match c.as_rule() {
+                Rule::string => RunSel::Name(string(c, base)),
+                Rule::label_sel => {
+                    let mut i = c.into_inner();
+                    let key = ident(i.next().expect("grammar: label key"), base);
+                    let v = i.next().expect("grammar: label value");
+                    RunSel::Label {
+                        key,
+                        value: Spanned {
+                            span: span(&v, base),
+                            node: v.as_str().to_string(),
+                        },
+                    }
+                }
+                _ => RunSel::Variant(ident(c, base)),
+            }
+        })
+        .collect()
 }
 
 fn conn_option(p: Pair<'_, Rule>, base: usize) -> ConnOption {

@@ -14,7 +14,10 @@ pub mod binding;
 
 use serde::{Deserialize, Serialize};
 
+pub mod presentation;
 pub mod results;
+
+pub use presentation::{DisplayUnit, Plot, PlotSignal, Presentation};
 
 /// Version of the plan format, bumped on any incompatible change.
 pub const PLAN_VERSION: u32 = 1;
@@ -52,6 +55,9 @@ pub struct Plan {
     pub expectations: Vec<Expectation>,
     /// The runs to execute: at least one. Variants, sweep points and seed repetitions, expanded.
     pub runs: Vec<Run>,
+    /// Plots and display units for people ([`presentation`]); the runner ignores it.
+    #[serde(default, skip_serializing_if = "Presentation::is_empty")]
+    pub presentation: Presentation,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -745,6 +751,27 @@ impl Plan {
         if self.logging.decimation == 0 {
             return bad("logging decimation must be >= 1".into());
         }
+        for p in &self.presentation.plots {
+            for v in &p.signals {
+                if !names.contains(&v.signal.instance) {
+                    return bad(format!(
+                        "plot `{}`: `{}` names an instance that is not declared",
+                        p.title, v.signal
+                    ));
+                }
+            }
+            if let Some(r) = p.runs.iter().find(|r| !run_names.contains(r)) {
+                return bad(format!("plot `{}` names an unknown run `{r}`", p.title));
+            }
+        }
+        if let Some(m) = self
+            .presentation
+            .metric_units
+            .keys()
+            .find(|m| !metric_names.contains(m))
+        {
+            return bad(format!("a display unit is given for unknown metric `{m}`"));
+        }
         // Before the run, not after it: a window the run cannot fill is a plan error.
         for m in &self.metrics {
             if let Some(w) = &m.window {
@@ -798,6 +825,7 @@ mod tests {
                 seed_offset: 0,
                 labels: Default::default(),
             }],
+            presentation: Default::default(),
         }
     }
 

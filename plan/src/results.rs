@@ -22,6 +22,10 @@ pub struct Results {
     pub metrics: Vec<String>,
     /// The plan's name.
     pub plan: String,
+    /// The plan's plots and display units (`crate::Presentation`), for the report; left out when
+    /// empty.
+    #[serde(default, skip_serializing_if = "crate::Presentation::is_empty")]
+    pub presentation: crate::Presentation,
     /// Version of the runner that wrote the file.
     #[serde(default)]
     pub runner_version: String,
@@ -168,6 +172,7 @@ mod tests {
             expectations: vec![],
             metrics: vec!["b".into(), "a".into()],
             plan: "p".into(),
+            presentation: Default::default(),
             runner_version: "0".into(),
             runs: vec![RunResult {
                 error: None,

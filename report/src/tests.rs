@@ -115,6 +115,7 @@ fn plan_with_events(n: usize) -> dipc_plan::Plan {
             seed_offset: 0,
             labels: Default::default(),
         }],
+        presentation: Default::default(),
     }
 }
 

@@ -241,6 +241,7 @@ impl PlanReport {
             expectations,
             metrics: self.metric_names.clone(),
             plan: self.plan.clone(),
+            presentation: Default::default(),
             runner_version: env!("CARGO_PKG_VERSION").to_string(),
             runs,
             success: self.success(),

@@ -315,6 +315,32 @@ fn full_plan() -> Plan {
         .collect();
     p.runs[0].labels.insert("variant".into(), "LQR".into());
     p.runs[0].seed_offset = u64::MAX;
+    p.presentation = Presentation {
+        plots: vec![Plot {
+            title: "outputs".into(),
+            signals: vec![
+                PlotSignal {
+                    signal: var("a", "y"),
+                    unit: Some("rad".into()),
+                },
+                PlotSignal {
+                    signal: var("b", "y"),
+                    unit: None,
+                },
+            ],
+            runs: vec!["main".into()],
+        }],
+        metric_units: [(
+            "m0".to_string(),
+            DisplayUnit {
+                unit: "deg".into(),
+                scale: 180.0 / std::f64::consts::PI,
+                shift: 0.0,
+            },
+        )]
+        .into_iter()
+        .collect(),
+    };
     p
 }
 
@@ -434,7 +460,17 @@ fn written_results() -> J {
     }];
     p.runs.push(bad);
     let report = execute(&p, &ExecOptions::default(), None, None).unwrap();
-    serde_json::from_str(&report.results().to_json()).unwrap()
+    let mut results = report.results();
+    // As `dipc run` writes it: with the plan's presentation.
+    results.presentation.metric_units.insert(
+        "y_end".into(),
+        DisplayUnit {
+            unit: "mm".into(),
+            scale: 1000.0,
+            shift: 0.0,
+        },
+    );
+    serde_json::from_str(&results.to_json()).unwrap()
 }
 
 #[test]

@@ -6,6 +6,7 @@ use crate::ast;
 use crate::diag::truncate;
 use dipc_plan as plan;
 use dipc_plan::binding;
+use std::collections::BTreeMap;
 
 impl Checker<'_, '_> {
     /// A metric's signal: [`binding::metric_signal`].
@@ -155,15 +156,23 @@ impl Checker<'_, '_> {
         ))
     }
 
+    /// The expectations, their runs selected, and the unit each metric is printed in (the unit
+    /// of the first `expect` on it that writes one, else the metric's own unit).
+    #[allow(clippy::type_complexity)]
     pub(super) fn expectations(
         &mut self,
         low: &Lowered,
         runs: &[plan::Run],
-    ) -> Option<Vec<plan::Expectation>> {
+    ) -> Option<(Vec<plan::Expectation>, BTreeMap<String, plan::DisplayUnit>)> {
         let mut out = Vec::new();
         let mut errs = Vec::new();
+        let mut written: BTreeMap<String, plan::DisplayUnit> = BTreeMap::new();
         for e in &low.expects {
             let Some((m, t, ..)) = low.metrics.iter().find(|m| m.0.name == e.metric) else {
+                if low.failed_metrics.contains(&e.metric) {
+                    // Its definition's error is reported; "unknown metric" would only repeat it.
+                    continue;
+                }
                 let d = self.err(
                     e.file,
                     e.metric_span,
@@ -184,26 +193,18 @@ impl Checker<'_, '_> {
                     continue;
                 }
             };
-            let mut names = Vec::new();
-            for r in &e.runs {
-                if !low.variants.iter().any(|v| v.0.node == r.node) {
-                    let d = self.err(
-                        e.file,
-                        r.span,
-                        format!("unknown variant `{}`", truncate(&r.node, 40)),
-                    );
-                    let names = low.variants.iter().map(|v| v.0.node.as_str());
-                    errs.push(suggest(d, &r.node, names, || {
-                        "`for` names variants declared with `variant NAME { ... }`".into()
-                    }));
+            if e.value.unit.is_some() && !written.contains_key(&m.name) {
+                if let Some(u) = self.display_unit(e.value.unit.as_ref(), t) {
+                    written.insert(m.name.clone(), u);
+                }
+            }
+            let names = match self.select_runs(e.file, &e.runs, low, runs) {
+                Ok(n) => n,
+                Err(d) => {
+                    errs.extend(d);
                     continue;
                 }
-                names.extend(
-                    runs.iter()
-                        .filter(|run| run.labels.get("variant") == Some(&r.node))
-                        .map(|run| run.name.clone()),
-                );
-            }
+            };
             let text = self.files[e.file].text[e.span.start..e.span.end].to_string();
             out.push(plan::Expectation {
                 metric: m.name.clone(),
@@ -218,11 +219,19 @@ impl Checker<'_, '_> {
                 text: text.split_whitespace().collect::<Vec<_>>().join(" "),
             });
         }
-        if errs.is_empty() {
-            Some(out)
-        } else {
+        if !errs.is_empty() {
             self.report(errs);
-            None
+            return None;
         }
+        let mut units = BTreeMap::new();
+        for (m, t, ..) in &low.metrics {
+            let u = written
+                .remove(&m.name)
+                .or_else(|| self.display_unit(None, t));
+            if let Some(u) = u {
+                units.insert(m.name.clone(), u);
+            }
+        }
+        Some((out, units))
     }
 }

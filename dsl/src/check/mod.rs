@@ -14,7 +14,8 @@
 //! - [`signals`]: stimulus signals, noise, connections, `log` patterns, driver conflicts;
 //! - [`statements`]: the simulation settings and each statement, event times on the grid;
 //! - [`metrics`]: metrics and expectations;
-//! - [`sweeps`]: sweep axes and the expansion into runs.
+//! - [`sweeps`]: sweep axes and the expansion into runs;
+//! - [`report`]: `plot`, the run selectors of `for`, the units metrics are printed in.
 
 // `!(x > 0.0)` is written on purpose: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -30,6 +31,7 @@ use std::path::{Path, PathBuf};
 
 mod metrics;
 mod names;
+mod report;
 mod signals;
 mod statements;
 mod sweeps;
@@ -76,6 +78,8 @@ struct Target {
     offset: f64,
     /// For messages: "`plant.theta1_start` (rad)" or "a time".
     label: String,
+    /// The unit's name as the FMU (or the DSL, for times) writes it, for display.
+    unit: Option<String>,
 }
 
 impl Target {
@@ -94,10 +98,14 @@ impl Target {
             factor: 1.0,
             offset: 0.0,
             label: label.to_string(),
+            unit: None,
         }
     }
     fn time() -> Target {
-        Target::of_dim(units::lookup("s").expect("table has s").dim, "a time")
+        Target {
+            unit: Some("s".into()),
+            ..Target::of_dim(units::lookup("s").expect("table has s").dim, "a time")
+        }
     }
 }
 
@@ -283,7 +291,15 @@ struct PendingExpect {
     metric_span: Span,
     op: ast::CmpOp,
     value: ast::Quantity,
-    runs: Vec<ast::Ident>,
+    runs: Vec<ast::RunSel>,
+}
+
+/// A `plot` whose signals are resolved; its runs are selected after the expansion.
+struct PendingPlot {
+    file: usize,
+    title: String,
+    signals: Vec<(plan::PlotSignal, Span)>,
+    runs: Vec<ast::RunSel>,
 }
 
 #[derive(Default)]
@@ -299,6 +315,9 @@ struct Lowered {
     axes: Vec<Axis>,
     seeds: Option<(u64, u64)>,
     noise_sources: u64,
+    plots: Vec<PendingPlot>,
+    /// Metrics whose definition had an error (reported once): an `expect` on one says nothing.
+    failed_metrics: BTreeSet<String>,
 }
 
 /// Keep one assignment per variable: the last value, at the place of the first.
@@ -388,6 +407,9 @@ impl Checker<'_, '_> {
         self.report(r);
         let runs = self.expand(&mut low);
         let expectations = self.expectations(&low, runs.as_deref().unwrap_or(&[]));
+        let metric_units = expectations.as_ref().map(|(_, u)| u.clone());
+        let expectations = expectations.map(|(e, _)| e);
+        let plots = self.plots(&low, runs.as_deref().unwrap_or(&[]));
         // Identical diagnostics arise when one bad option is applied to each pattern match.
         let mut seen = BTreeSet::new();
         self.diags
@@ -434,8 +456,12 @@ impl Checker<'_, '_> {
                 variables: vec![],
                 decimation: 1,
             }),
-            metrics: low.metrics.into_iter().map(|m| m.0).collect(),
             expectations: expectations?,
+            presentation: plan::Presentation {
+                plots,
+                metric_units: metric_units?,
+            },
+            metrics: low.metrics.into_iter().map(|m| m.0).collect(),
             runs: runs?,
         })
     }

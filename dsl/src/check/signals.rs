@@ -91,6 +91,7 @@ impl Checker<'_, '_> {
             factor: t.factor,
             offset: 0.0,
             label: format!("{} per second", t.label),
+            unit: None,
         };
         let hz = Target::of_dim(units::lookup("Hz").expect("Hz").dim, "a frequency");
         let rad = Target::of_dim(units::lookup("rad").expect("rad").dim, "a phase");
@@ -214,6 +215,7 @@ impl Checker<'_, '_> {
                     factor: t.factor * t.factor,
                     offset: 0.0,
                     label: format!("the signal power of {} (its unit squared)", t.label),
+                    unit: None,
                 };
                 let signal_power = self.number(file, power, &squared)?;
                 if !snr_db.is_finite() || signal_power < 0.0 {

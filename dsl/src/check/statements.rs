@@ -346,7 +346,11 @@ impl Checker<'_, '_> {
                             self.files[*pf].name
                         ))]);
                 }
-                let (m, t) = self.metric(f, name.node.clone(), call, sim)?;
+                let (m, t) = self
+                    .metric(f, name.node.clone(), call, sim)
+                    .inspect_err(|_| {
+                        low.failed_metrics.insert(name.node.clone());
+                    })?;
                 low.metrics.push((m, t, f, name.span));
             }
             Stmt::Expect {
@@ -387,6 +391,14 @@ impl Checker<'_, '_> {
                     value: value.clone(),
                     runs: runs.clone(),
                 });
+            }
+            Stmt::Plot {
+                title,
+                signals,
+                runs,
+            } => {
+                let p = self.plot(f, title, signals, runs)?;
+                low.plots.push(p);
             }
             Stmt::Variant { name, body } => {
                 if let Some((prev, pf, _)) = low.variants.iter().find(|v| v.0.node == name.node) {

@@ -31,6 +31,7 @@ impl Checker<'_, '_> {
                 factor: 1.0,
                 offset: 0.0,
                 label: format!("`{}` (no unit)", v.vref),
+                unit: None,
             },
             Some(u) => match units::of_variable_unit(md, u) {
                 Some((factor, offset, dim)) => Target {
@@ -38,12 +39,14 @@ impl Checker<'_, '_> {
                     factor,
                     offset,
                     label: format!("`{}` ({u})", v.vref),
+                    unit: Some(u.to_string()),
                 },
                 None => Target {
                     dim: None,
                     factor: 1.0,
                     offset: 0.0,
                     label: format!("`{}` (unit `{u}`, unknown to the DSL)", v.vref),
+                    unit: Some(u.to_string()),
                 },
             },
         }

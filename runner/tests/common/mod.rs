@@ -162,6 +162,7 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
             seed_offset: 0,
             labels: Default::default(),
         }],
+        presentation: Default::default(),
     }
 }
 
