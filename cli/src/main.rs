@@ -15,6 +15,8 @@ use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use dipc_runner::mcap_log::McapOptions;
 use fmi2_import::{Fmu, InstantiateOptions};
 
+mod table;
+
 #[derive(Parser)]
 #[command(
     name = "dipc",
@@ -358,10 +360,12 @@ fn run(
         r
     })?;
     let json_path = out.join(format!("{}.metrics.json", plan.name));
-    std::fs::write(&json_path, report.results().to_json())
+    let mut results = report.results();
+    results.presentation = plan.presentation.clone();
+    std::fs::write(&json_path, results.to_json())
         .with_context(|| format!("cannot write `{}`", json_path.display()))?;
     if !quiet {
-        print!("{}", report.table());
+        print!("{}", table::run_table(&plan, &report));
     }
     for r in &report.runs {
         match &r.status {
@@ -380,9 +384,7 @@ fn run(
                 "expectation failed for run `{}`: {} (actual {})",
                 e.run,
                 e.text,
-                e.actual
-                    .map(dipc_runner::exec::format_metric)
-                    .unwrap_or_else(|| "not computed".into())
+                table::expectation_actual(&plan, &e.metric, e.actual)
             );
         }
     }

@@ -10,6 +10,7 @@
 
 pub mod cells;
 pub mod decimate;
+pub mod experiment;
 pub mod load;
 pub mod paper;
 pub mod plots;

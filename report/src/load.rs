@@ -50,6 +50,10 @@ pub struct Experiment {
     /// Metric names in plan order.
     pub metric_names: Vec<String>,
     pub runs: Vec<RunRecord>,
+    /// Every `expect` of the plan, per run it applies to.
+    pub expectations: Vec<dipc_plan::results::ExpectationResult>,
+    /// The plan's plots and the units of its metrics (empty in files of older runners).
+    pub presentation: dipc_plan::Presentation,
 }
 
 impl Experiment {
@@ -127,6 +131,8 @@ pub fn parse_experiment(text: &str, source: &Path) -> Option<Experiment> {
         source: source.to_path_buf(),
         metric_names: results.metrics,
         runs,
+        expectations: results.expectations,
+        presentation: results.presentation,
     })
 }
 

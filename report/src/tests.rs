@@ -336,14 +336,23 @@ fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
         svg.contains("event: plant.shift_theta0 += 0.5"),
         "no event legend"
     );
-    // The experiments that were not in the directory are "not run", and the report says so.
+    // The paper's experiments that were not run get no section and no "not run" line.
     for name in [MONTE_CARLO, HGO_SCAN, CONSTANTS] {
-        assert!(md.contains(&format!("| `{name}` | not run |")), "{name}");
+        assert!(
+            !md.contains(&format!("`{name}`")),
+            "{name} is mentioned:\n{md}"
+        );
     }
-    assert!(summary
+    assert!(
+        !md.contains("## Monte Carlo") && !md.contains("## HGO"),
+        "{md}"
+    );
+    assert!(!summary
         .sections
         .iter()
-        .any(|(t, s)| t.starts_with("Monte Carlo") && *s == SectionStatus::NotRun));
+        .any(|(_, s)| *s == SectionStatus::NotRun));
+    // Each experiment that was run also gets its own section.
+    assert!(md.contains("## Experiment `paper_ideal`"), "{md}");
     assert!(summary
         .sections
         .iter()
@@ -355,25 +364,33 @@ fn ideal_and_realistic_tables_put_our_values_next_to_the_papers() {
 }
 
 #[test]
-fn empty_directory_gives_a_report_of_not_run_sections() {
+fn an_empty_directory_gives_a_report_that_says_so_without_paper_sections() {
     let dir = tempfile::tempdir().unwrap();
     let summary = generate(dir.path()).unwrap();
     let md = std::fs::read_to_string(&summary.report).unwrap();
-    assert!(md.contains("Ours: **not run** — no results of experiment `paper_ideal`"));
-    assert!(md.contains("Ours: **not run** — no results of experiment `paper_realistic`"));
-    let r = row(&md, "LQR", "Ts");
-    assert_eq!((r[2], r[3]), ("not run", "5.39 s"));
+    assert!(md.starts_with("# Experiment report\n"), "{md}");
+    assert!(
+        md.contains("No experiment results in this directory"),
+        "{md}"
+    );
+    assert!(!md.contains("not run") && !md.contains("Table 2"), "{md}");
     assert!(summary.experiments.is_empty());
-    // The printed gain appears digit for digit as transcribed (no rounding of -125.95).
+    assert!(summary.sections.is_empty(), "{:?}", summary.sections);
+    assert!(summary.figures.is_empty());
+}
+
+#[test]
+fn the_printed_gain_appears_digit_for_digit_with_the_constants_experiment() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json!({"plan": CONSTANTS, "metrics": [], "runs": [
+        run_json("LQR_printed", json!({}), None, json!({}))]});
+    std::fs::write(dir.path().join("c.metrics.json"), v.to_string()).unwrap();
+    let summary = generate(dir.path()).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    // No rounding of -125.95.
     let k = paper::load().unwrap().constants.k;
     let k_text: Vec<String> = k.iter().map(|v| v.to_string()).collect();
     assert!(md.contains(&format!("K = [{}]", k_text.join(", "))), "{md}");
-    let not_run = summary
-        .sections
-        .iter()
-        .filter(|(_, s)| *s == SectionStatus::NotRun)
-        .count();
-    assert_eq!(not_run, 5, "{:?}", summary.sections);
 }
 
 #[test]

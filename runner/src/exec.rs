@@ -140,50 +140,6 @@ impl PlanReport {
             && self.expectations.iter().all(|e| e.holds)
     }
 
-    /// Text table: rows = runs, columns = metrics.
-    pub fn table(&self) -> String {
-        let mut header = vec!["run".to_string(), "status".to_string()];
-        header.extend(self.metric_names.iter().cloned());
-        let mut rows = vec![header];
-        for r in &self.runs {
-            let mut row = vec![r.name.clone(), r.status.label().to_string()];
-            for m in &self.metric_names {
-                row.push(match r.metrics.iter().find(|(n, _)| n == m) {
-                    Some((_, Ok(v))) => format_metric(*v),
-                    Some((_, Err(_))) => "error".into(),
-                    None => "-".into(),
-                });
-            }
-            rows.push(row);
-        }
-        let ncol = rows[0].len();
-        let widths: Vec<usize> = (0..ncol)
-            .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
-            .collect();
-        let mut out = String::new();
-        for (i, row) in rows.iter().enumerate() {
-            let cells: Vec<String> = row
-                .iter()
-                .enumerate()
-                .map(|(c, s)| {
-                    if c < 2 {
-                        format!("{s:<w$}", w = widths[c])
-                    } else {
-                        format!("{s:>w$}", w = widths[c])
-                    }
-                })
-                .collect();
-            out.push_str(cells.join("  ").trim_end());
-            out.push('\n');
-            if i == 0 {
-                let total: usize = widths.iter().sum::<usize>() + 2 * (ncol - 1);
-                out.push_str(&"-".repeat(total));
-                out.push('\n');
-            }
-        }
-        out
-    }
-
     /// The typed contents of `<plan>.metrics.json` (`dipc_plan::results`).
     pub fn results(&self) -> Results {
         let runs = self

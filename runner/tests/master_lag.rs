@@ -365,8 +365,6 @@ fn sweeps_run_in_parallel_and_merge_into_one_report_with_expectations() {
     let holds: Vec<bool> = report.expectations.iter().map(|e| e.holds).collect();
     assert_eq!(holds, vec![true, true, false]);
     assert!(!report.success());
-    let table = report.table();
-    assert!(table.contains("a=4") && table.contains("y_end"), "{table}");
     let results = report.results();
     assert_eq!(results.runs[2].name, "a=4");
     assert!(!results.success);

@@ -1,0 +1,484 @@
+//! The section every experiment gets, whatever it is: its runs and their status, its metrics
+//! (in the units of its `presentation`), its expectations, and its plots — the figures of its
+//! `plot` statements, or without any, every logged Real of its first run (a few panels).
+//!
+//! Everything comes from the experiment's `<plan>.metrics.json` ([`Experiment`]) and the MCAP
+//! files of its runs; nothing here knows the paper.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::style::RGBColor;
+
+use crate::cells::{fmt, md_escape};
+use crate::decimate;
+use crate::load::{self, Experiment, RunRecord};
+use crate::plots::{self, Panel, Series};
+use crate::sections::{SectionStatus, MAX_PLOT_POINTS};
+use crate::tables::Ctx;
+
+/// Panels of the figure drawn for an experiment without `plot` statements.
+pub const DEFAULT_PANELS: usize = 4;
+/// Runs drawn in one figure; further runs are left out (and the text says so).
+pub const MAX_RUNS_PER_PLOT: usize = 12;
+
+/// Line colours, one per run (matplotlib's "tab10", then darker repeats).
+const COLORS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// One logged variable: instance, FMI name, unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Logged {
+    pub instance: String,
+    pub variable: String,
+    pub unit: Option<String>,
+}
+
+impl Ctx {
+    /// `## Experiment `name`` for every experiment found, in name order.
+    pub fn experiment_sections(&mut self, md: &mut String) {
+        let all: Vec<Experiment> = self.experiments.values().cloned().collect();
+        for e in all {
+            self.experiment_section(md, &e);
+        }
+    }
+
+    fn experiment_section(&mut self, md: &mut String, e: &Experiment) {
+        let title = format!("Experiment `{}`", e.name);
+        let _ = writeln!(md, "## {title}\n");
+        let rel = e
+            .source
+            .strip_prefix(&self.out_dir)
+            .unwrap_or(&e.source)
+            .display()
+            .to_string();
+        let count = |s: &str| e.runs.iter().filter(|r| r.status == s).count();
+        let _ = writeln!(
+            md,
+            "From `{rel}`: {} run(s) — {} ok, {} terminated by an FMU, {} failed, {} interrupted.\n",
+            e.runs.len(),
+            count("ok"),
+            count("terminated"),
+            count("failed"),
+            count("interrupted")
+        );
+        let mut gaps: Vec<String> = e
+            .runs
+            .iter()
+            .filter(|r| !r.ok())
+            .map(|r| format!("run `{}` {}", r.name, r.status))
+            .collect();
+        md.push_str(&runs_table(e));
+        Ctx::failed_runs(md, &e.runs.iter().collect::<Vec<_>>());
+        md.push_str(&expectations_text(e));
+        let figures = if e.presentation.plots.is_empty() {
+            self.default_plot(e)
+        } else {
+            let mut out = String::new();
+            for (i, p) in e.presentation.plots.iter().enumerate() {
+                out.push_str(&self.plot(e, p, i));
+            }
+            out
+        };
+        if figures.is_empty() {
+            gaps.push("no trajectory to plot".into());
+            md.push_str("No trajectory could be plotted (no readable MCAP file).\n\n");
+        } else {
+            md.push_str(&figures);
+        }
+        self.sections.push((title, SectionStatus::from_gaps(gaps)));
+    }
+
+    /// The figure of one `plot` statement: a panel per signal, a line per selected run.
+    fn plot(&mut self, e: &Experiment, p: &dipc_plan::Plot, index: usize) -> String {
+        let signals: Vec<Logged> = p
+            .signals
+            .iter()
+            .map(|s| Logged {
+                instance: s.signal.instance.clone(),
+                variable: s.signal.variable.clone(),
+                unit: s.unit.clone(),
+            })
+            .collect();
+        let runs: Vec<&RunRecord> = if p.runs.is_empty() {
+            e.runs.iter().collect()
+        } else {
+            e.runs.iter().filter(|r| p.runs.contains(&r.name)).collect()
+        };
+        let stem = format!("{}_plot{}", file_stem(&e.name), index + 1);
+        self.figure(e, &p.title, &signals, &runs, &stem)
+    }
+
+    /// Without `plot` statements: the first Reals the first run with an MCAP logged.
+    fn default_plot(&mut self, e: &Experiment) -> String {
+        let Some(run) = e.runs.iter().find(|r| r.mcap.is_some()) else {
+            return String::new();
+        };
+        let path = run.mcap.as_ref().expect("filtered on mcap");
+        let logged = match logged_reals(path) {
+            Ok(l) => l,
+            Err(err) => {
+                self.warnings
+                    .push(format!("run `{}` of `{}`: {err:#}", run.name, e.name));
+                return String::new();
+            }
+        };
+        let shown: Vec<Logged> = logged.iter().take(DEFAULT_PANELS).cloned().collect();
+        if shown.is_empty() {
+            return String::new();
+        }
+        let mut text = self.figure(
+            e,
+            &format!("{}: run {}", e.name, run.name),
+            &shown,
+            &[run],
+            &format!("{}_logged", file_stem(&e.name)),
+        );
+        if !text.is_empty() && logged.len() > shown.len() {
+            let _ = writeln!(
+                text,
+                "The first {} of the {} logged Real variables of run `{}` (no `plot` statement \
+                 in the experiment; `plot \"title\" instance.variable, ...` chooses).\n",
+                shown.len(),
+                logged.len(),
+                run.name
+            );
+        }
+        text
+    }
+
+    /// Draws `signals` (one panel each) for `runs` (one line each) into `figures/<stem>`; the
+    /// Markdown that shows it, or "" when nothing could be read.
+    fn figure(
+        &mut self,
+        e: &Experiment,
+        title: &str,
+        signals: &[Logged],
+        runs: &[&RunRecord],
+        stem: &str,
+    ) -> String {
+        let mut panels: Vec<Panel> = signals
+            .iter()
+            .map(|s| Panel {
+                y_label: match &s.unit {
+                    Some(u) => format!("{}.{} ({u})", s.instance, s.variable),
+                    None => format!("{}.{}", s.instance, s.variable),
+                },
+                series: Vec::new(),
+            })
+            .collect();
+        let mut any = false;
+        let mut markers: Vec<(f64, String)> = Vec::new();
+        for (k, run) in runs.iter().take(MAX_RUNS_PER_PLOT).enumerate() {
+            let Some(path) = &run.mcap else {
+                self.warnings.push(format!(
+                    "run `{}` of `{}` has no MCAP file",
+                    run.name, e.name
+                ));
+                continue;
+            };
+            // Variables of several instances may share a name: each panel takes its instance's.
+            let wanted: Vec<&str> = {
+                let mut w: Vec<&str> = signals.iter().map(|s| s.variable.as_str()).collect();
+                w.sort_unstable();
+                w.dedup();
+                w
+            };
+            let content = match load::read_trajectories(path, &wanted) {
+                Ok(c) => c,
+                Err(err) => {
+                    self.warnings
+                        .push(format!("run `{}` of `{}`: {err:#}", run.name, e.name));
+                    continue;
+                }
+            };
+            if let Some(p) = content.problem {
+                self.warnings.push(p);
+            }
+            if markers.is_empty() {
+                if let Some(plan) = &content.plan {
+                    markers = dipc_runner::runfiles::event_times(plan);
+                }
+            }
+            let label = if run.ok() {
+                run.name.clone()
+            } else {
+                format!("{} ({})", run.name, run.status)
+            };
+            for (i, s) in signals.iter().enumerate() {
+                let Some(tr) = content.instances.get(&s.instance) else {
+                    continue;
+                };
+                let Some(y) = tr.column(&s.variable) else {
+                    continue;
+                };
+                panels[i].series.push(Series {
+                    label: label.clone(),
+                    color: COLORS[k % COLORS.len()],
+                    points: decimate::min_max(&tr.t, y, MAX_PLOT_POINTS),
+                });
+                any = true;
+            }
+        }
+        if !any {
+            self.warnings.push(format!(
+                "figure `{title}` of `{}`: none of its signals was found in the runs' MCAP files",
+                e.name
+            ));
+            return String::new();
+        }
+        let mut what: Vec<&str> = markers.iter().map(|m| m.1.as_str()).collect();
+        what.dedup();
+        let fig = plots::StackedLines {
+            title: title.to_string(),
+            x_label: "time t (s)".into(),
+            panels,
+            markers: markers.iter().map(|m| m.0).collect(),
+            marker_label: match what.len() {
+                0 => String::new(),
+                1 => format!("event: {}", what[0]),
+                _ => "events".into(),
+            },
+        };
+        let mut text = format!("### {}\n\n", md_escape(title));
+        text.push_str(&self.save(&fig, stem).unwrap_or_default());
+        if runs.len() > MAX_RUNS_PER_PLOT {
+            let _ = writeln!(
+                text,
+                "{} of {} runs drawn (`plot ... for ...` selects runs).\n",
+                MAX_RUNS_PER_PLOT,
+                runs.len()
+            );
+        }
+        text
+    }
+}
+
+/// Runs × (status, expectations, metrics) as a Markdown table; metric values in the unit the
+/// presentation gives (named in the header).
+pub fn runs_table(e: &Experiment) -> String {
+    let names = e.metric_names_or_keys();
+    let units = &e.presentation.metric_units;
+    let with_expect = !e.expectations.is_empty();
+    let mut md = String::from("| run | status |");
+    if with_expect {
+        md.push_str(" expectations |");
+    }
+    for m in &names {
+        match units.get(m) {
+            Some(u) => {
+                let _ = write!(md, " `{m}` ({}) |", u.unit);
+            }
+            None => {
+                let _ = write!(md, " `{m}` |");
+            }
+        }
+    }
+    md.push_str("\n|---|---|");
+    if with_expect {
+        md.push_str("---|");
+    }
+    md.push_str(&"---:|".repeat(names.len()));
+    md.push('\n');
+    for r in &e.runs {
+        let _ = write!(md, "| `{}` | {} |", md_escape(&r.name), r.status);
+        if with_expect {
+            let mine: Vec<_> = e.expectations.iter().filter(|x| x.run == r.name).collect();
+            let failed: Vec<&str> = mine
+                .iter()
+                .filter(|x| !x.holds)
+                .map(|x| x.metric.as_str())
+                .collect();
+            let cell = if mine.is_empty() {
+                "—".to_string()
+            } else if failed.is_empty() {
+                format!("all {} hold", mine.len())
+            } else {
+                format!(
+                    "**{} of {} fail** ({})",
+                    failed.len(),
+                    mine.len(),
+                    failed.join(", ")
+                )
+            };
+            let _ = write!(md, " {cell} |");
+        }
+        for m in &names {
+            let cell = if r.ok() {
+                r.metric(m).map_or("—".into(), |v| {
+                    fmt(units.get(m).map_or(v, |u| u.convert(v)))
+                })
+            } else {
+                r.status.clone()
+            };
+            let _ = write!(md, " {cell} |");
+        }
+        md.push('\n');
+    }
+    md.push('\n');
+    md
+}
+
+/// Each expectation: in how many runs it holds, and the runs where it does not with their
+/// values (in the metric's unit).
+pub fn expectations_text(e: &Experiment) -> String {
+    if e.expectations.is_empty() {
+        return String::new();
+    }
+    let mut texts: Vec<&str> = Vec::new();
+    for x in &e.expectations {
+        if !texts.contains(&x.text.as_str()) {
+            texts.push(&x.text);
+        }
+    }
+    let mut md = String::from("Expectations:\n\n");
+    for t in texts {
+        let all: Vec<_> = e.expectations.iter().filter(|x| x.text == t).collect();
+        let held = all.iter().filter(|x| x.holds).count();
+        let _ = write!(
+            md,
+            "- `{}`: holds in {held} of {} run(s)",
+            md_escape(t),
+            all.len()
+        );
+        let failed: Vec<String> = all
+            .iter()
+            .filter(|x| !x.holds)
+            .map(|x| {
+                let actual = match x.actual {
+                    Some(v) => e.presentation.metric_text(&x.metric, v.0),
+                    None => "not computed".into(),
+                };
+                format!("`{}` (actual {actual})", md_escape(&x.run))
+            })
+            .collect();
+        if !failed.is_empty() {
+            let _ = write!(md, "; fails in {}", failed.join(", "));
+        }
+        md.push('\n');
+    }
+    md.push('\n');
+    md
+}
+
+/// A plan name as a file-name part.
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The Real variables an MCAP file logs on its `/fmu/<instance>` channels, in channel and field
+/// order, with their units: from the channel's `fmi_variables` metadata and its schema (ROS 1
+/// `float64` fields and their `[unit]` comments, or JSON-schema `number` properties and `unit`).
+pub fn logged_reals(path: &Path) -> anyhow::Result<Vec<Logged>> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| anyhow::anyhow!("`{}` is not a readable MCAP file: {e}", path.display()))?
+        .ok_or_else(|| anyhow::anyhow!("`{}` has no summary section", path.display()))?;
+    let mut channels: Vec<_> = summary.channels.values().collect();
+    channels.sort_by_key(|c| c.id);
+    let mut out = Vec::new();
+    for ch in channels {
+        let Some(instance) = ch.topic.strip_prefix("/fmu/") else {
+            continue;
+        };
+        if instance.contains('/') {
+            continue;
+        }
+        let Some(names) = ch
+            .metadata
+            .get("fmi_variables")
+            .and_then(|m| serde_json::from_str::<Vec<String>>(m).ok())
+        else {
+            continue;
+        };
+        let Some(schema) = &ch.schema else { continue };
+        let Ok(text) = std::str::from_utf8(&schema.data) else {
+            continue;
+        };
+        let kinds: Vec<(bool, Option<String>)> = match schema.encoding.as_str() {
+            "ros1msg" => ros1_fields(text),
+            "jsonschema" => json_fields(text, ch),
+            _ => continue,
+        };
+        for (name, (real, unit)) in names.iter().zip(kinds) {
+            if real {
+                out.push(Logged {
+                    instance: instance.to_string(),
+                    variable: name.clone(),
+                    unit,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// (is a Real, unit) per field after `t` of a ROS 1 message definition as the runner writes it:
+/// a `# … [unit]` comment line before a field carries its unit.
+fn ros1_fields(text: &str) -> Vec<(bool, Option<String>)> {
+    let mut out = Vec::new();
+    let mut unit = None;
+    let mut first = true;
+    for line in text.lines().map(str::trim) {
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(c) = line.strip_prefix('#') {
+            unit = c
+                .trim_end()
+                .strip_suffix(']')
+                .and_then(|c| c.rsplit_once('['))
+                .map(|(_, u)| u.to_string());
+            continue;
+        }
+        if first {
+            // The time field.
+            first = false;
+            unit = None;
+            continue;
+        }
+        let ty = line.split_whitespace().next().unwrap_or("");
+        out.push((ty == "float64", unit.take()));
+    }
+    out
+}
+
+/// (is a Real, unit) per logged variable of a JSON channel, keyed by its `fields` metadata.
+fn json_fields(text: &str, ch: &mcap::Channel) -> Vec<(bool, Option<String>)> {
+    let Ok(schema) = serde_json::from_str::<serde_json::Value>(text) else {
+        return vec![];
+    };
+    let keys: Vec<String> = ch
+        .metadata
+        .get("fields")
+        .and_then(|m| serde_json::from_str(m).ok())
+        .unwrap_or_default();
+    keys.iter()
+        .map(|k| {
+            let p = &schema["properties"][k];
+            (
+                p["type"] == "number",
+                p["unit"].as_str().map(str::to_string),
+            )
+        })
+        .collect()
+}
