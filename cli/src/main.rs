@@ -79,12 +79,17 @@ enum Cmd {
     Validate { fmu: PathBuf },
     /// Write DIR/report.md and DIR/figures/ from the run files in DIR (the --out of `dipc run`).
     Report { dir: PathBuf },
-    /// Format an experiment script.
+    /// Format experiment scripts in place (as rustfmt and black do); `-` formats stdin to stdout.
     Fmt {
-        file: PathBuf,
-        /// Only check; exit 1 if the file is not formatted.
-        #[arg(long)]
+        /// Scripts to format; `-` reads a script from stdin and prints it formatted.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Change nothing; list the files that are not formatted and exit 1 if there are any.
+        #[arg(long, conflicts_with = "stdout")]
         check: bool,
+        /// Print the formatted scripts to stdout instead of rewriting them.
+        #[arg(long)]
+        stdout: bool,
     },
 }
 
@@ -288,25 +293,57 @@ fn real_main() -> Result<std::process::ExitCode> {
             print!("{}", summary.describe());
             Ok(std::process::ExitCode::SUCCESS)
         }
-        Cmd::Fmt { file, check } => {
-            let text = std::fs::read_to_string(&file)
+        Cmd::Fmt {
+            files,
+            check,
+            stdout,
+        } => fmt(&files, check, stdout),
+    }
+}
+
+/// `dipc fmt`: each file formatted in place (saying which changed, on stderr), or with `--check`
+/// only listed when it is not formatted (exit 1), or with `--stdout` printed; `-` is stdin to
+/// stdout. A syntax error stops at that file (exit 2) with its diagnostics.
+fn fmt(files: &[PathBuf], check: bool, stdout: bool) -> Result<std::process::ExitCode> {
+    use std::io::{Read, Write};
+    let mut unformatted = 0usize;
+    for file in files {
+        let from_stdin = file.as_os_str() == "-";
+        let (name, text) = if from_stdin {
+            let mut text = String::new();
+            std::io::stdin()
+                .read_to_string(&mut text)
+                .context("cannot read the script from stdin")?;
+            ("<stdin>".to_string(), text)
+        } else {
+            let text = std::fs::read_to_string(file)
                 .with_context(|| format!("cannot read `{}`", file.display()))?;
-            let formatted = match dipc_dsl::format_str(&file.display().to_string(), &text) {
-                Ok(f) => f,
-                Err(d) => bail!("{d}cannot format a script with syntax errors"),
-            };
-            if check {
-                if formatted != text {
-                    println!("{}: not formatted (run `dipc fmt` on it)", file.display());
-                    return Ok(std::process::ExitCode::from(1));
-                }
-            } else if formatted != text {
-                std::fs::write(&file, formatted)
-                    .with_context(|| format!("cannot write `{}`", file.display()))?;
+            (file.display().to_string(), text)
+        };
+        let formatted = match dipc_dsl::format_str(&name, &text) {
+            Ok(f) => f,
+            Err(d) => bail!("{d}cannot format `{name}`: it has syntax errors"),
+        };
+        if check {
+            if formatted != text {
+                unformatted += 1;
+                println!("{name}: not formatted");
             }
-            Ok(std::process::ExitCode::SUCCESS)
+        } else if stdout || from_stdin {
+            std::io::stdout()
+                .write_all(formatted.as_bytes())
+                .context("cannot write to stdout")?;
+        } else if formatted != text {
+            std::fs::write(file, formatted)
+                .with_context(|| format!("cannot write `{}`", file.display()))?;
+            eprintln!("reformatted {name}");
         }
     }
+    if unformatted > 0 {
+        println!("{unformatted} file(s) not formatted; `dipc fmt FILE...` rewrites them");
+        return Ok(std::process::ExitCode::from(1));
+    }
+    Ok(std::process::ExitCode::SUCCESS)
 }
 
 fn run(
