@@ -110,9 +110,38 @@ fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
         fmu_search_path: fmu_path.to_vec(),
         load_description: &loader,
     };
+    if !exp.is_file() {
+        bail!("cannot read the script `{}`: no such file", exp.display());
+    }
     match dipc_dsl::compile_file(exp, &opts) {
         Ok(p) => Ok(p),
-        Err(d) => bail!("{d}the experiment has errors; fix them and run `dipc check` again"),
+        Err(d) => Err(Diagnosed(format!(
+            "{d}fix {} and run `dipc check` again",
+            if d.items.len() == 1 { "it" } else { "them" }
+        ))
+        .into()),
+    }
+}
+
+/// Diagnostics already rendered compiler-style (`file:line:col: error: …`): printed as they are,
+/// without a second `error:` in front.
+#[derive(Debug)]
+struct Diagnosed(String);
+
+impl std::fmt::Display for Diagnosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Diagnosed {}
+
+/// `1 run`, `2 runs`.
+fn count(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
     }
 }
 
@@ -190,7 +219,10 @@ fn main() -> std::process::ExitCode {
     match real_main() {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            match e.downcast_ref::<Diagnosed>() {
+                Some(d) => eprintln!("{d}"),
+                None => eprintln!("error: {e:#}"),
+            }
             std::process::ExitCode::from(2)
         }
     }
@@ -246,11 +278,11 @@ fn real_main() -> Result<std::process::ExitCode> {
                     .with_context(|| format!("run `{}`", run.name))?;
             }
             println!(
-                "{}: ok ({} instances, {} runs, {} steps each)",
+                "{}: ok ({}, {}, {} each)",
                 exp.display(),
-                plan.instances.len(),
-                plan.runs.len(),
-                plan.step_count()
+                count(plan.instances.len(), "instance"),
+                count(plan.runs.len(), "run"),
+                count(plan.step_count() as usize, "step")
             );
             Ok(std::process::ExitCode::SUCCESS)
         }
@@ -322,7 +354,11 @@ fn fmt(files: &[PathBuf], check: bool, stdout: bool) -> Result<std::process::Exi
         };
         let formatted = match dipc_dsl::format_str(&name, &text) {
             Ok(f) => f,
-            Err(d) => bail!("{d}cannot format `{name}`: it has syntax errors"),
+            Err(d) => {
+                return Err(
+                    Diagnosed(format!("{d}cannot format `{name}`: it has syntax errors")).into(),
+                )
+            }
         };
         if check {
             if formatted != text {

@@ -141,8 +141,19 @@ fn syntax_error(
     at: usize,
     e: &pest::error::Error<Rule>,
 ) -> Diagnostic {
+    // The `item` rule may match nothing, so pest places the error at the start of the line and
+    // lists what may start one; the attempts know how far a statement really got.
+    // A misspelt keyword (`sett`) gets no further than its own word: report it as a whole.
+    let attempts = e.parse_attempts();
+    let first_word = file.text[(base + at).min(file.text.len())..]
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(0);
+    let further = attempts
+        .as_ref()
+        .filter(|a| a.max_position > at + first_word);
+    let at = further.map_or(at, |a| a.max_position);
     let abs = base + at;
-    let rest = &file.text[abs..];
+    let rest = &file.text[abs.min(file.text.len())..];
     let found = found_token(rest);
     let len = match found {
         Found::Token(t) => t.len(),
@@ -154,14 +165,28 @@ fn syntax_error(
             words.push(w);
         }
     };
-    if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
-        for r in positives {
-            if let Some(w) = rule_words(*r) {
-                push(w.to_string());
+    match further {
+        Some(a) => {
+            for cs in a.call_stacks() {
+                // Inside a statement, another statement's keyword is never what is missing.
+                if let Some(w) = cs.deepest.get_rule().and_then(|r| rule_words(*r)) {
+                    if !is_statement_kw(w) {
+                        push(w.to_string());
+                    }
+                }
+            }
+        }
+        None => {
+            if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
+                for r in positives {
+                    if let Some(w) = rule_words(*r) {
+                        push(w.to_string());
+                    }
+                }
             }
         }
     }
-    if let Some(attempts) = e.parse_attempts() {
+    if let Some(attempts) = &attempts {
         for t in attempts.expected_tokens() {
             // `ParsingToken` is not exported; its Display is the literal for sensitive tokens.
             if let Some(w) = token_words(&t.to_string()) {
@@ -179,9 +204,10 @@ fn syntax_error(
         words.retain(|w| !matches!(w.as_str(), "`(`" | "`+`" | "`-`"));
     }
     let keywords: Vec<&String> = words.iter().filter(|w| is_statement_kw(w)).collect();
-    if keywords.len() > 3 {
-        words.retain(|w| !is_statement_kw(w));
-        words.insert(0, STATEMENTS.to_string());
+    if keywords.len() > 3 || words.iter().any(|w| w == STATEMENTS) {
+        // At the start of a line only a statement or a comment can come: say it once.
+        words.clear();
+        words.push(STATEMENTS.to_string());
     }
     let expected = match words.len() {
         0 => "something else".to_string(),
@@ -251,7 +277,58 @@ fn found_token(rest: &str) -> Found<'_> {
     }
 }
 
+/// Words people write for a statement the language spells differently.
+const OTHER_WORDS: [(&str, &str); 8] = [
+    (
+        "run",
+        "`simulate to 10 s step 1 ms` sets the run; `dipc run FILE` runs it",
+    ),
+    (
+        "param",
+        "parameters are set with `set instance.variable = value`",
+    ),
+    (
+        "parameter",
+        "parameters are set with `set instance.variable = value`",
+    ),
+    (
+        "let",
+        "parameters are set with `set instance.variable = value`",
+    ),
+    (
+        "import",
+        "other scripts are included with `include \"file.dipc\"`",
+    ),
+    (
+        "assert",
+        "checks on metrics are written `expect METRIC < VALUE`",
+    ),
+    (
+        "instance",
+        "FMU instances are declared with `fmu NAME = \"file.fmu\"`",
+    ),
+    ("sim", "did you mean `simulate`?"),
+];
+
 fn syntax_hint(rest: &str, words: &[String]) -> Option<String> {
+    if words.iter().any(|w| w == STATEMENTS) {
+        let word = rest
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .next()
+            .unwrap_or("");
+        if let Some((_, h)) = OTHER_WORDS.iter().find(|(w, _)| *w == word) {
+            return Some(h.to_string());
+        }
+    }
+    if rest.starts_with(":=") && words.iter().any(|w| w == "`=`") {
+        return Some("values are given with `=`: `set plant.m0 = 1 kg`".into());
+    }
+    if rest.starts_with('=') && words.iter().any(|w| w == "a number") {
+        return Some(
+            "arguments are written `name value`, without `=`: `pulse(amplitude 5 N, period 40 s)`"
+                .into(),
+        );
+    }
     if rest.starts_with('"') && !rest.lines().next().unwrap_or("")[1..].contains('"') {
         return Some("strings end on the line they start: add the closing `\"`".into());
     }

@@ -25,18 +25,44 @@ impl Checker<'_, '_> {
             .rev()
             .find(|s| matches!(s.stmt.node, Stmt::Simulate { .. }));
         let Some(s) = last else {
-            let de = self
-                .instances
-                .iter()
-                .find_map(|i| i.md.as_ref()?.default_experiment.clone());
-            if let Some(de) = de {
-                if let (Some(stop), Some(step)) = (de.stop_time, de.step_size) {
-                    return Some(plan::Simulation {
-                        start: de.start_time.unwrap_or(0.0),
-                        stop,
-                        step,
-                        algorithm: plan::Algorithm::GaussSeidel,
-                    });
+            let de = self.instances.iter().find_map(|i| {
+                let de = i.md.as_ref()?.default_experiment.clone()?;
+                Some((i.name.clone(), de))
+            });
+            let mut message =
+                "no `simulate` statement, and no FMU gives a DefaultExperiment".into();
+            let mut hint = "add e.g. `simulate from 0 s to 120 s step 1 ms`".to_string();
+            if let Some((inst, de)) = de {
+                match (de.stop_time, de.step_size) {
+                    (Some(stop), Some(step)) => {
+                        return Some(plan::Simulation {
+                            start: de.start_time.unwrap_or(0.0),
+                            stop,
+                            step,
+                            algorithm: plan::Algorithm::GaussSeidel,
+                        });
+                    }
+                    // Say what is missing rather than that nothing is there.
+                    (Some(stop), None) => {
+                        message = format!(
+                            "no `simulate` statement, and the DefaultExperiment of `{inst}` gives \
+                             a stop time ({stop} s) but no step size"
+                        );
+                        hint = format!("add e.g. `simulate to {stop} s step 1 ms`");
+                    }
+                    (None, Some(step)) => {
+                        message = format!(
+                            "no `simulate` statement, and the DefaultExperiment of `{inst}` gives \
+                             a step size ({step} s) but no stop time"
+                        );
+                        hint = format!("add e.g. `simulate to 10 s step {step} s`");
+                    }
+                    (None, None) => {
+                        message = format!(
+                            "no `simulate` statement, and the DefaultExperiment of `{inst}` gives \
+                             neither a stop time nor a step size"
+                        );
+                    }
                 }
             }
             let file = self
@@ -45,13 +71,8 @@ impl Checker<'_, '_> {
                 .map(|f| f.name.clone())
                 .unwrap_or_default();
             if self.diags.is_empty() {
-                self.diags.push(
-                    Diagnostic::file_error(
-                        file,
-                        "no `simulate` statement, and no FMU gives a DefaultExperiment",
-                    )
-                    .with_hint("add e.g. `simulate from 0 s to 120 s step 1 ms`"),
-                );
+                self.diags
+                    .push(Diagnostic::file_error(file, message).with_hint(hint));
             }
             return None;
         };

@@ -1,0 +1,65 @@
+//! Diagnostics for the mistakes people make first: each says where and what, once, with a hint
+//! that shows the right spelling.
+
+mod support;
+use support::*;
+
+fn first(d: &dipc_dsl::Diagnostics) -> String {
+    let d = &d.items[0];
+    format!("{}:{}: {}", d.line, d.col, d.message)
+}
+
+fn hint(d: &dipc_dsl::Diagnostics) -> String {
+    d.items[0].hint.clone().unwrap_or_default()
+}
+
+#[test]
+fn a_wrong_assignment_operator_is_reported_where_it_is_not_at_the_statement() {
+    let d = errors("set plant.m0 := 1 kg\nsimulate to 1 s\n");
+    assert_eq!(first(&d), "3:14: expected `=`, found `:`");
+    assert!(hint(&d).contains("`set plant.m0 = 1 kg`"), "{d}");
+}
+
+#[test]
+fn an_unknown_statement_lists_the_statements_once_with_a_hint_for_known_other_words() {
+    let d = errors("run to 10 s\n");
+    let msg = &d.items[0].message;
+    assert_eq!(msg.matches("a statement (").count(), 1, "{msg}");
+    assert!(!msg.contains("end of the line"), "{msg}");
+    assert!(msg.ends_with("found `run`"), "{msg}");
+    assert!(hint(&d).contains("`simulate to 10 s step 1 ms`"), "{d}");
+}
+
+#[test]
+fn an_argument_written_with_equals_gets_the_name_value_hint() {
+    let d = errors("stimulus plant.F_dist = pulse(amplitude=5 N, period 1 s)\nsimulate to 1 s\n");
+    assert_eq!(first(&d), "3:40: expected a number, found `=`");
+    assert!(hint(&d).contains("`name value`"), "{d}");
+}
+
+#[test]
+fn a_default_experiment_without_a_step_says_the_step_is_missing() {
+    let loader = |p: &std::path::Path| {
+        let mut md = load(p)?;
+        md.default_experiment = Some(fmi2_md::DefaultExperiment {
+            start_time: None,
+            stop_time: Some(5.0),
+            tolerance: None,
+            step_size: None,
+        });
+        Ok(md)
+    };
+    let opts = dipc_dsl::CompileOptions {
+        fmu_search_path: vec![fixtures().join("fmu")],
+        load_description: &loader,
+    };
+    let d = dipc_dsl::compile_str("t.dipc", HEADER, &fixtures(), &opts).unwrap_err();
+    assert_eq!(d.items.len(), 1, "{d}");
+    assert!(
+        d.items[0]
+            .message
+            .contains("the DefaultExperiment of `plant` gives a stop time (5 s) but no step size"),
+        "{d}"
+    );
+    assert!(hint(&d).contains("simulate to 5 s step"), "{d}");
+}
