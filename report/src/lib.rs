@@ -1,12 +1,16 @@
-//! `dipc-report`, the paper-reproduction report: `report.md` plus `figures/*.png|svg`, written next to the runs.
+//! `dipc-report`, the report of the experiments in a directory: `report.md` plus
+//! `figures/*.png|svg`, written next to the runs. Every experiment gets a section of its own
+//! ([`experiment`]: runs, metrics in the units of the plan's presentation, expectations, the
+//! figures of its `plot` statements); the paper's experiments, when present, also get the
+//! reproduction sections below.
 //!
 //! [`generate`] reads what `dipc run` left in a directory ([`load`]: the plan-report JSON of each
 //! experiment and the runs' MCAP files), the paper's printed numbers ([`paper`], the one
 //! transcribed file `docs/paper/paper_numbers.json`), and writes Tables 2 and 3 next to the paper's
 //! values with generated verdicts ([`tables`]), the Monte Carlo intervals ([`stats`]), the HGO scan
 //! and the figures ([`plots`], long trajectories thinned by [`decimate`]). The format of the output
-//! is documented in `docs/report-format.md`. A missing experiment yields "not run", a failed run
-//! "failed"; neither stops the report.
+//! is documented in `docs/report-format.md`. A paper experiment that was not run gets no section;
+//! a failed run is "failed"; neither stops the report.
 
 pub mod cells;
 pub mod decimate;

@@ -13,6 +13,8 @@ mod bench;
 mod cmd;
 mod demo;
 mod fmu;
+#[cfg(test)]
+mod links;
 mod test;
 mod win64;
 mod wine;
