@@ -751,27 +751,8 @@ impl Plan {
         if self.logging.decimation == 0 {
             return bad("logging decimation must be >= 1".into());
         }
-        for p in &self.presentation.plots {
-            for v in &p.signals {
-                if !names.contains(&v.signal.instance) {
-                    return bad(format!(
-                        "plot `{}`: `{}` names an instance that is not declared",
-                        p.title, v.signal
-                    ));
-                }
-            }
-            if let Some(r) = p.runs.iter().find(|r| !run_names.contains(r)) {
-                return bad(format!("plot `{}` names an unknown run `{r}`", p.title));
-            }
-        }
-        if let Some(m) = self
-            .presentation
-            .metric_units
-            .keys()
-            .find(|m| !metric_names.contains(m))
-        {
-            return bad(format!("a display unit is given for unknown metric `{m}`"));
-        }
+        // `presentation` is not checked: the runner ignores it, and a plan edited by hand (runs
+        // or metrics removed) keeps working; readers skip names they do not find.
         // Before the run, not after it: a window the run cannot fill is a plan error.
         for m in &self.metrics {
             if let Some(w) = &m.window {
