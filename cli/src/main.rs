@@ -24,6 +24,7 @@ use fmi2_import::{Fmu, InstantiateOptions};
 mod check;
 mod info;
 mod ssp;
+mod table;
 
 #[derive(Parser)]
 #[command(
@@ -161,12 +162,17 @@ enum Cmd {
         #[arg(long = "fmu-path")]
         fmu_path: Vec<PathBuf>,
     },
-    /// Format an experiment script.
+    /// Format experiment scripts in place (as rustfmt and black do); `-` formats stdin to stdout.
     Fmt {
-        file: PathBuf,
-        /// Only check; exit 1 if the file is not formatted.
-        #[arg(long)]
+        /// Scripts to format; `-` reads a script from stdin and prints it formatted.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Change nothing; list the files that are not formatted and exit 1 if there are any.
+        #[arg(long, conflicts_with = "stdout")]
         check: bool,
+        /// Print the formatted scripts to stdout instead of rewriting them.
+        #[arg(long)]
+        stdout: bool,
     },
 }
 
@@ -187,9 +193,38 @@ fn load_plan(exp: &Path, fmu_path: &[PathBuf]) -> Result<dipc_plan::Plan> {
         fmu_search_path: search_path(fmu_path),
         load_description: &loader,
     };
+    if !exp.is_file() {
+        bail!("cannot read the script `{}`: no such file", exp.display());
+    }
     match dipc_dsl::compile_file(exp, &opts) {
         Ok(p) => Ok(p),
-        Err(d) => bail!("{d}the experiment has errors; fix them and run `dipc check` again"),
+        Err(d) => Err(Diagnosed(format!(
+            "{d}fix {} and run `dipc check` again",
+            if d.items.len() == 1 { "it" } else { "them" }
+        ))
+        .into()),
+    }
+}
+
+/// Diagnostics already rendered compiler-style (`file:line:col: error: …`): printed as they are,
+/// without a second `error:` in front.
+#[derive(Debug)]
+struct Diagnosed(String);
+
+impl std::fmt::Display for Diagnosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Diagnosed {}
+
+/// `1 run`, `2 runs`.
+fn count(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
     }
 }
 
@@ -276,7 +311,10 @@ fn main() -> std::process::ExitCode {
     match real_main() {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            match e.downcast_ref::<Diagnosed>() {
+                Some(d) => eprintln!("{d}"),
+                None => eprintln!("error: {e:#}"),
+            }
             std::process::ExitCode::from(2)
         }
     }
@@ -367,11 +405,11 @@ fn real_main() -> Result<std::process::ExitCode> {
                 return Ok(std::process::ExitCode::from(1));
             }
             println!(
-                "{}: ok ({} instances, {} runs, {} steps each; each configuration initialized and stepped once)",
+                "{}: ok ({}, {}, {} each; each configuration initialized and stepped once)",
                 exp.display(),
-                plan.instances.len(),
-                plan.runs.len(),
-                plan.step_count()
+                count(plan.instances.len(), "instance"),
+                count(plan.runs.len(), "run"),
+                count(plan.step_count() as usize, "step")
             );
             Ok(std::process::ExitCode::SUCCESS)
         }
@@ -447,25 +485,61 @@ fn real_main() -> Result<std::process::ExitCode> {
             print!("{}", summary.describe());
             Ok(std::process::ExitCode::SUCCESS)
         }
-        Cmd::Fmt { file, check } => {
-            let text = std::fs::read_to_string(&file)
+        Cmd::Fmt {
+            files,
+            check,
+            stdout,
+        } => fmt(&files, check, stdout),
+    }
+}
+
+/// `dipc fmt`: each file formatted in place (saying which changed, on stderr), or with `--check`
+/// only listed when it is not formatted (exit 1), or with `--stdout` printed; `-` is stdin to
+/// stdout. A syntax error stops at that file (exit 2) with its diagnostics.
+fn fmt(files: &[PathBuf], check: bool, stdout: bool) -> Result<std::process::ExitCode> {
+    use std::io::{Read, Write};
+    let mut unformatted = 0usize;
+    for file in files {
+        let from_stdin = file.as_os_str() == "-";
+        let (name, text) = if from_stdin {
+            let mut text = String::new();
+            std::io::stdin()
+                .read_to_string(&mut text)
+                .context("cannot read the script from stdin")?;
+            ("<stdin>".to_string(), text)
+        } else {
+            let text = std::fs::read_to_string(file)
                 .with_context(|| format!("cannot read `{}`", file.display()))?;
-            let formatted = match dipc_dsl::format_str(&file.display().to_string(), &text) {
-                Ok(f) => f,
-                Err(d) => bail!("{d}cannot format a script with syntax errors"),
-            };
-            if check {
-                if formatted != text {
-                    println!("{}: not formatted (run `dipc fmt` on it)", file.display());
-                    return Ok(std::process::ExitCode::from(1));
-                }
-            } else if formatted != text {
-                std::fs::write(&file, formatted)
-                    .with_context(|| format!("cannot write `{}`", file.display()))?;
+            (file.display().to_string(), text)
+        };
+        let formatted = match dipc_dsl::format_str(&name, &text) {
+            Ok(f) => f,
+            Err(d) => {
+                return Err(
+                    Diagnosed(format!("{d}cannot format `{name}`: it has syntax errors")).into(),
+                )
             }
-            Ok(std::process::ExitCode::SUCCESS)
+        };
+        if check {
+            if formatted != text {
+                unformatted += 1;
+                println!("{name}: not formatted");
+            }
+        } else if stdout || from_stdin {
+            std::io::stdout()
+                .write_all(formatted.as_bytes())
+                .context("cannot write to stdout")?;
+        } else if formatted != text {
+            std::fs::write(file, formatted)
+                .with_context(|| format!("cannot write `{}`", file.display()))?;
+            eprintln!("reformatted {name}");
         }
     }
+    if unformatted > 0 {
+        println!("{unformatted} file(s) not formatted; `dipc fmt FILE...` rewrites them");
+        return Ok(std::process::ExitCode::from(1));
+    }
+    Ok(std::process::ExitCode::SUCCESS)
 }
 
 fn run(
@@ -538,10 +612,12 @@ fn run(
     }
     let report = report?;
     let json_path = out.join(format!("{}.metrics.json", plan.name));
+    let mut results = report.results();
+    results.presentation = plan.presentation.clone();
     // Atomically: `--resume` after a kill must find the old file or the new one, never half.
-    merge::write_atomically(&json_path, &report.results().to_json())?;
+    merge::write_atomically(&json_path, &results.to_json())?;
     if !quiet {
-        print!("{}", report.table());
+        print!("{}", table::run_table(&plan, &report));
     }
     for r in &report.runs {
         match &r.status {
@@ -567,9 +643,7 @@ fn run(
                 "expectation failed for run `{}`: {} (actual {})",
                 e.run,
                 e.text,
-                e.actual
-                    .map(dipc_runner::exec::format_metric)
-                    .unwrap_or_else(|| "not computed".into())
+                table::expectation_actual(&plan, &e.metric, e.actual)
             );
         }
     }
@@ -667,6 +741,7 @@ mod tests {
                     labels: Default::default(),
                 })
                 .collect(),
+            presentation: Default::default(),
         }
     }
 

@@ -141,8 +141,19 @@ fn syntax_error(
     at: usize,
     e: &pest::error::Error<Rule>,
 ) -> Diagnostic {
+    // The `item` rule may match nothing, so pest places the error at the start of the line and
+    // lists what may start one; the attempts know how far a statement really got.
+    // A misspelt keyword (`sett`) gets no further than its own word: report it as a whole.
+    let attempts = e.parse_attempts();
+    let first_word = file.text[(base + at).min(file.text.len())..]
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(0);
+    let further = attempts
+        .as_ref()
+        .filter(|a| a.max_position > at + first_word);
+    let at = further.map_or(at, |a| a.max_position);
     let abs = base + at;
-    let rest = &file.text[abs..];
+    let rest = &file.text[abs.min(file.text.len())..];
     let found = found_token(rest);
     let len = match found {
         Found::Token(t) => t.len(),
@@ -154,14 +165,28 @@ fn syntax_error(
             words.push(w);
         }
     };
-    if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
-        for r in positives {
-            if let Some(w) = rule_words(*r) {
-                push(w.to_string());
+    match further {
+        Some(a) => {
+            for cs in a.call_stacks() {
+                // Inside a statement, another statement's keyword is never what is missing.
+                if let Some(w) = cs.deepest.get_rule().and_then(|r| rule_words(*r)) {
+                    if !is_statement_kw(w) {
+                        push(w.to_string());
+                    }
+                }
+            }
+        }
+        None => {
+            if let pest::error::ErrorVariant::ParsingError { positives, .. } = &e.variant {
+                for r in positives {
+                    if let Some(w) = rule_words(*r) {
+                        push(w.to_string());
+                    }
+                }
             }
         }
     }
-    if let Some(attempts) = e.parse_attempts() {
+    if let Some(attempts) = &attempts {
         for t in attempts.expected_tokens() {
             // `ParsingToken` is not exported; its Display is the literal for sensitive tokens.
             if let Some(w) = token_words(&t.to_string()) {
@@ -179,9 +204,10 @@ fn syntax_error(
         words.retain(|w| !matches!(w.as_str(), "`(`" | "`+`" | "`-`"));
     }
     let keywords: Vec<&String> = words.iter().filter(|w| is_statement_kw(w)).collect();
-    if keywords.len() > 3 {
-        words.retain(|w| !is_statement_kw(w));
-        words.insert(0, STATEMENTS.to_string());
+    if keywords.len() > 3 || words.iter().any(|w| w == STATEMENTS) {
+        // At the start of a line only a statement or a comment can come: say it once.
+        words.clear();
+        words.push(STATEMENTS.to_string());
     }
     let expected = match words.len() {
         0 => "something else".to_string(),
@@ -203,7 +229,7 @@ fn syntax_error(
     d
 }
 
-const STATEMENTS: &str = "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `variant`, `sweep`, `repeat`, `include`) or a comment";
+const STATEMENTS: &str = "a statement (`fmu`, `set`, `connect`, `stimulus`, `at`, `every`, `simulate`, `log`, `metric`, `expect`, `plot`, `variant`, `sweep`, `repeat`, `include`) or a comment";
 
 fn is_statement_kw(w: &str) -> bool {
     matches!(
@@ -222,6 +248,7 @@ fn is_statement_kw(w: &str) -> bool {
             | "`variant`"
             | "`sweep`"
             | "`repeat`"
+            | "`plot`"
     )
 }
 
@@ -250,7 +277,58 @@ fn found_token(rest: &str) -> Found<'_> {
     }
 }
 
+/// Words people write for a statement the language spells differently.
+const OTHER_WORDS: [(&str, &str); 8] = [
+    (
+        "run",
+        "`simulate to 10 s step 1 ms` sets the run; `dipc run FILE` runs it",
+    ),
+    (
+        "param",
+        "parameters are set with `set instance.variable = value`",
+    ),
+    (
+        "parameter",
+        "parameters are set with `set instance.variable = value`",
+    ),
+    (
+        "let",
+        "parameters are set with `set instance.variable = value`",
+    ),
+    (
+        "import",
+        "other scripts are included with `include \"file.dipc\"`",
+    ),
+    (
+        "assert",
+        "checks on metrics are written `expect METRIC < VALUE`",
+    ),
+    (
+        "instance",
+        "FMU instances are declared with `fmu NAME = \"file.fmu\"`",
+    ),
+    ("sim", "did you mean `simulate`?"),
+];
+
 fn syntax_hint(rest: &str, words: &[String]) -> Option<String> {
+    if words.iter().any(|w| w == STATEMENTS) {
+        let word = rest
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .next()
+            .unwrap_or("");
+        if let Some((_, h)) = OTHER_WORDS.iter().find(|(w, _)| *w == word) {
+            return Some(h.to_string());
+        }
+    }
+    if rest.starts_with(":=") && words.iter().any(|w| w == "`=`") {
+        return Some("values are given with `=`: `set plant.m0 = 1 kg`".into());
+    }
+    if rest.starts_with('=') && words.iter().any(|w| w == "a number") {
+        return Some(
+            "arguments are written `name value`, without `=`: `pulse(amplitude 5 N, period 40 s)`"
+                .into(),
+        );
+    }
     if rest.starts_with('"') && !rest.lines().next().unwrap_or("")[1..].contains('"') {
         return Some("strings end on the line they start: add the closing `\"`".into());
     }
@@ -303,7 +381,10 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::log_file => "`to`",
         Rule::log_every => "`every`",
         Rule::log_none => "`none`",
-        Rule::expect_for => "`for`",
+        Rule::expect_for | Rule::plot_for => "`for`",
+        Rule::run_sel | Rule::label_sel => {
+            "a run selector (a variant, `var=value` of a sweep or a quoted run name)"
+        }
         Rule::set_stmt => "`set`",
         Rule::block_body => "`set`",
         _ => return None,
@@ -560,6 +641,7 @@ fn meaningful<'i>(p: Pair<'i, Rule>) -> impl Iterator<Item = Pair<'i, Rule>> {
                 | Rule::kw_in
                 | Rule::kw_repeat
                 | Rule::kw_seeds
+                | Rule::kw_plot
                 | Rule::arrow
         )
     })
@@ -716,10 +798,7 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
                 },
             };
             let v = quantity(i.next().expect("grammar: expect value"), base);
-            let runs = i
-                .next()
-                .map(|f| meaningful(f).map(|r| ident(r, base)).collect())
-                .unwrap_or_default();
+            let runs = i.next().map(|f| run_sels(f, base)).unwrap_or_default();
             Stmt::Expect {
                 subject,
                 op,
@@ -790,8 +869,50 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
             let last = uint(i.next().expect("grammar: last seed"), base);
             Stmt::Repeat { first, last }
         }
+        Rule::plot_stmt => {
+            let mut title = None;
+            let mut signals = Vec::new();
+            let mut runs = Vec::new();
+            for c in meaningful(p) {
+                match c.as_rule() {
+                    Rule::string => title = Some(string(c, base)),
+                    Rule::plot_for => runs = run_sels(c, base),
+                    _ => signals.push(var_path(c, base)),
+                }
+            }
+            Stmt::Plot {
+                title: title.expect("grammar: plot title"),
+                signals,
+                runs,
+            }
+        }
         other => unreachable!("grammar: unexpected statement rule {other:?}"),
     }
+}
+
+/// The selectors of a `for` clause (`expect_for`, `plot_for`).
+fn run_sels(p: Pair<'_, Rule>, base: usize) -> Vec<RunSel> {
+    meaningful(p)
+        .map(|sel| {
+            let c = sel.into_inner().next().expect("grammar: run selector");
+            match c.as_rule() {
+                Rule::string => RunSel::Name(string(c, base)),
+                Rule::label_sel => {
+                    let mut i = c.into_inner();
+                    let key = ident(i.next().expect("grammar: label key"), base);
+                    let v = i.next().expect("grammar: label value");
+                    RunSel::Label {
+                        key,
+                        value: Spanned {
+                            span: span(&v, base),
+                            node: v.as_str().to_string(),
+                        },
+                    }
+                }
+                _ => RunSel::Variant(ident(c, base)),
+            }
+        })
+        .collect()
 }
 
 fn conn_option(p: Pair<'_, Rule>, base: usize) -> ConnOption {

@@ -15,8 +15,11 @@ pub mod binding;
 use serde::{Deserialize, Serialize};
 
 pub mod hash;
+pub mod presentation;
 pub mod results;
 pub mod shard;
+
+pub use presentation::{DisplayUnit, Plot, PlotSignal, Presentation};
 
 /// Version of the plan format, bumped on any incompatible change.
 pub const PLAN_VERSION: u32 = 1;
@@ -54,6 +57,9 @@ pub struct Plan {
     pub expectations: Vec<Expectation>,
     /// The runs to execute: at least one. Variants, sweep points and seed repetitions, expanded.
     pub runs: Vec<Run>,
+    /// Plots and display units for people ([`presentation`]); the runner ignores it.
+    #[serde(default, skip_serializing_if = "Presentation::is_empty")]
+    pub presentation: Presentation,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -918,6 +924,8 @@ impl Plan {
         if self.logging.decimation == 0 {
             return bad("logging decimation must be >= 1".into());
         }
+        // `presentation` is not checked: the runner ignores it, and a plan edited by hand (runs
+        // or metrics removed) keeps working; readers skip names they do not find.
         // Before the run, not after it: a window the run cannot fill is a plan error.
         for m in &self.metrics {
             if let Some(w) = &m.window {
@@ -972,6 +980,7 @@ mod tests {
                 seed_offset: 0,
                 labels: Default::default(),
             }],
+            presentation: Default::default(),
         }
     }
 

@@ -30,6 +30,10 @@ pub struct Results {
     /// of one plan wherever they ran. Empty in files written before it existed.
     #[serde(default)]
     pub plan_hash: String,
+    /// The plan's plots and display units (`crate::Presentation`), for the report; left out when
+    /// empty.
+    #[serde(default, skip_serializing_if = "crate::Presentation::is_empty")]
+    pub presentation: crate::Presentation,
     /// Version of the runner that wrote the file.
     #[serde(default)]
     pub runner_version: String,
@@ -204,6 +208,7 @@ mod tests {
             metrics: vec!["b".into(), "a".into()],
             plan: "p".into(),
             plan_hash: "sha256:0".into(),
+            presentation: Default::default(),
             runner_version: "0".into(),
             runs: vec![RunResult {
                 error: None,
