@@ -11,30 +11,8 @@
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
+use dipc_plan::pattern::glob;
 use dipc_runner::runfiles::{read_fmu_channels, FmuChannel, Kind, Values};
-
-/// `*` matches any run of characters, `?` one, over `instance.variable`.
-fn glob(pattern: &str, name: &str) -> bool {
-    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
-    let (mut i, mut j, mut star, mut mark) = (0, 0, None, 0);
-    while j < n.len() {
-        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
-            i += 1;
-            j += 1;
-        } else if i < p.len() && p[i] == '*' {
-            star = Some(i);
-            mark = j;
-            i += 1;
-        } else if let Some(s) = star {
-            i = s + 1;
-            mark += 1;
-            j = mark;
-        } else {
-            return false;
-        }
-    }
-    p[i..].iter().all(|&c| c == '*')
-}
 
 /// One cell of a numeric column.
 fn number(kind: Kind, x: f64) -> String {

@@ -15,6 +15,7 @@ pub mod binding;
 use serde::{Deserialize, Serialize};
 
 pub mod hash;
+pub mod pattern;
 pub mod presentation;
 pub mod results;
 pub mod shard;

@@ -297,19 +297,6 @@ impl RunReport {
     }
 }
 
-/// Metric values for people: `inf` for "did not settle".
-pub fn format_metric(v: f64) -> String {
-    if v.is_infinite() {
-        if v > 0.0 { "inf" } else { "-inf" }.into()
-    } else if v.is_nan() {
-        "nan".into()
-    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
-        format!("{v:.4e}")
-    } else {
-        format!("{v:.4}")
-    }
-}
-
 fn once_per_process(fmu: &Fmu) -> bool {
     fmu.description()
         .co_simulation

@@ -8,40 +8,9 @@ use crate::diag::truncate;
 use crate::units::{self, DIMENSIONLESS};
 use dipc_plan as plan;
 use dipc_plan::binding::{self, BindingError, Driver};
+use dipc_plan::pattern::{glob, is_glob};
 use fmi2_md::{BaseType, Causality};
 use std::collections::BTreeMap;
-
-/// `*` matches any run of characters, `?` one character.
-fn glob(pattern: &str, name: &str) -> bool {
-    let p: Vec<char> = pattern.chars().collect();
-    let n: Vec<char> = name.chars().collect();
-    let (mut i, mut j) = (0, 0);
-    let (mut star, mut mark) = (None, 0);
-    while j < n.len() {
-        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
-            i += 1;
-            j += 1;
-        } else if i < p.len() && p[i] == '*' {
-            star = Some(i);
-            mark = j;
-            i += 1;
-        } else if let Some(s) = star {
-            i = s + 1;
-            mark += 1;
-            j = mark;
-        } else {
-            return false;
-        }
-    }
-    while i < p.len() && p[i] == '*' {
-        i += 1;
-    }
-    i == p.len()
-}
-
-fn is_glob(s: &str) -> bool {
-    s.contains('*') || s.contains('?')
-}
 
 /// For a pattern with one `*`: the part of `name` the star stands for.
 fn star_capture<'n>(pattern: &str, name: &'n str) -> Option<&'n str> {
