@@ -33,7 +33,11 @@ fn an_unknown_statement_lists_the_statements_once_with_a_hint_for_known_other_wo
 #[test]
 fn an_argument_written_with_equals_gets_the_name_value_hint() {
     let d = errors("stimulus plant.F_dist = pulse(amplitude=5 N, period 1 s)\nsimulate to 1 s\n");
-    assert_eq!(first(&d), "3:40: expected a number, found `=`");
+    // A call argument's value is a number, or (a table's) a quoted string or a name.
+    assert_eq!(
+        first(&d),
+        "3:40: expected a number, a quoted string or a name, found `=`"
+    );
     assert!(hint(&d).contains("`name value`"), "{d}");
 }
 
