@@ -57,5 +57,8 @@ fn check_counts_one_instance_in_the_singular() {
     .unwrap();
     let (code, out, err) = dipc(&["check", "one.dipc"], dir.path());
     assert_eq!(code, Some(0), "{err}");
-    assert_eq!(out, "one.dipc: ok (1 instance, 1 run, 2 steps each)\n");
+    assert_eq!(
+        out,
+        "one.dipc: ok (1 instance, 1 run, 2 steps each; each configuration initialized and stepped once)\n"
+    );
 }
