@@ -187,7 +187,7 @@ def test_decimation_leaves_the_metrics_json_bit_identical(plant_fmu, controller_
     plan["metrics"] = metric_defs("plant", ["theta0", "theta1", "theta2"])
     plan["expectations"] = [{"metric": "rmse_theta1", "op": "lt", "value": 1.0, "runs": [],
                              "text": "rmse_theta1 < 1"}]
-    texts, rows = {}, {}
+    texts, rows, hashes = {}, {}, {}
     for every in (1, 7):
         p = copy.deepcopy(plan)
         p["logging"]["decimation"] = every
@@ -195,12 +195,15 @@ def test_decimation_leaves_the_metrics_json_bit_identical(plant_fmu, controller_
         dipc.run(write_plan(tmp_path / f"p{every}.json", p), out)
         report = load_metrics(out, p)
         rows[every] = len(read_run(out / p["logging"]["file"].replace("{run}", "a")).fmu["plant"].t)
-        # Only the MCAP paths (in the output directory) may differ.
+        # Only the MCAP paths (in the output directory) and the plan's content hash (the
+        # decimation is part of the plan) may differ.
         for r in report["runs"]:
             assert r["mcap"].startswith(str(out))
             r["mcap"] = r["mcap"][len(str(out)):]
+        hashes[every] = report.pop("plan_hash")
         texts[every] = json.dumps(report, sort_keys=True)
     assert rows[1] == 3001 and rows[7] == 3000 // 7 + 1, rows
+    assert hashes[1].startswith("sha256:") and hashes[1] != hashes[7], hashes
     assert texts[1] == texts[7]
     metrics = json.loads(texts[1])["runs"][0]["metrics"]
     assert len(metrics) == len(plan["metrics"]) and all(v is not None for v in metrics.values())
