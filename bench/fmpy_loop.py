@@ -122,7 +122,8 @@ def main():
     print(
         json.dumps(
             {
-                "fmpy_version": fmpy.__version__,
+                "tool": "fmpy",
+                "version": fmpy.__version__,
                 "python": platform.python_version(),
                 "trials": trials,
             }

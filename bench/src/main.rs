@@ -16,7 +16,7 @@ use dipc_bench::alloc::{self, CountingAlloc};
 use dipc_bench::direct::{self, InProcessLoop};
 use dipc_bench::exp::{self, ExecTiming};
 use dipc_bench::stats::{repeat, Summary};
-use dipc_bench::{fmpy, fmu_step, plans};
+use dipc_bench::{fmu_step, peers, plans};
 use dipc_runner::mcap_log::{ChunkCompression, McapOptions, MessageEncoding};
 use fmi2_import::Fmu;
 
@@ -36,12 +36,12 @@ struct Args {
     /// <workspace>/target/fmu).
     #[arg(long)]
     fmu_dir: Option<PathBuf>,
-    /// Python interpreter with fmpy (default: <workspace>/.venv/bin/python).
+    /// Python interpreter with fmpy and libcosimpy (default: <workspace>/.venv/bin/python).
     #[arg(long)]
     python: Option<PathBuf>,
-    /// Skip the fmpy comparison.
-    #[arg(long)]
-    no_fmpy: bool,
+    /// Skip the peer masters (fmpy, libcosim).
+    #[arg(long, alias = "no-fmpy")]
+    no_peers: bool,
     /// Where the MCAP files of timed runs are written (and deleted).
     #[arg(long)]
     scratch: Option<PathBuf>,
@@ -256,6 +256,16 @@ fn real_main() -> Result<()> {
         r.skip("runner, in-process loop, fmpy", &why);
         r.target("runner ≥ 1000× real time with logging", "-".into(), None);
         r.target("runner ≤ 1.5× in-process loop time", "-".into(), None);
+        r.target(
+            "MCAP (zstd) run ≤ 1.3× the run without MCAP",
+            "-".into(),
+            None,
+        );
+        r.target(
+            "runner without MCAP ≤ 1.6× in-process loop time",
+            "-".into(),
+            None,
+        );
         r.target("runner ≥ 20× faster than fmpy loop", "-".into(), None);
     }
 
@@ -494,6 +504,12 @@ fn closed_loop(
             1e6 * H * (1.0 / rt.median - 1.0 / bare.median)
         ),
     );
+    let mcap_ratio = bare.median / rt.median;
+    r.row(
+        "  runner time with MCAP / without",
+        format!("{mcap_ratio:.2}×"),
+        "issue 17 goal 2: ≤ 1.3×".into(),
+    );
     let load_ms = repeat(0, b.run_trials, || exp::time_load(&plan).map(|s| s * 1e3))?;
     r.row(
         "  loading both FMUs (unzip, sha256, dlopen) per execute",
@@ -584,16 +600,52 @@ fn closed_loop(
         format!("{time_ratio:.2}×"),
         String::new(),
     );
+    let bare_ratio = inproc.median / bare.median;
+    r.row(
+        "  runner time without MCAP / in-process time",
+        format!("{bare_ratio:.2}×"),
+        "issue 17 goal 3: ≤ 1.6×".into(),
+    );
 
+    // The peers, each on the same closed loop over the same horizon, in this run.
     let mut vs_fmpy = None;
-    if args.no_fmpy {
-        r.skip("fmpy loop", "--no-fmpy");
-    } else {
-        let script = ws.join("bench/fmpy_loop.py");
-        let res = fmpy::find_python(ws, args.python.as_deref()).and_then(|py| {
-            fmpy::run(
-                &py,
-                &script,
+    let peers: [(&str, &str, peers::ExtraArgs, &str); 3] = [
+        (
+            "fmpy",
+            "bench/fmpy_loop.py",
+            &[],
+            "FMU2Slave loop in Python, no logging",
+        ),
+        (
+            "libcosim",
+            "bench/libcosim_loop.py",
+            &["--observer", "none"],
+            "C++ fixed-step master, no observer",
+        ),
+        (
+            "libcosim",
+            "bench/libcosim_loop.py",
+            &["--observer", "file"],
+            "C++ fixed-step master + file observer (CSV of every variable)",
+        ),
+    ];
+    let python = peers::find_python(ws, args.python.as_deref());
+    for (tool, script, extra, what) in peers {
+        if args.no_peers {
+            r.skip(&format!("{tool} ({what})"), "--no-peers");
+            continue;
+        }
+        let py = match &python {
+            Ok(py) => py,
+            Err(e) => {
+                r.skip(&format!("{tool} ({what})"), &e.to_string());
+                continue;
+            }
+        };
+        let res = {
+            peers::run(
+                py,
+                &ws.join(script),
                 plant_path,
                 ctrl_path,
                 b.fmpy_stop,
@@ -601,8 +653,9 @@ fn closed_loop(
                 b.fmpy_trials,
                 plans::LAW_FLQR,
                 plans::ESTIMATOR_HGO_KALMAN,
+                extra,
             )
-        });
+        };
         match res {
             Ok(f) => {
                 let s = Summary::of(
@@ -611,24 +664,33 @@ fn closed_loop(
                         .map(|w| f.steps as f64 * H / w)
                         .collect::<Vec<_>>(),
                 )
-                .expect("fmpy trials");
+                .expect("peer trials");
                 r.row(
-                    &format!(
-                        "fmpy {} FMU2Slave loop ({} s, no logging)",
-                        f.fmpy_version, b.fmpy_stop
-                    ),
+                    &format!("{tool} {} ({what}; {} s)", f.tool_version, b.fmpy_stop),
                     pm(&s, "×RT", 1),
                     format!("Python {}", f.python_version),
                 );
+                // Logging against logging where the peer logs; the runner's full MCAP
+                // against a peer that logs nothing is the conservative comparison.
+                let logs = extra.contains(&"file");
                 let ratio = rt.median / s.median;
                 r.row(
-                    "  runner speed / fmpy speed",
+                    &format!("  runner with MCAP / {tool} speed"),
                     format!("{ratio:.1}×"),
-                    String::new(),
+                    if logs {
+                        "both write every output at every step".into()
+                    } else {
+                        format!(
+                            "runner without MCAP / {tool}: {:.1}×",
+                            bare.median / s.median
+                        )
+                    },
                 );
-                vs_fmpy = Some(ratio);
+                if tool == "fmpy" {
+                    vs_fmpy = Some(ratio);
+                }
             }
-            Err(e) => r.skip("fmpy loop", &e.to_string()),
+            Err(e) => r.skip(&format!("{tool} ({what})"), &e.to_string()),
         }
     }
     r.target(
@@ -640,6 +702,16 @@ fn closed_loop(
         "runner ≤ 1.5× in-process loop time",
         format!("{time_ratio:.2}×"),
         Some(time_ratio <= 1.5),
+    );
+    r.target(
+        "MCAP (zstd) run ≤ 1.3× the run without MCAP",
+        format!("{mcap_ratio:.2}×"),
+        Some(mcap_ratio <= 1.3),
+    );
+    r.target(
+        "runner without MCAP ≤ 1.6× in-process loop time",
+        format!("{bare_ratio:.2}×"),
+        Some(bare_ratio <= 1.6),
     );
     r.target(
         "runner ≥ 20× faster than fmpy loop",

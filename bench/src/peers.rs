@@ -1,32 +1,40 @@
-//! The fmpy baseline: runs `bench/fmpy_loop.py` (fmpy's `FMU2Slave` in a Python loop) with the
-//! project's Python and reads the per-trial wall times it prints as JSON.
+//! The peer masters of the bench: fmpy's `FMU2Slave` in a Python loop (`bench/fmpy_loop.py`) and
+//! OSP libcosim's C++ fixed-step master through libcosimpy (`bench/libcosim_loop.py`, with or
+//! without its file observer). Each script drives the same two FMUs over the same closed loop with
+//! the project's Python and prints one JSON report (tool version, Python version, per-trial wall
+//! time of the step loop); [`run`] starts it and [`parse_report`] reads it.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Why the fmpy baseline did not produce numbers (the bench reports it and goes on).
+/// Why a peer baseline did not produce numbers (the bench reports it and goes on).
 #[derive(Debug, thiserror::Error)]
-pub enum FmpyError {
-    #[error("no Python with fmpy found (looked for {0}); pass --python")]
+pub enum PeerError {
+    #[error("no Python found (looked for {0}); pass --python")]
     NoPython(String),
-    #[error("fmpy skipped: {0}")]
+    #[error("skipped: {0}")]
     Skipped(String),
     #[error("cannot run {python}: {source}")]
     Spawn {
         python: String,
         source: std::io::Error,
     },
-    #[error("fmpy_loop.py failed ({status}): {stderr}")]
-    Failed { status: String, stderr: String },
-    #[error("fmpy_loop.py printed something that is not its JSON report: {0}")]
+    #[error("{script} failed ({status}): {stderr}")]
+    Failed {
+        script: String,
+        status: String,
+        stderr: String,
+    },
+    #[error("the script printed something that is not its JSON report: {0}")]
     BadOutput(String),
 }
 
-/// What fmpy reported.
+/// What a peer script reported.
 #[derive(Debug, Clone)]
-pub struct FmpyTiming {
+pub struct PeerTiming {
     pub python: PathBuf,
-    pub fmpy_version: String,
+    /// The version of the peer tool (fmpy, libcosimpy).
+    pub tool_version: String,
     pub python_version: String,
     /// Wall seconds of the step loop, one per trial.
     pub wall_s: Vec<f64>,
@@ -34,7 +42,7 @@ pub struct FmpyTiming {
 }
 
 /// `explicit`, else `<workspace>/.venv/bin/python` (the venv tests/run_python.sh creates).
-pub fn find_python(workspace: &Path, explicit: Option<&Path>) -> Result<PathBuf, FmpyError> {
+pub fn find_python(workspace: &Path, explicit: Option<&Path>) -> Result<PathBuf, PeerError> {
     if let Some(p) = explicit {
         return Ok(p.to_path_buf());
     }
@@ -42,23 +50,23 @@ pub fn find_python(workspace: &Path, explicit: Option<&Path>) -> Result<PathBuf,
     if venv.is_file() {
         Ok(venv)
     } else {
-        Err(FmpyError::NoPython(venv.display().to_string()))
+        Err(PeerError::NoPython(venv.display().to_string()))
     }
 }
 
 /// Parse the script's JSON report.
-pub fn parse_report(python: &Path, stdout: &str) -> Result<FmpyTiming, FmpyError> {
+pub fn parse_report(python: &Path, stdout: &str) -> Result<PeerTiming, PeerError> {
     let line = stdout
         .lines()
         .rev()
         .find(|l| l.trim_start().starts_with('{'));
     let v: serde_json::Value = line
         .and_then(|l| serde_json::from_str(l).ok())
-        .ok_or_else(|| FmpyError::BadOutput(stdout.chars().take(300).collect()))?;
+        .ok_or_else(|| PeerError::BadOutput(stdout.chars().take(300).collect()))?;
     if let Some(why) = v.get("skipped").and_then(|s| s.as_str()) {
-        return Err(FmpyError::Skipped(why.to_string()));
+        return Err(PeerError::Skipped(why.to_string()));
     }
-    let bad = || FmpyError::BadOutput(v.to_string().chars().take(300).collect());
+    let bad = || PeerError::BadOutput(v.to_string().chars().take(300).collect());
     let trials = v.get("trials").and_then(|t| t.as_array()).ok_or_else(bad)?;
     let wall_s = trials
         .iter()
@@ -71,16 +79,19 @@ pub fn parse_report(python: &Path, stdout: &str) -> Result<FmpyTiming, FmpyError
         .and_then(|s| s.as_u64())
         .ok_or_else(bad)?;
     let text = |k: &str| v.get(k).and_then(|s| s.as_str()).unwrap_or("?").to_string();
-    Ok(FmpyTiming {
+    Ok(PeerTiming {
         python: python.to_path_buf(),
-        fmpy_version: text("fmpy_version"),
+        tool_version: text("version"),
         python_version: text("python"),
         wall_s,
         steps,
     })
 }
 
-/// Run the fmpy loop `trials` times over `stop` seconds.
+/// A peer's command line beyond the loop's common arguments (e.g. `["--observer", "file"]`).
+pub type ExtraArgs<'a> = &'a [&'a str];
+
+/// Run a peer script `trials` times over `stop` seconds of the closed loop.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     python: &Path,
@@ -92,7 +103,8 @@ pub fn run(
     trials: usize,
     law: i32,
     estimator: i32,
-) -> Result<FmpyTiming, FmpyError> {
+    extra: ExtraArgs,
+) -> Result<PeerTiming, PeerError> {
     let out = Command::new(python)
         .arg(script)
         .args(["--plant", &plant.display().to_string()])
@@ -105,15 +117,17 @@ pub fn run(
             "--estimator",
             &estimator.to_string(),
         ])
+        .args(extra)
         .output()
-        .map_err(|e| FmpyError::Spawn {
+        .map_err(|e| PeerError::Spawn {
             python: python.display().to_string(),
             source: e,
         })?;
     if !out.status.success() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
-        return Err(FmpyError::Failed {
+        return Err(PeerError::Failed {
+            script: script.display().to_string(),
             status: out.status.to_string(),
             stderr: tail.into_iter().rev().collect::<Vec<_>>().join("\n"),
         });
@@ -127,19 +141,19 @@ mod tests {
 
     #[test]
     fn a_report_with_trials_is_parsed() {
-        let s = "noise\n{\"fmpy_version\": \"0.3.20\", \"python\": \"3.12.1\", \"trials\": \
+        let s = "noise\n{\"version\": \"0.3.20\", \"python\": \"3.12.1\", \"trials\": \
                  [{\"wall_s\": 1.5, \"steps\": 10000}, {\"wall_s\": 1.25, \"steps\": 10000}]}\n";
         let r = parse_report(Path::new("py"), s).unwrap();
         assert_eq!(r.wall_s, vec![1.5, 1.25]);
         assert_eq!(r.steps, 10_000);
-        assert_eq!(r.fmpy_version, "0.3.20");
+        assert_eq!(r.tool_version, "0.3.20");
     }
 
     #[test]
     fn a_skip_report_is_a_skip_not_numbers() {
         let e = parse_report(Path::new("py"), "{\"skipped\": \"no fmpy\"}").unwrap_err();
         assert!(
-            matches!(e, FmpyError::Skipped(ref m) if m == "no fmpy"),
+            matches!(e, PeerError::Skipped(ref m) if m == "no fmpy"),
             "{e}"
         );
     }
@@ -148,7 +162,7 @@ mod tests {
     fn output_without_json_is_rejected() {
         assert!(matches!(
             parse_report(Path::new("py"), "Traceback ...").unwrap_err(),
-            FmpyError::BadOutput(_)
+            PeerError::BadOutput(_)
         ));
     }
 }
