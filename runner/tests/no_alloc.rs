@@ -5,39 +5,14 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use common::*;
 use dipc_plan::*;
 use dipc_runner::column::{Column, Retention};
 use dipc_runner::master::{simulate, simulate_with, RunContext};
-
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting::Counting = counting::Counting;
 
 /// A loop with everything the step path does: three instances, a noisy connection with gain,
 /// set and add stimuli, periodic events on a held input, metrics, decimated logging,
@@ -118,8 +93,7 @@ fn count_allocations_as(plan: &Plan, logging_on: bool, stream: bool) -> usize {
             ..Default::default()
         },
     };
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
+    counting::start();
     let r = if stream {
         let done = std::sync::Arc::new(AtomicBool::new(false));
         let mut reader = None;
@@ -155,12 +129,12 @@ fn count_allocations_as(plan: &Plan, logging_on: bool, stream: bool) -> usize {
     } else {
         simulate(plan, &plan.runs[0], &ctx).unwrap()
     };
-    COUNTING.store(false, Ordering::SeqCst);
+    counting::stop();
     assert!(r.failure.is_none(), "{:?}", r.failure);
     assert_eq!(r.trace.completed, Some(plan.step_count()));
     if stream {
         assert!(r.trace.logged("c", "y").is_none(), "a ring keeps no rows");
-        return ALLOCS.load(Ordering::SeqCst);
+        return counting::count();
     }
     // The events ran: `c` starts at rest with u = 0, so only they can move its state.
     let y_c = r.trace.logged("c", "y").unwrap();
@@ -179,7 +153,7 @@ fn count_allocations_as(plan: &Plan, logging_on: bool, stream: bool) -> usize {
         0
     };
     assert_eq!(r.trace.messages.len(), expected);
-    ALLOCS.load(Ordering::SeqCst)
+    counting::count()
 }
 
 // One test function: the counter is global, parallel tests would disturb it.

@@ -7,39 +7,13 @@
 mod common;
 mod probe;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use common::*;
 use dipc_plan::*;
 use dipc_runner::master::{simulate, RunContext, RunResult};
 use probe::*;
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting::Counting = counting::Counting;
 
 fn event(variable: &str, action: EventAction, value: Value, when: EventTimes) -> Event {
     Event {
@@ -101,12 +75,11 @@ fn run(stop: f64) -> (RunResult, usize) {
         progress: None,
         instantiate: Default::default(),
     };
-    ALLOCS.store(0, Ordering::Relaxed);
-    COUNTING.store(true, Ordering::Relaxed);
+    counting::start();
     let r = simulate(&plan, &plan.runs[0], &ctx).unwrap();
-    COUNTING.store(false, Ordering::Relaxed);
+    counting::stop();
     assert!(r.failure.is_none(), "{:?}", r.failure);
-    (r, ALLOCS.load(Ordering::Relaxed))
+    (r, counting::count())
 }
 
 /// One test (the allocation counter is global, so no other test may run beside it).

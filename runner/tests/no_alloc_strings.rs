@@ -5,39 +5,13 @@
 mod common;
 mod probe;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use common::*;
 use dipc_plan::*;
 use dipc_runner::master::{simulate, RunContext};
 use probe::*;
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting::Counting = counting::Counting;
 
 fn count_allocations(stop: f64, alg: Algorithm) -> usize {
     let mut plan = probe_plan(&["a", "b"], stop, 0.01);
@@ -56,10 +30,9 @@ fn count_allocations(stop: f64, alg: Algorithm) -> usize {
         progress: None,
         instantiate: Default::default(),
     };
-    ALLOCS.store(0, Ordering::Relaxed);
-    COUNTING.store(true, Ordering::Relaxed);
+    counting::start();
     let r = simulate(&plan, &plan.runs[0], &ctx).unwrap();
-    COUNTING.store(false, Ordering::Relaxed);
+    counting::stop();
     assert!(r.failure.is_none(), "{:?}", r.failure);
     // The run did carry changing Strings through the connection.
     let li = r
@@ -74,7 +47,7 @@ fn count_allocations(stop: f64, alg: Algorithm) -> usize {
     let n = (stop / 0.01).round() as usize - usize::from(alg == Algorithm::Jacobi);
     let got = li.string(j, last).unwrap();
     assert_eq!(got, format!("n={n}{}", "+".repeat(n % 4)), "{alg:?}");
-    ALLOCS.load(Ordering::Relaxed)
+    counting::count()
 }
 
 #[test]

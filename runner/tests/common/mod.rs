@@ -10,6 +10,8 @@ use std::sync::OnceLock;
 
 use dipc_plan::*;
 
+pub mod counting;
+
 /// The modelDescription of the `fixtures/lag_fmu.c` FMU (the importer's test FMU, shared with
 /// `fmi2-import`'s doctest).
 pub const LAG_XML: &str =
