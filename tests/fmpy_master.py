@@ -55,6 +55,9 @@ def signal_value(sig: dict, t: float) -> float:
         return float(sig["amplitude"]) if phase < sig["width"] - EDGE else 0.0
     if kind == "table":
         times, values = _table(sig["file"], sig["column"])
+        if "unit" in sig:  # the cells in another unit: the map the plan carries, per cell
+            u = sig["unit"]
+            values = [v * u["scale"] + u.get("offset", 0.0) for v in values]
         i = max((j for j, tj in enumerate(times) if tj <= t + EDGE), default=0)
         if i == len(times) - 1 or t <= times[0] or sig.get("interpolation", "linear") == "hold":
             return values[i]

@@ -55,6 +55,22 @@ def test_a_table_stimulus_applies_the_documented_values(interpolation, plant_fmu
     assert len(on) == 5 and on[0] == pytest.approx(0.2) and np.all(pulse[t > 0.26] == 0.0)
 
 
+def test_a_table_in_another_unit_is_mapped_to_the_inputs_unit(plant_fmu, dipc, tmp_path):
+    # What `table(..., unit kN)` lowers to: each cell times 1000 on its way to F_dist (N).
+    path = tmp_path / "wind.csv"
+    path.write_text(ROWS)
+    plan = table_plan(plant_fmu, path, "hold")
+    plan["stimuli"][0]["signal"]["unit"] = {"name": "kN", "scale": 1000.0}
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "plan.json", plan), out)
+    log = read_run(run_files(out, plan, "main")[0])
+    applied = np.asarray(log.stimulus[("plant", "F_dist")]["applied"], float)
+    t = np.asarray(log.stimulus[("plant", "F_dist")].t, float)
+    assert np.all(applied[t < 0.1 - 1e-9] == 500.0) and applied[np.argmin(abs(t - 0.3))] == 2000.0
+    ref_res = PlanMaster(plan).run_all()
+    np.testing.assert_array_equal(applied, ref_res.applied[("plant", "F_dist")][:len(applied)])
+
+
 def test_run_csv_equals_the_mcap_bit_for_bit(plant_fmu, dipc, tmp_path):
     path = tmp_path / "wind.csv"
     path.write_text(ROWS)

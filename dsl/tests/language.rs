@@ -937,8 +937,17 @@ fn a_table_stimulus_resolves_its_file_next_to_the_script() {
             file: want.to_string_lossy().into_owned(),
             column: "F".into(),
             interpolation: Interpolation::Hold,
+            unit: None,
         }
     );
+    // A column in another unit than the input's: the plan carries the map to the input's unit.
+    let p = compile_in("table(\"data/wind.csv\", column \"F\", unit kN)").unwrap();
+    let Signal::Table { unit: Some(u), .. } = &p.stimuli[0].signal else {
+        panic!("{:?}", p.stimuli[0].signal)
+    };
+    assert_eq!((u.name.as_str(), u.scale, u.offset), ("kN", 1000.0, 0.0));
+    let p = compile_in("table(\"data/wind.csv\", column \"F\", unit \"N\")").unwrap();
+    assert!(matches!(&p.stimuli[0].signal, Signal::Table { unit: Some(u), .. } if u.scale == 1.0));
     let p = compile_in("table(\"data/wind.csv\", column F)").unwrap();
     assert!(matches!(
         p.stimuli[0].signal,
@@ -966,6 +975,18 @@ fn a_table_stimulus_resolves_its_file_next_to_the_script() {
     assert_eq!(
         first_of("table(\"data/wind.csv\")"),
         "2:25: `table` needs `column`"
+    );
+    assert_eq!(
+        first_of("table(\"data/wind.csv\", column \"F\", unit deg)"),
+        "2:65: `deg` is angle (rad), but `plant.F_dist` (N) needs force (N)"
+    );
+    assert_eq!(
+        first_of("table(\"data/wind.csv\", column \"F\", unit kNm)"),
+        "2:65: unknown unit `kNm`"
+    );
+    assert_eq!(
+        first_of("table(\"data/wind.csv\", column \"F\", unit 3)"),
+        "2:65: `unit` names the unit of the column's values"
     );
     // Words and strings are a table's only: other signals take numbers.
     assert_eq!(

@@ -273,7 +273,7 @@ pub enum Signal {
     Noise(Noise),
     /// A column of a CSV file, read once when the run is set up: the first column is the time
     /// in s (strictly increasing), the first row names the columns, `column` is one of them (its
-    /// values in the input's unit). Between rows: [`Interpolation`]; before the first and after
+    /// values in the input's unit unless `unit` says otherwise). Between rows: [`Interpolation`]; before the first and after
     /// the last row the end values hold (`docs/stimuli.md`).
     Table {
         /// Absolute path of the CSV file (the DSL resolves it against the script's directory).
@@ -281,7 +281,23 @@ pub enum Signal {
         column: String,
         #[serde(default)]
         interpolation: Interpolation,
+        /// The column's values are in another unit than the input's (the DSL's `unit`
+        /// argument): the input gets `scale · cell + offset`. Absent: the cells are in the
+        /// input's unit and are used as they are.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        unit: Option<TableUnit>,
     },
+}
+
+/// The unit of a [`Signal::Table`]'s column, and the affine map from it to the input's unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableUnit {
+    /// The unit's name as written in the script (for messages and the report).
+    pub name: String,
+    pub scale: f64,
+    #[serde(default)]
+    pub offset: f64,
 }
 
 /// How a [`Signal::Table`] goes from one row to the next.

@@ -367,11 +367,14 @@ impl SignalSource {
                 ref file,
                 ref column,
                 interpolation,
-            } => Kind::Table(table::Table::load(
-                std::path::Path::new(file),
-                column,
-                interpolation,
-            )?),
+                ref unit,
+            } => {
+                let rows = table::Table::load(std::path::Path::new(file), column, interpolation)?;
+                Kind::Table(match unit {
+                    Some(u) => rows.converted(file, u)?,
+                    None => rows,
+                })
+            }
         };
         Ok(SignalSource { kind })
     }

@@ -246,6 +246,22 @@ fn full_plan() -> Plan {
             start: 0.0,
         },
         Signal::Noise(noise(NoiseLevel::Std(0.1))),
+        Signal::Table {
+            file: "/data/wind.csv".into(),
+            column: "F".into(),
+            interpolation: Interpolation::Hold,
+            unit: None,
+        },
+        Signal::Table {
+            file: "/data/wind.csv".into(),
+            column: "F".into(),
+            interpolation: Interpolation::Linear,
+            unit: Some(TableUnit {
+                name: "kN".into(),
+                scale: 1000.0,
+                offset: 0.0,
+            }),
+        },
     ];
     p.stimuli = sig
         .into_iter()

@@ -73,7 +73,7 @@ impl Checker<'_, '_> {
             "sine" => &["amplitude", "freq", "phase", "offset"],
             "pulse" => &["amplitude", "period", "width", "start"],
             "noise" => &["std", "snr", "power", "seed"],
-            "table" => return self.table(file, call),
+            "table" => return self.table(file, call, t),
             other => {
                 return Err(vec![self.unknown_name(
                     file,
@@ -161,11 +161,13 @@ impl Checker<'_, '_> {
         })
     }
 
-    /// `table("file.csv", column "F", interpolation linear|hold)`: the file relative to the
-    /// script's directory, which must exist here; its contents are read and checked when a run
-    /// is set up (`dipc check` does that too), with errors at the file's line and column.
-    fn table(&self, file: usize, call: &ast::Call) -> R<plan::Signal> {
-        let a = self.args(file, call, &["column", "interpolation"])?;
+    /// `table("file.csv", column "F", interpolation linear|hold, unit "kN")`: the file relative
+    /// to the script's directory, which must exist here; its contents are read and checked when
+    /// a run is set up (`dipc check` does that too), with errors at the file's line and column.
+    /// `unit` names the unit of the column's values when it is not the input's; the plan then
+    /// carries the affine map to the input's unit, which the runner applies to each cell once.
+    fn table(&self, file: usize, call: &ast::Call, t: &Target) -> R<plan::Signal> {
+        let a = self.args(file, call, &["column", "interpolation", "unit"])?;
         self.no_vars(file, call, &a)?;
         let usage = "write e.g. `table(\"wind.csv\", column \"F\", interpolation linear)`";
         let Some(path) = a.texts.first() else {
@@ -212,6 +214,31 @@ impl Checker<'_, '_> {
                 return Err(vec![d]);
             }
         };
+        let unit = match a.words.get("unit") {
+            None if !a.named.contains_key("unit") => None,
+            Some(ast::Value::Str(u)) | Some(ast::Value::Enum(u)) => {
+                let def = self.unit_for(file, u, t)?;
+                let (scale, offset) = match t.dim {
+                    None => (def.factor, 0.0),
+                    // An input unit with an offset (degC-like): cell·f/F − o/F, as a number.
+                    Some(_) if t.offset != 0.0 => (def.factor / t.factor, -t.offset / t.factor),
+                    Some(_) => (def.factor / t.factor, 0.0),
+                };
+                Some(plan::TableUnit {
+                    name: u.node.clone(),
+                    scale,
+                    offset,
+                })
+            }
+            other => {
+                let span = other
+                    .map(|v| v.span())
+                    .or(a.named.get("unit").map(|q| q.span))
+                    .unwrap_or(call.span);
+                let d = self.err(file, span, "`unit` names the unit of the column's values");
+                return Err(vec![d.with_hint("write e.g. `unit kN` or `unit \"m/s\"`")]);
+            }
+        };
         let full = self.dirs[file].join(&path.node);
         if !full.is_file() {
             return Err(vec![self
@@ -231,6 +258,7 @@ impl Checker<'_, '_> {
             file: full.to_string_lossy().into_owned(),
             column,
             interpolation,
+            unit,
         })
     }
 

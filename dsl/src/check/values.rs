@@ -58,32 +58,9 @@ impl Checker<'_, '_> {
         let out = match &q.unit {
             None => v,
             Some(u) => {
-                let def = self.unit(file, u)?;
-                if def.name == "dB" {
-                    return Err(vec![self
-                        .err(file, u.span, "`dB` is only used for `snr`")
-                        .with_hint("write the value as a plain number")]);
-                }
+                let def = self.unit_for(file, u, t)?;
                 match t.dim {
-                    None if def.dim == DIMENSIONLESS => v * def.factor,
-                    None => {
-                        return Err(vec![self
-                            .err(file, u.span, format!("{} has no declared unit", t.label))
-                            .with_hint(format!("write the number without `{}`", u.node))])
-                    }
-                    Some(d) if d != def.dim => {
-                        return Err(vec![self.err(
-                            file,
-                            u.span,
-                            format!(
-                                "`{}` is {}, but {} needs {}",
-                                u.node,
-                                units::describe(&def.dim),
-                                t.label,
-                                units::describe(&d)
-                            ),
-                        )])
-                    }
+                    None => v * def.factor,
                     Some(_) => (v * def.factor - t.offset) / t.factor,
                 }
             }
@@ -96,6 +73,40 @@ impl Checker<'_, '_> {
             )]);
         }
         Ok(out)
+    }
+
+    /// The unit `u` written for a value of `t`: known, not `dB`, and of `t`'s dimension (or
+    /// dimensionless, when `t` has no declared unit).
+    pub(super) fn unit_for(
+        &self,
+        file: usize,
+        u: &ast::Ident,
+        t: &Target,
+    ) -> R<&'static units::UnitDef> {
+        let def = self.unit(file, u)?;
+        if def.name == "dB" {
+            return Err(vec![self
+                .err(file, u.span, "`dB` is only used for `snr`")
+                .with_hint("write the value as a plain number")]);
+        }
+        match t.dim {
+            None if def.dim == DIMENSIONLESS => Ok(def),
+            None => Err(vec![self
+                .err(file, u.span, format!("{} has no declared unit", t.label))
+                .with_hint(format!("write the number without `{}`", u.node))]),
+            Some(d) if d != def.dim => Err(vec![self.err(
+                file,
+                u.span,
+                format!(
+                    "`{}` is {}, but {} needs {}",
+                    u.node,
+                    units::describe(&def.dim),
+                    t.label,
+                    units::describe(&d)
+                ),
+            )]),
+            Some(_) => Ok(def),
+        }
     }
 
     pub(super) fn unit(&self, file: usize, u: &ast::Ident) -> R<&'static units::UnitDef> {

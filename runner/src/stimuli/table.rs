@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use dipc_plan::Interpolation;
+use dipc_plan::{Interpolation, TableUnit};
 
 use super::{StimulusError, EDGE_TOLERANCE};
 
@@ -139,6 +139,26 @@ impl Table {
         })
     }
 
+    /// The same rows with each value taken from the column's unit to the input's
+    /// (`scale · cell + offset`, the DSL's `unit` argument), once, at setup. `name` is the file
+    /// name an error gives (a scale that overflows a cell to infinity).
+    pub fn converted(mut self, name: &str, unit: &TableUnit) -> Result<Table, StimulusError> {
+        for v in &mut self.values {
+            let cell = *v;
+            *v = cell * unit.scale + unit.offset;
+            if !v.is_finite() {
+                return Err(StimulusError::Table {
+                    place: name.to_string(),
+                    message: format!(
+                        "the value {cell} {} is not a finite number in the input's unit",
+                        unit.name
+                    ),
+                });
+            }
+        }
+        Ok(self)
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.times.len()
@@ -208,6 +228,36 @@ mod tests {
         // Going back in time gives the same values.
         assert_eq!(tb.sample(0.5), 5.0);
         assert_eq!(tb.sample(0.0), 0.0);
+    }
+
+    #[test]
+    fn a_unit_maps_every_cell_once_and_the_interpolation_follows() {
+        // Affine, so interpolating the converted cells is converting the interpolated cells.
+        let unit = TableUnit {
+            name: "x".into(),
+            scale: 0.5,
+            offset: -1.0,
+        };
+        let mut tb = table(WIND, "F", Interpolation::Linear)
+            .unwrap()
+            .converted("wind.csv", &unit)
+            .unwrap();
+        let got: Vec<f64> = [0.0, 0.25, 1.0, 2.0, 3.0, 9.0]
+            .iter()
+            .map(|&t| tb.sample(t))
+            .collect();
+        assert_eq!(got, [-1.0, 0.25, 4.0, -1.0, -6.0, -6.0]);
+        let huge = TableUnit {
+            name: "Gx".into(),
+            scale: f64::MAX,
+            offset: 0.0,
+        };
+        let e = table(WIND, "F", Interpolation::Linear)
+            .unwrap()
+            .converted("wind.csv", &huge)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("wind.csv") && e.contains("10 Gx"), "{e}");
     }
 
     #[test]
