@@ -7,13 +7,18 @@
 //! communication step, then freed. Only the FMUs know some rules — the controller refuses a
 //! communication step that is not a multiple of its `Ts` at its first `fmi2DoStep`, contradicting
 //! settings at `fmi2ExitInitializationMode` — and this is where they speak. A failure is reported
-//! at the statement that caused it: a refused step at the `simulate` statement, a failed
-//! initialization at the `set` of the variable the FMU names, else at the run's `variant` (or the
-//! script when there is none).
+//! at the statement that caused it, in the file that holds it (the script or an `include`d file):
+//! a refused step at the `simulate` statement, a failed initialization at the `set` (or sweep
+//! axis) of the variable the FMU names, else at the run's `variant` (or the script when there is
+//! none).
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use std::path::Path;
+
 use anyhow::{Context, Result};
+use dipc_dsl::ast::{BlockItem, Stmt, VarPath};
+use dipc_dsl::Statements;
 use dipc_plan::Plan;
 use dipc_runner::master::{self, RunContext, RunFailure};
 use fmi2_import::{Fmu, InstantiateOptions};
@@ -59,7 +64,8 @@ fn event_times(e: &dipc_plan::Event) -> Vec<f64> {
     }
 }
 
-/// The failure as a diagnostic line at the statement that caused it.
+/// The failure as a diagnostic line at the statement that caused it, in whichever file (the
+/// script or one it includes) that statement was written.
 fn locate(plan: &Plan, run: &str, variant: Option<&String>, f: &RunFailure) -> String {
     let stepping = match f {
         RunFailure::Fmi(e) | RunFailure::Discarded(e) => e.function == "fmi2DoStep",
@@ -76,27 +82,33 @@ fn locate(plan: &Plan, run: &str, variant: Option<&String>, f: &RunFailure) -> S
     let Some(src) = &plan.source else {
         return format!("{}: error: {what}", plan.name);
     };
+    // The script compiled a moment ago; if it cannot be read again, name the file only.
+    let Ok(stmts) = dipc_dsl::statements(Path::new(&src.path)) else {
+        return format!("{}: error: {what}", src.path);
+    };
     let place = if stepping {
-        statement_line(&src.text, |l| l.starts_with("simulate ") || l == "simulate")
+        stmts
+            .items
+            .iter()
+            .find(|(_, s)| matches!(s.node, Stmt::Simulate { .. }))
+            .map(|(file, s)| stmts.place(*file, s.span))
     } else {
-        offending_set(&src.text, f).or_else(|| {
-            variant.and_then(|v| {
-                statement_line(&src.text, |l| {
-                    l.strip_prefix("variant ")
-                        .is_some_and(|rest| rest.trim_start().starts_with(v.as_str()))
-                })
-            })
-        })
+        culprit(&stmts, variant, f)
     };
     match place {
-        Some((line, col)) => format!("{}:{line}:{col}: error: {what}", src.path),
+        Some((file, line, col)) => format!("{file}:{line}:{col}: error: {what}"),
         None => format!("{}: error: {what}", src.path),
     }
 }
 
-/// The last `set INSTANCE.VAR` of the failing instance whose variable the FMU's message names
-/// (`R must be finite and > 0` names `R`): line and column of the `set`.
-fn offending_set(text: &str, f: &RunFailure) -> Option<(usize, usize)> {
+/// Where an initialization failure comes from: the `set` (in the run's variant, else the last
+/// one outside variants) or the sweep axis of the failing instance whose variable the FMU's
+/// message names (`R must be finite and > 0` names `R`); else the run's `variant` statement.
+fn culprit<'s>(
+    stmts: &'s Statements,
+    variant: Option<&String>,
+    f: &RunFailure,
+) -> Option<(&'s str, usize, usize)> {
     let (RunFailure::Fmi(e) | RunFailure::Discarded(e)) = f else {
         return None;
     };
@@ -105,40 +117,31 @@ fn offending_set(text: &str, f: &RunFailure) -> Option<(usize, usize)> {
         .split(|c: char| !(c.is_alphanumeric() || c == '_'))
         .filter(|w| !w.is_empty())
         .collect();
-    let prefix = format!("set {}.", e.instance);
-    let mut found = None;
-    for (i, line) in text.lines().enumerate() {
-        let Some(at) = line.find(&prefix) else {
-            continue;
-        };
-        let var: String = line[at + prefix.len()..]
-            .chars()
-            .take_while(|c| c.is_alphanumeric() || *c == '_')
-            .collect();
-        if words.contains(var.as_str()) {
-            found = Some((i + 1, line[..at].chars().count() + 1));
+    let named =
+        |v: &VarPath| v.instance.node == e.instance && words.contains(v.variable.node.as_str());
+    let (mut in_variant, mut outside, mut axis, mut variant_stmt) = (None, None, None, None);
+    for (file, s) in &stmts.items {
+        match &s.node {
+            Stmt::Set(set) if named(&set.target) => outside = Some(stmts.place(*file, s.span)),
+            Stmt::Sweep { axes } => {
+                for a in axes {
+                    if let Some(v) = std::iter::once(&a.target).chain(&a.tied).find(|v| named(v)) {
+                        axis = Some(stmts.place(*file, v.span));
+                    }
+                }
+            }
+            Stmt::Variant { name, body } if Some(&name.node) == variant => {
+                variant_stmt = Some(stmts.place(*file, s.span));
+                for item in body {
+                    if let BlockItem::Set(set) = item {
+                        if named(&set.node.target) {
+                            in_variant = Some(stmts.place(*file, set.span));
+                        }
+                    }
+                }
+            }
+            _ => {}
         }
     }
-    found
-}
-
-/// Line and column (1-based) of the first line of `text` whose trimmed start satisfies `is`.
-fn statement_line(text: &str, is: impl Fn(&str) -> bool) -> Option<(usize, usize)> {
-    text.lines().enumerate().find_map(|(i, l)| {
-        let t = l.trim_start();
-        is(t.trim_end()).then(|| (i + 1, l.len() - t.len() + 1))
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::statement_line;
-
-    #[test]
-    fn finds_the_simulate_statement_and_its_column() {
-        let text = "# simulate here is a comment\nfmu a = \"A.fmu\"\n  simulate to 1 s step 1 ms\n";
-        let at = statement_line(text, |l| l.starts_with("simulate "));
-        assert_eq!(at, Some((3, 3)));
-        assert_eq!(statement_line(text, |l| l.starts_with("variant ")), None);
-    }
+    in_variant.or(axis).or(outside).or(variant_stmt)
 }

@@ -131,3 +131,59 @@ fn dipc_check_reports_a_refused_parameter_at_its_set_line() {
     );
     assert!(err.contains("R must be finite and > 0"), "{err}");
 }
+
+#[test]
+fn dipc_check_reports_a_refused_parameter_in_an_included_file_at_its_line_there() {
+    let fmus = plant_fmu().parent().unwrap().to_path_buf();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("constants.dipc"),
+        "# design weights\nset ctrl.Q1 = 1\n  set ctrl.R = 0\n",
+    )
+    .unwrap();
+    let main = dir.path().join("exp.dipc");
+    let variant = "variant fine {\n  set ctrl.R = 0.5\n}\nvariant broken {\n  set ctrl.Q1 = 2\n  set ctrl.R = -1\n}\n";
+    std::fs::write(
+        &main,
+        format!("{LOOP}include \"constants.dipc\"\n{variant}simulate to 1 s step 1 ms\n"),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
+        .arg("check")
+        .arg(&main)
+        .arg("--fmu-path")
+        .arg(&fmus)
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    // Run `broken` fails at its own `set ctrl.R` (line 12 of the script, inside the variant);
+    // `fine` overrides the included R = 0 and initializes.
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains(": error: ")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].contains("exp.dipc:12:3: error: run `broken` cannot be initialized:"),
+        "{err}"
+    );
+    // Without variants, the included file's `set` is the culprit, at its line and column there.
+    std::fs::write(
+        &main,
+        format!("{LOOP}include \"constants.dipc\"\nsimulate to 1 s step 1 ms\n"),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
+        .arg("check")
+        .arg(&main)
+        .arg("--fmu-path")
+        .arg(&fmus)
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.lines()
+            .next()
+            .unwrap_or_default()
+            .contains("constants.dipc:3:3: error: run `main` cannot be initialized:"),
+        "{err}"
+    );
+}

@@ -62,6 +62,45 @@ pub fn compile_str(
     check::Checker::new(options).compile(file, text, base_dir)
 }
 
+/// The statements of a script and of the files it includes, spliced in order, with the files
+/// they come from ([`statements`]).
+#[derive(Debug, Clone)]
+pub struct Statements {
+    /// The main file first, then each included file as the diagnostics name it.
+    pub files: Vec<SourceFile>,
+    /// Each statement with the index of its file in `files`.
+    pub items: Vec<(usize, ast::Spanned<ast::Stmt>)>,
+}
+
+impl Statements {
+    /// File name, line and column (1-based) of a span in `files[file]`.
+    pub fn place(&self, file: usize, span: ast::Span) -> (&str, usize, usize) {
+        let f = &self.files[file];
+        let (line, col) = f.line_col(span.start);
+        (&f.name, line, col)
+    }
+}
+
+/// The statements of the script at `path` with its `include`s spliced in, in order, each with
+/// its file, line and column — for tools that point at a statement after the plan was compiled
+/// (`dipc check` locates a failed `set` this way, in whichever file it was written). Nothing is
+/// resolved against FMUs; syntax errors and unreadable includes are diagnostics.
+pub fn statements(path: &Path) -> Result<Statements, Diagnostics> {
+    let name = path.display().to_string();
+    let text = check::read_script(path)
+        .map_err(|e| Diagnostic::file_error(&name, format!("cannot read the script: {e}")))?;
+    let no_fmus: &DescriptionLoader = &|_| Err("not needed to list statements".into());
+    let options = CompileOptions {
+        fmu_search_path: Vec::new(),
+        load_description: no_fmus,
+    };
+    let base_dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    check::Checker::new(&options).statements(&name, &text, base_dir)
+}
+
 /// Parse only: the syntax tree of one file (includes are not followed).
 pub fn parse_str(file: &str, text: &str) -> Result<ast::Script, Diagnostics> {
     parse::parse(&SourceFile::new(file, text))

@@ -230,6 +230,33 @@ impl<'o, 'a> Checker<'o, 'a> {
         }
     }
 
+    /// The statements of a main file with its includes spliced in, with the files they come
+    /// from (`crate::statements`). Needs no FMUs: nothing is resolved.
+    pub fn statements(
+        mut self,
+        name: &str,
+        text: &str,
+        base_dir: &Path,
+    ) -> Result<crate::Statements, Diagnostics> {
+        let mut stmts = Vec::new();
+        let main_path = base_dir.join(Path::new(name).file_name().unwrap_or_default());
+        let canon = std::fs::canonicalize(&main_path).unwrap_or(main_path);
+        self.load(
+            name.to_string(),
+            text.to_string(),
+            base_dir.to_path_buf(),
+            &mut vec![canon],
+            &mut stmts,
+        );
+        if !self.diags.is_empty() {
+            return Err(self.diags);
+        }
+        Ok(crate::Statements {
+            files: self.files,
+            items: stmts.into_iter().map(|l| (l.file, l.stmt)).collect(),
+        })
+    }
+
     /// The whole pipeline for a main file.
     pub fn compile(
         mut self,
