@@ -7,7 +7,9 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use dipc_plan::Plan;
-use dipc_runner::exec::{execute, load_fmus, ExecError, ExecOptions, Progress, RunStatus};
+use dipc_runner::exec::{
+    execute, load_fmus, ExecError, ExecOptions, Progress, RunStatus, RunTiming,
+};
 use dipc_runner::master::{simulate, RunContext, SetupError};
 use dipc_runner::mcap_log::McapOptions;
 
@@ -24,6 +26,9 @@ pub struct ExecTiming {
     pub failed: Vec<(String, String)>,
     /// Bytes of MCAP written.
     pub mcap_bytes: u64,
+    /// The runner's own timing of its runs, each phase summed over the runs
+    /// ([`dipc_runner::exec::RunTiming`]; `loop_s`: Σ of the runs' step loops).
+    pub phases: RunTiming,
 }
 
 impl ExecTiming {
@@ -98,6 +103,17 @@ pub fn time_execute_with(
         .filter_map(|p| std::fs::metadata(p).ok())
         .map(|m| m.len())
         .sum();
+    let phases = report
+        .runs
+        .iter()
+        .fold(RunTiming::default(), |a, r| RunTiming {
+            prepare_s: a.prepare_s + r.timing.prepare_s,
+            init_s: a.init_s + r.timing.init_s,
+            loop_s: a.loop_s + r.timing.loop_s,
+            teardown_s: a.teardown_s + r.timing.teardown_s,
+            drain_s: a.drain_s + r.timing.drain_s,
+            finish_s: a.finish_s + r.timing.finish_s,
+        });
     Ok(ExecTiming {
         wall_s,
         steps,
@@ -105,6 +121,7 @@ pub fn time_execute_with(
         runs: report.runs.len(),
         failed,
         mcap_bytes,
+        phases,
     })
 }
 

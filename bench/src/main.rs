@@ -58,6 +58,9 @@ struct Args {
     /// profiling: `perf record dipc-bench --child-plan FILE`).
     #[arg(long)]
     dump_plan: Option<PathBuf>,
+    /// Only section 3, the sweep (for working on sweep setup: `--sweep-only`).
+    #[arg(long)]
+    sweep_only: bool,
     /// Internal: parallel runs for --child-plan.
     #[arg(long, hide = true, default_value_t = 0)]
     child_jobs: usize,
@@ -237,26 +240,30 @@ fn real_main() -> Result<()> {
     let plant = open(&plant_path);
     let ctrl = open(&ctrl_path);
 
-    // ---- 1. doStep through the C ABI vs the Rust model ----
-    r.section("1. cost per step: FMU through the C ABI vs the Rust model called directly");
-    step_costs(&mut r, &b, &plant, &ctrl)?;
-
-    // ---- 2. paper_realistic: runner vs in-process loop vs fmpy ----
-    r.section("2. paper_realistic (FLQG, hgo_kalman, noisy positions, 1 ms, every output to MCAP)");
     let both = plant.is_ok() && ctrl.is_ok();
-    if both {
-        closed_loop(&mut r, &b, &ws, &plant_path, &ctrl_path, &scratch, &args)?;
-    } else {
-        let why = ctrl
-            .as_ref()
-            .err()
-            .or(plant.as_ref().err())
-            .unwrap()
-            .clone();
-        r.skip("runner, in-process loop, fmpy", &why);
-        r.target("runner ≥ 1000× real time with logging", "-".into(), None);
-        r.target("runner ≤ 1.5× in-process loop time", "-".into(), None);
-        r.target("runner ≥ 20× faster than fmpy loop", "-".into(), None);
+    if !args.sweep_only {
+        // ---- 1. doStep through the C ABI vs the Rust model ----
+        r.section("1. cost per step: FMU through the C ABI vs the Rust model called directly");
+        step_costs(&mut r, &b, &plant, &ctrl)?;
+
+        // ---- 2. paper_realistic: runner vs in-process loop vs fmpy ----
+        r.section(
+            "2. paper_realistic (FLQG, hgo_kalman, noisy positions, 1 ms, every output to MCAP)",
+        );
+        if both {
+            closed_loop(&mut r, &b, &ws, &plant_path, &ctrl_path, &scratch, &args)?;
+        } else {
+            let why = ctrl
+                .as_ref()
+                .err()
+                .or(plant.as_ref().err())
+                .unwrap()
+                .clone();
+            r.skip("runner, in-process loop, fmpy", &why);
+            r.target("runner ≥ 1000× real time with logging", "-".into(), None);
+            r.target("runner ≤ 1.5× in-process loop time", "-".into(), None);
+            r.target("runner ≥ 20× faster than fmpy loop", "-".into(), None);
+        }
     }
 
     // ---- 3. the HGO sweep, 1 core vs all ----
@@ -276,21 +283,28 @@ fn real_main() -> Result<()> {
         r.section("3. HGO sweep, 1 core vs all cores");
         r.skip("sweep", "needs both FMUs");
         r.target("sweep ≥ 1.8× faster on 2 cores", "-".into(), None);
+        r.target(
+            "hgo_scan wall (jobs=1, pinned) / Σ loop time ≤ 1.15×",
+            "-".into(),
+            None,
+        );
         None
     };
 
     // ---- 4. memory and allocations ----
-    r.section("4. peak memory (VmHWM of a child process) and allocations per step");
-    if both {
-        let run_plan =
-            plans::paper_realistic(&plant_path, &ctrl_path, b.run_stop, H, plans::LAW_FLQR);
-        let long_plan =
-            plans::paper_realistic(&plant_path, &ctrl_path, b.long_stop, H, plans::LAW_FLQR);
-        memory(&mut r, &run_plan, &long_plan, sweep_plan.as_ref(), &scratch)?;
-        allocations(&mut r, &run_plan, b.alloc_n)?;
-    } else {
-        r.skip("memory and allocations", "needs both FMUs");
-        r.target("master loop allocations per step = 0", "-".into(), None);
+    if !args.sweep_only {
+        r.section("4. peak memory (VmHWM of a child process) and allocations per step");
+        if both {
+            let run_plan =
+                plans::paper_realistic(&plant_path, &ctrl_path, b.run_stop, H, plans::LAW_FLQR);
+            let long_plan =
+                plans::paper_realistic(&plant_path, &ctrl_path, b.long_stop, H, plans::LAW_FLQR);
+            memory(&mut r, &run_plan, &long_plan, sweep_plan.as_ref(), &scratch)?;
+            allocations(&mut r, &run_plan, b.alloc_n)?;
+        } else {
+            r.skip("memory and allocations", "needs both FMUs");
+            r.target("master loop allocations per step = 0", "-".into(), None);
+        }
     }
 
     println!("\n== targets ==");
@@ -729,10 +743,69 @@ fn sweep(
     );
     let speedup = w1.median / wn.median;
     r.row("  speed-up", format!("{speedup:.2}×"), String::new());
+    // Goal 4 of issue 17: what a sweep's run costs outside its step loop. The baseline is the
+    // sum of the runs' loop times as the runner measures them (RunTiming), where a run's loop
+    // time is its step loop *including waiting for the MCAP writer to write what the loop
+    // produced* (`loop_s + drain_s`): pinned to one CPU the writer thread shares the core with
+    // the loop, so where the writing lands (during the loop or after it) is the scheduler's
+    // choice, and writing the rows is logging cost (goal 2), not setup. The ratio's excess over
+    // 1 is then setup, initialization, teardown, finalizing the file and loading the FMUs once
+    // per sweep. The same ratio of a `log none` sweep (no writer at all) is shown beside it.
+    let phase = |t: &[ExecTiming], f: fn(&dipc_runner::exec::RunTiming) -> f64| {
+        Summary::of(&t.iter().map(|x| f(&x.phases)).collect::<Vec<_>>()).expect("trials")
+    };
+    let loops = phase(&one, |p| p.loop_s + p.drain_s);
+    let m = |f: fn(&dipc_runner::exec::RunTiming) -> f64| phase(&one, f).median * 1e3;
+    r.row(
+        "  Σ of the runs' loop times (step loop + MCAP writer drain)",
+        pm(&loops, "s", 2),
+        format!(
+            "Σ: step loops {:.0} ms + drains {:.0} ms; outside them: prepare {:.0} ms, \
+             init {:.0} ms, teardown {:.0} ms, file finish {:.0} ms",
+            m(|p| p.loop_s),
+            m(|p| p.drain_s),
+            m(|p| p.prepare_s),
+            m(|p| p.init_s),
+            m(|p| p.teardown_s),
+            m(|p| p.finish_s),
+        ),
+    );
+    let ratio_of = |t: &[ExecTiming]| {
+        let v: Vec<f64> = t
+            .iter()
+            .map(|x| x.wall_s / (x.phases.loop_s + x.phases.drain_s))
+            .collect();
+        Summary::of(&v).expect("trials")
+    };
+    let ratio = ratio_of(&one);
+    r.row(
+        "  hgo_scan wall (jobs=1, pinned) / Σ loop time",
+        format!("{:.3}× ± {:.0}%", ratio.median, ratio.spread_percent()),
+        "per trial, then the median".into(),
+    );
+    let mut quiet = plan.clone();
+    quiet.logging.output = dipc_plan::LogOutput::None;
+    let (none, _) =
+        dipc_bench::affinity::on_one_cpu(|| time_plan(&quiet, 1, b.sweep_trials, Some(scratch)));
+    let none = none?;
+    let ratio_none = ratio_of(&none);
+    r.row(
+        "  the same with `log none` (no MCAP): wall / Σ loop time",
+        format!(
+            "{:.3}× ± {:.0}%",
+            ratio_none.median,
+            ratio_none.spread_percent()
+        ),
+        format!(
+            "wall {}, Σ step loops {}",
+            pm(&wall(&none), "s", 2),
+            pm(&phase(&none, |p| p.loop_s), "s", 2)
+        ),
+    );
     r.target(
-        &format!("sweep ≥ 1.8× faster on 2 cores ({cores} here)"),
-        format!("{speedup:.2}×"),
-        (cores >= 2).then_some(speedup >= 1.8),
+        "hgo_scan wall (jobs=1, pinned) / Σ loop time ≤ 1.15×",
+        format!("{:.3}×", ratio.median),
+        pinned.then_some(ratio.median <= 1.15),
     );
     Ok(())
 }

@@ -206,6 +206,7 @@ mod tests {
             metrics: vec![("po".into(), Ok(po)), ("ts".into(), Err("empty".into()))],
             mcap: None,
             trace: None,
+            timing: Default::default(),
         }
     }
 

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::time::Instant;
 
 use dipc_plan::results::ShardInfo;
 use dipc_plan::results::{
@@ -155,6 +156,37 @@ pub struct RunReport {
     pub metrics: Vec<(String, Result<f64, String>)>,
     pub mcap: Option<PathBuf>,
     pub trace: Option<Trace>,
+    /// Where the run's wall time went (zero for a run not executed in this process).
+    pub timing: RunTiming,
+}
+
+/// Wall time of one run executed in this process, by phase, in seconds. Their sum is the
+/// run's time in [`execute_run`]; `loop_s` is the step loop alone (on one core it includes the
+/// time the MCAP writer thread ran meanwhile), the baseline of the sweep-setup goal
+/// (docs/runner.md, "Reuse across a sweep").
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunTiming {
+    /// Resolving the run against the FMUs and allocating its buffers (before the first FMI
+    /// call), creating the MCAP file and starting its writer.
+    pub prepare_s: f64,
+    /// Instantiation (or reuse), start values, setup and initialization of the instances.
+    pub init_s: f64,
+    /// The step loop.
+    pub loop_s: f64,
+    /// Terminating and freeing (or resetting for reuse) the instances, metrics.
+    pub teardown_s: f64,
+    /// Waiting for the MCAP writer thread to write the rows and samples it had not written
+    /// when the loop ended, and to end (on one CPU it shares the core with the loop, so part
+    /// of the writing lands here instead of in `loop_s`).
+    pub drain_s: f64,
+    /// Writing `/log`, the metadata records and the summary: finalizing the file.
+    pub finish_s: f64,
+}
+
+impl RunTiming {
+    pub fn total_s(&self) -> f64 {
+        self.prepare_s + self.init_s + self.loop_s + self.teardown_s + self.drain_s + self.finish_s
+    }
 }
 
 impl RunReport {
@@ -293,6 +325,7 @@ impl RunReport {
             metrics,
             mcap: r.mcap.map(PathBuf::from),
             trace: None,
+            timing: RunTiming::default(),
         }
     }
 }
@@ -549,6 +582,7 @@ pub(crate) fn failed_report(plan: &Plan, run: &Run, why: String) -> RunReport {
             .collect(),
         mcap: None,
         trace: None,
+        timing: RunTiming::default(),
     }
 }
 
@@ -637,6 +671,8 @@ fn execute_run(
         .filter(|_| plan.logging.writes_file()) // `log none`: metrics only
         .map(|dir| dir.join(mcap_file_name(plan, run)));
     let mut writer: Option<Result<BackgroundWriter, McapLogError>> = None;
+    let started = Instant::now();
+    let mut first_fmi_call = started;
     let result = simulate_with(
         plan,
         run,
@@ -649,14 +685,17 @@ fn execute_run(
             if matches!(writer, Some(Err(_))) {
                 trace.close_columns(); // no reader: the loop must not wait for one
             }
+            first_fmi_call = Instant::now();
         },
     );
+    let simulated = Instant::now();
     // simulate_with fails only before it calls the hook, so no file exists then.
     let result = result.map_err(|e| ExecError::Setup {
         run: run.name.clone(),
         source: e,
     })?;
     let trace = result.trace;
+    let loop_span = result.loop_span.unwrap_or(simulated..simulated);
     let mut status = match (&result.failure, result.interrupted, &result.terminated) {
         (Some(f), _, _) => RunStatus::Failed(f.to_string()),
         (None, true, _) => RunStatus::Interrupted,
@@ -678,6 +717,8 @@ fn execute_run(
             .map(|m| (m.name.clone(), Err(format!("run {}", status.label()))))
             .collect()
     };
+    let metrics_done = Instant::now();
+    let mut drained = metrics_done;
     let mut mcap = None;
     if let (Some(path), Some(writer)) = (mcap_path, writer) {
         let extra: Vec<LogRecord> = match &status {
@@ -731,9 +772,9 @@ fn execute_run(
                 .collect(),
             labels: run.labels.clone(),
         };
-        let written = writer
-            .and_then(BackgroundWriter::stop)
-            .and_then(|stream| stream.finish(&trace, &meta, &extra));
+        let stopped = writer.and_then(BackgroundWriter::stop);
+        drained = Instant::now();
+        let written = stopped.and_then(|stream| stream.finish(&trace, &meta, &extra));
         match written {
             Ok(()) => mcap = Some(path),
             // The simulation's results (metrics, trace) stay valid; the run is failed.
@@ -757,6 +798,15 @@ fn execute_run(
             }
         }
     }
+    let secs = |a: Instant, b: Instant| b.saturating_duration_since(a).as_secs_f64();
+    let timing = RunTiming {
+        prepare_s: secs(started, first_fmi_call),
+        init_s: secs(first_fmi_call, loop_span.start),
+        loop_s: secs(loop_span.start, loop_span.end),
+        teardown_s: secs(loop_span.end, metrics_done),
+        drain_s: secs(metrics_done, drained),
+        finish_s: secs(drained, Instant::now()),
+    };
     Ok(RunReport {
         name: run.name.clone(),
         labels: run.labels.clone(),
@@ -764,6 +814,7 @@ fn execute_run(
         metrics,
         mcap,
         trace: opts.keep_traces.then_some(trace),
+        timing,
     })
 }
 

@@ -56,6 +56,7 @@ pub(crate) fn run_in_child(
                 .collect(),
             mcap: None,
             trace: None,
+            timing: Default::default(),
         }
     };
     if interrupted(interrupt) {

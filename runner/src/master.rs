@@ -15,6 +15,7 @@
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 use dipc_plan::binding::{self, BindingError, Driver};
 use dipc_plan::{Algorithm, NoiseSourceId, Plan, Run, StimulusMode, Value, VarRef};
@@ -314,6 +315,9 @@ pub struct RunResult {
     pub interrupted: bool,
     /// Set when an FMU ended the run (not a failure; `failure` is then `None`).
     pub terminated: Option<Termination>,
+    /// When the step loop started and ended (`None`: the run failed before its first step);
+    /// the runner's timing of a run ([`crate::exec::RunTiming`]).
+    pub loop_span: Option<std::ops::Range<Instant>>,
 }
 
 /// What [`simulate`] needs besides the plan.
@@ -1022,6 +1026,7 @@ pub fn simulate_with(
     let mut terminated = None;
     let mut interrupted = false;
     let mut initialized = false;
+    let mut loop_start = None;
     let outcome = run_instances(
         plan,
         ctx,
@@ -1030,7 +1035,9 @@ pub fn simulate_with(
         &mut warnings,
         &mut initialized,
         &mut interrupted,
+        &mut loop_start,
     );
+    let loop_span = loop_start.map(|s| s..Instant::now());
     match outcome {
         Ok(t) => terminated = t,
         Err(e) => failure = Some(e),
@@ -1063,11 +1070,13 @@ pub fn simulate_with(
         failure,
         interrupted,
         terminated,
+        loop_span,
     })
 }
 
 /// Initialize, then step until the stop time, an interrupt, a failure (`Err`) or a termination
-/// request (`Ok(Some)`).
+/// request (`Ok(Some)`). `loop_start` is set when the step loop begins.
+#[allow(clippy::too_many_arguments)]
 fn run_instances(
     plan: &Plan,
     ctx: &RunContext<'_>,
@@ -1076,6 +1085,7 @@ fn run_instances(
     warnings: &mut StepWarnings,
     initialized: &mut bool,
     interrupted: &mut bool,
+    loop_start: &mut Option<Instant>,
 ) -> Result<Option<Termination>, RunFailure> {
     let sim = &plan.simulation;
     let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
@@ -1113,6 +1123,7 @@ fn run_instances(
     p.record_point(0);
 
     // The step loop: no allocation, no lock (see tests/no_alloc.rs).
+    *loop_start = Some(Instant::now());
     for k in 0..n {
         if ctx.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             *interrupted = true;
