@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use dipc_plan::Plan;
 use dipc_runner::exec::{
-    execute, load_fmus, ExecError, ExecOptions, Progress, RunStatus, RunTiming,
+    execute, load_fmus, ExecError, ExecOptions, Progress, ReusePolicy, RunStatus, RunTiming,
 };
 use dipc_runner::master::{simulate, RunContext, SetupError};
 use dipc_runner::mcap_log::McapOptions;
@@ -55,6 +55,17 @@ pub fn time_execute_with(
     scratch: Option<&Path>,
     mcap: McapOptions,
 ) -> Result<ExecTiming, ExecError> {
+    time_execute_reusing(plan, jobs, scratch, mcap, ReusePolicy::default())
+}
+
+/// [`time_execute_with`] with this instance-reuse policy.
+pub fn time_execute_reusing(
+    plan: &Plan,
+    jobs: usize,
+    scratch: Option<&Path>,
+    mcap: McapOptions,
+    reuse: ReusePolicy,
+) -> Result<ExecTiming, ExecError> {
     let dir = match scratch {
         Some(s) => Some(
             tempfile::Builder::new()
@@ -73,6 +84,7 @@ pub fn time_execute_with(
         keep_traces: false,
         instantiate: Default::default(),
         mcap,
+        reuse,
         ..Default::default()
     };
     let progress = Progress::new(plan);
@@ -112,6 +124,7 @@ pub fn time_execute_with(
             loop_s: a.loop_s + r.timing.loop_s,
             teardown_s: a.teardown_s + r.timing.teardown_s,
             drain_s: a.drain_s + r.timing.drain_s,
+            instances_reused: a.instances_reused + r.timing.instances_reused,
             finish_s: a.finish_s + r.timing.finish_s,
         });
     Ok(ExecTiming {

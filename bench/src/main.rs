@@ -431,9 +431,20 @@ fn time_plan_with(
     scratch: Option<&Path>,
     mcap: McapOptions,
 ) -> Result<Vec<ExecTiming>> {
+    time_plan_reusing(plan, jobs, trials, scratch, mcap, Default::default())
+}
+
+fn time_plan_reusing(
+    plan: &dipc_plan::Plan,
+    jobs: usize,
+    trials: usize,
+    scratch: Option<&Path>,
+    mcap: McapOptions,
+    reuse: dipc_runner::exec::ReusePolicy,
+) -> Result<Vec<ExecTiming>> {
     let mut v = Vec::new();
     for _ in 0..trials {
-        let t = exp::time_execute_with(plan, jobs, scratch, mcap)?;
+        let t = exp::time_execute_reusing(plan, jobs, scratch, mcap, reuse)?;
         if let Some((run, why)) = t.failed.first() {
             bail!("run `{run}` of `{}` did not complete: {why}", plan.name);
         }
@@ -800,6 +811,32 @@ fn sweep(
             "wall {}, Σ step loops {}",
             pm(&wall(&none), "s", 2),
             pm(&phase(&none, |p| p.loop_s), "s", 2)
+        ),
+    );
+    // The same sweep with every instance made afresh: what reusing them saves.
+    let (fresh, _) = dipc_bench::affinity::on_one_cpu(|| {
+        time_plan_reusing(
+            plan,
+            1,
+            b.sweep_trials,
+            Some(scratch),
+            Default::default(),
+            dipc_runner::exec::ReusePolicy::Never,
+        )
+    });
+    let fresh = fresh?;
+    r.row(
+        "  the same without instance reuse: wall / Σ loop time",
+        {
+            let x = ratio_of(&fresh);
+            format!("{:.3}× ± {:.0}%", x.median, x.spread_percent())
+        },
+        format!(
+            "Σ init {:.0} ms (with reuse {:.0} ms, {} of {} instances reused)",
+            phase(&fresh, |p| p.init_s).median * 1e3,
+            m(|p| p.init_s),
+            one[0].phases.instances_reused,
+            runs * plan.instances.len()
         ),
     );
     r.target(

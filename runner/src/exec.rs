@@ -7,6 +7,10 @@
 //! runs a killed shard had completed ([`crate::resume`] checks their MCAP files' summaries);
 //! [`ExecOptions::isolate`] executes each run in a child process ([`crate::isolate`]), so a
 //! crashing or hanging FMU costs only its run.
+//!
+//! Sweep setup: the FMUs are loaded once per plan ([`load_fmus`]), and each worker keeps the
+//! instances of its last run, reset, for its next one ([`reuse`], [`ExecOptions::reuse`]), so a
+//! run of a sweep pays little more than its step loop ([`RunTiming`] says where its time went).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -22,12 +26,15 @@ use dipc_plan::shard::Shard;
 use dipc_plan::{Plan, Run};
 
 use crate::column::{Retention, STREAM_POINTS};
-use crate::master::{simulate_with, RunContext, SetupError, Trace};
+use crate::master::{simulate_recycling, Recycle, RunContext, SetupError, Trace};
 use crate::mcap_log::{
     BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata,
 };
 pub use fmi2_import::error_chain;
 use fmi2_import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
+
+mod reuse;
+pub use reuse::ReusePolicy;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
@@ -91,6 +98,8 @@ pub struct ExecOptions {
     pub resume: bool,
     /// Execute each run in a child process (`crate::isolate`).
     pub isolate: Option<crate::isolate::Isolation>,
+    /// Which FMUs' instances a worker resets and reuses for its next run ([`reuse`]).
+    pub reuse: ReusePolicy,
 }
 
 /// How a run ended.
@@ -181,6 +190,9 @@ pub struct RunTiming {
     pub drain_s: f64,
     /// Writing `/log`, the metadata records and the summary: finalizing the file.
     pub finish_s: f64,
+    /// How many of the run's instances were an earlier run's, reset ([`reuse`]), rather than
+    /// instantiated for it.
+    pub instances_reused: usize,
 }
 
 impl RunTiming {
@@ -502,32 +514,45 @@ pub fn execute_loaded(
         .map(|&ri| done.remove(&plan.runs[ri].name))
         .collect();
     let resumed_count = resumed.iter().filter(|r| r.is_some()).count();
+    // Each piece rayon splits the runs into gets its own instance pool; one worker takes the
+    // runs as one piece, so all but its first run reuse instances.
+    let min_len = if pool.current_num_threads() == 1 {
+        selected.len().max(1)
+    } else {
+        1
+    };
     let results: Vec<Result<RunReport, ExecError>> = pool.install(|| {
         use rayon::prelude::*;
         selected
             .par_iter()
             .zip(resumed)
-            .map(|(&ri, earlier)| {
-                let run = &plan.runs[ri];
-                if let Some(r) = earlier {
-                    return Ok(RunReport::from_result(plan, r));
-                }
-                let report = if let Some(iso) = &opts.isolate {
-                    Ok(crate::isolate::run_in_child(plan, ri, iso, opts, interrupt))
-                } else {
-                    let ctx = RunContext {
-                        fmus,
-                        interrupt,
-                        progress: progress.map(|p| &p.steps[ri]),
-                        instantiate: opts.instantiate,
+            .with_min_len(min_len)
+            .map_init(
+                // One pool per worker (rayon hands each its share of the runs); it frees its
+                // instances on that thread when the worker is done.
+                || reuse::Pool::new(plan, fmus, opts.reuse, opts.instantiate),
+                |pool, (&ri, earlier)| {
+                    let run = &plan.runs[ri];
+                    if let Some(r) = earlier {
+                        return Ok(RunReport::from_result(plan, r));
+                    }
+                    let report = if let Some(iso) = &opts.isolate {
+                        Ok(crate::isolate::run_in_child(plan, ri, iso, opts, interrupt))
+                    } else {
+                        let ctx = RunContext {
+                            fmus,
+                            interrupt,
+                            progress: progress.map(|p| &p.steps[ri]),
+                            instantiate: opts.instantiate,
+                        };
+                        execute_run(plan, run, &ctx, opts, &plan_json, Some(pool))
                     };
-                    execute_run(plan, run, &ctx, opts, &plan_json)
-                };
-                if let (Ok(r), Some((path, file))) = (&report, &journal) {
-                    append_journal(path, file, &hash, r)?;
-                }
-                report
-            })
+                    if let (Ok(r), Some((path, file))) = (&report, &journal) {
+                        append_journal(path, file, &hash, r)?;
+                    }
+                    report
+                },
+            )
             .collect()
     });
     if let Some(pos) = results
@@ -632,7 +657,7 @@ pub fn execute_single(
         progress: None,
         instantiate: opts.instantiate,
     };
-    match execute_run(plan, run, &ctx, opts, &plan.to_json()) {
+    match execute_run(plan, run, &ctx, opts, &plan.to_json(), None) {
         Ok(r) => r.result(),
         Err(e) => failed_report(plan, run, e.cause_text()).result(),
     }
@@ -663,6 +688,7 @@ fn execute_run(
     ctx: &RunContext<'_>,
     opts: &ExecOptions,
     plan_json: &str,
+    mut pool: Option<&mut reuse::Pool>,
 ) -> Result<RunReport, ExecError> {
     // The MCAP file is written while the run goes on, by a thread reading the trace's buffers.
     let mcap_path = opts
@@ -673,7 +699,10 @@ fn execute_run(
     let mut writer: Option<Result<BackgroundWriter, McapLogError>> = None;
     let started = Instant::now();
     let mut first_fmi_call = started;
-    let result = simulate_with(
+    if let Some(p) = pool.as_deref_mut() {
+        p.take_count();
+    }
+    let result = simulate_recycling(
         plan,
         run,
         ctx,
@@ -687,6 +716,7 @@ fn execute_run(
             }
             first_fmi_call = Instant::now();
         },
+        pool.as_deref_mut().map(|p| p as &mut dyn Recycle),
     );
     let simulated = Instant::now();
     // simulate_with fails only before it calls the hook, so no file exists then.
@@ -806,6 +836,7 @@ fn execute_run(
         teardown_s: secs(loop_span.end, metrics_done),
         drain_s: secs(metrics_done, drained),
         finish_s: secs(drained, Instant::now()),
+        instances_reused: pool.map_or(0, |p| p.take_count()),
     };
     Ok(RunReport {
         name: run.name.clone(),

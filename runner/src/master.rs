@@ -1004,6 +1004,19 @@ pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResul
     simulate_with(plan, run, ctx, Retention::Whole, |_| {})
 }
 
+/// Instances handed from one run of a plan to the next (`crate::exec::reuse`):
+/// [`simulate_recycling`] takes an instance from it instead of instantiating one, and gives
+/// every instance back when the run is over.
+pub trait Recycle {
+    /// A ready (reset) instance for the plan's instance `index`, called `name`, or `None` to
+    /// instantiate one.
+    fn take(&mut self, index: usize, name: &str) -> Option<Instance>;
+    /// The run's instances, declaration order, after it. `clean`: the run completed without a
+    /// failure, interrupt or termination request and every instance was terminated without an
+    /// error; otherwise the instances must not serve another run.
+    fn give_back(&mut self, instances: Vec<Instance>, clean: bool);
+}
+
 /// [`simulate`], keeping `retention` of the logged rows and stimulus samples, and calling
 /// `on_start` once with the (empty, fully allocated) trace before the first FMI call: the hook
 /// through which the MCAP writer thread shares the trace's buffers while the loop fills them
@@ -1015,6 +1028,18 @@ pub fn simulate_with(
     ctx: &RunContext<'_>,
     retention: Retention,
     on_start: impl FnOnce(&Trace),
+) -> Result<RunResult, SetupError> {
+    simulate_recycling(plan, run, ctx, retention, on_start, None)
+}
+
+/// [`simulate_with`], taking instances from `recycle` and giving them back after the run.
+pub fn simulate_recycling(
+    plan: &Plan,
+    run: &Run,
+    ctx: &RunContext<'_>,
+    retention: Retention,
+    on_start: impl FnOnce(&Trace),
+    mut recycle: Option<&mut dyn Recycle>,
 ) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
     p.trace_capacity.check(trace_memory_limit(), retention)?;
@@ -1036,6 +1061,7 @@ pub fn simulate_with(
         &mut initialized,
         &mut interrupted,
         &mut loop_start,
+        recycle.as_deref_mut(),
     );
     let loop_span = loop_start.map(|s| s..Instant::now());
     match outcome {
@@ -1051,16 +1077,20 @@ pub fn simulate_with(
         Some(RunFailure::Pending(e)) => Some(e.instance.clone()),
         _ => None,
     };
+    let mut clean = initialized && failure.is_none() && !interrupted && terminated.is_none();
     for inst in insts.iter_mut() {
         let broken = broken_instance.as_deref() == Some(inst.name());
         if initialized && !broken && !inst.is_fatal() {
-            let _ = inst.terminate();
+            clean &= inst.terminate().is_ok();
         }
     }
     for inst in insts.iter_mut() {
         p.trace.messages.extend(inst.take_messages());
     }
-    drop(insts);
+    match recycle {
+        Some(r) => r.give_back(insts, clean),
+        None => drop(insts),
+    }
     p.trace.messages.extend(warnings.records(&p.names));
     p.trace.messages.extend(string_notes(&p, ctx.fmus));
     p.trace.messages.sort_by(|a, b| a.time.total_cmp(&b.time));
@@ -1086,12 +1116,16 @@ fn run_instances(
     initialized: &mut bool,
     interrupted: &mut bool,
     loop_start: &mut Option<Instant>,
+    mut recycle: Option<&mut (dyn Recycle + '_)>,
 ) -> Result<Option<Termination>, RunFailure> {
     let sim = &plan.simulation;
     let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
-    for name in &p.names {
-        let fmu = &ctx.fmus[name];
-        insts.push(fmu.instantiate(name, ctx.instantiate)?);
+    for (i, name) in p.names.iter().enumerate() {
+        let inst = match recycle.as_deref_mut().and_then(|r| r.take(i, name)) {
+            Some(reused) => reused,
+            None => ctx.fmus[name].instantiate(name, ctx.instantiate)?,
+        };
+        insts.push(inst);
     }
     for (i, vr, _, value) in &p.assignments {
         set_assignment(&mut insts[*i], *vr, value)?;
