@@ -813,6 +813,14 @@ fn sweep(
             pm(&phase(&none, |p| p.loop_s), "s", 2)
         ),
     );
+    let (load_ms, _) = dipc_bench::affinity::on_one_cpu(|| {
+        repeat(0, b.sweep_trials, || exp::time_load(plan).map(|s| s * 1e3))
+    });
+    r.row(
+        "  loading the FMUs once per sweep (unzip, sha256, dlopen; pinned)",
+        pm(&load_ms?, "ms", 0),
+        String::new(),
+    );
     // The same sweep with every instance made afresh: what reusing them saves.
     let (fresh, _) = dipc_bench::affinity::on_one_cpu(|| {
         time_plan_reusing(

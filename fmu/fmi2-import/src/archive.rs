@@ -67,6 +67,18 @@ fn sha256_hex(bytes: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The platform directory of the binaries this importer loads.
+const PLATFORM: &str = "linux64";
+
+/// `binaries/<platform>/…` for a platform other than [`PLATFORM`].
+fn is_foreign_binary(rel: &Path) -> bool {
+    let mut c = rel.components();
+    c.next() == Some(Component::Normal("binaries".as_ref()))
+        && c.next()
+            .is_some_and(|p| p != Component::Normal(PLATFORM.as_ref()))
+        && c.next().is_some()
+}
+
 /// Check an entry name and turn it into a relative path that stays inside the target dir.
 fn safe_relative_path(name: &str) -> Result<PathBuf, String> {
     if name.contains('\\') {
@@ -225,10 +237,15 @@ pub fn unpack_in(
             path: parent.to_path_buf(),
             source: e,
         })?;
-    // Pass 2: write, counting actual bytes against the same limit.
+    // Pass 2: write, counting actual bytes against the same limit. The binaries of other
+    // platforms are checked above but not written: nothing here loads them, and they are
+    // often most of the archive (a win64 DLL beside the .so), so a sweep's one load costs less.
     let mut written: u64 = 0;
     let mut buf = vec![0u8; 64 * 1024];
     for (i, (rel, is_dir)) in plan.iter().enumerate() {
+        if is_foreign_binary(rel) {
+            continue;
+        }
         let target = dir.path().join(rel);
         let io = |e: std::io::Error| ImportError::Io {
             path: target.clone(),
@@ -285,6 +302,71 @@ pub fn unpack_in(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn another_platforms_binary_is_checked_but_not_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("M.fmu");
+        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{m}">
+  <CoSimulation modelIdentifier="M"/>
+  <ModelVariables/>
+  <ModelStructure/>
+</fmiModelDescription>
+"#;
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        let opts = zip::write::SimpleFileOptions::default();
+        for (name, data) in [
+            ("modelDescription.xml", xml.as_bytes()),
+            ("binaries/linux64/M.so", b"so".as_slice()),
+            ("binaries/win64/M.dll", b"dll".as_slice()),
+            ("resources/data.txt", b"data".as_slice()),
+        ] {
+            z.start_file(name, opts).unwrap();
+            z.write_all(data).unwrap();
+        }
+        z.finish().unwrap();
+        let u = unpack_in(&path, ExtractLimits::default(), dir.path()).unwrap();
+        assert_eq!(
+            std::fs::read(u.dir().join("binaries/linux64/M.so")).unwrap(),
+            b"so"
+        );
+        assert_eq!(
+            std::fs::read(u.dir().join("resources/data.txt")).unwrap(),
+            b"data"
+        );
+        assert!(!u.dir().join("binaries/win64").exists());
+        // Still counted against the limits: 2 + 3 + 4 bytes plus the XML.
+        let tight = ExtractLimits {
+            max_total_bytes: xml.len() as u64 + 8,
+            ..Default::default()
+        };
+        assert!(matches!(
+            unpack_in(&path, tight, dir.path()),
+            Err(ImportError::TooLarge { .. })
+        ));
+    }
+
+    #[test]
+    fn only_the_binaries_of_other_platforms_are_foreign() {
+        for p in [
+            "binaries/win64/M.dll",
+            "binaries/darwin64/M.dylib",
+            "binaries/win64/sub/x",
+        ] {
+            assert!(is_foreign_binary(Path::new(p)), "{p}");
+        }
+        for p in [
+            "binaries/linux64/M.so",
+            "binaries/linux64/libdep.so",
+            "binaries/win64",
+            "resources/binaries/win64/x",
+            "modelDescription.xml",
+            "documentation/index.html",
+        ] {
+            assert!(!is_foreign_binary(Path::new(p)), "{p}");
+        }
+    }
 
     #[test]
     fn entry_names_escaping_the_directory_are_refused() {
