@@ -1,7 +1,8 @@
 //! `dipc-bench`: every measurement of issue 8 in one run, printed as one table with ratios against
 //! baselines measured in the same run (medians of repeated trials, ± half the range).
 //!
-//! `cargo run --release -p dipc-bench` (add `--quick` for a fast smoke run). Needs
+//! `cargo run --release -p dipc-bench` (add `--quick` for a fast smoke run, `--sweep-only` for
+//! section 3 alone: the sweep, where each run's time goes, instance reuse). Needs
 //! `{DipcPlant,FlqgController}.fmu` (`cargo xtask fmu`) in `--fmu-dir`, else `$DIPC_FMU_DIR`
 //! (set by `cargo xtask bench`), else `target/fmu`; sections whose FMU is missing say so and are
 //! skipped. Peak memory is measured in child processes of this binary
@@ -807,11 +808,18 @@ fn sweep(
             ratio_none.median,
             ratio_none.spread_percent()
         ),
-        format!(
-            "wall {}, Σ step loops {}",
-            pm(&wall(&none), "s", 2),
-            pm(&phase(&none, |p| p.loop_s), "s", 2)
-        ),
+        {
+            let n = |f: fn(&dipc_runner::exec::RunTiming) -> f64| phase(&none, f).median * 1e3;
+            format!(
+                "wall {}, Σ step loops {}; outside them: prepare {:.0} ms, init {:.0} ms, \
+                 teardown {:.0} ms",
+                pm(&wall(&none), "s", 2),
+                pm(&phase(&none, |p| p.loop_s), "s", 2),
+                n(|p| p.prepare_s),
+                n(|p| p.init_s),
+                n(|p| p.teardown_s),
+            )
+        },
     );
     let (load_ms, _) = dipc_bench::affinity::on_one_cpu(|| {
         repeat(0, b.sweep_trials, || exp::time_load(plan).map(|s| s * 1e3))

@@ -9,8 +9,9 @@
 //! crashing or hanging FMU costs only its run.
 //!
 //! Sweep setup: the FMUs are loaded once per plan ([`load_fmus`]), and each worker keeps the
-//! instances of its last run, reset, for its next one ([`reuse`], [`ExecOptions::reuse`]), so a
-//! run of a sweep pays little more than its step loop ([`RunTiming`] says where its time went).
+//! instances of its last run, reset, for its next one (`exec/reuse.rs`,
+//! [`ExecOptions::reuse`]), so a run of a sweep pays little more than its step loop
+//! ([`RunTiming`] says where its time went).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -98,7 +99,8 @@ pub struct ExecOptions {
     pub resume: bool,
     /// Execute each run in a child process (`crate::isolate`).
     pub isolate: Option<crate::isolate::Isolation>,
-    /// Which FMUs' instances a worker resets and reuses for its next run ([`reuse`]).
+    /// Which FMUs' instances a worker resets and reuses for its next run ([`ReusePolicy`];
+    /// docs/runner.md, "Reuse across a sweep").
     pub reuse: ReusePolicy,
 }
 
@@ -182,7 +184,8 @@ pub struct RunTiming {
     pub init_s: f64,
     /// The step loop.
     pub loop_s: f64,
-    /// Terminating and freeing (or resetting for reuse) the instances, metrics.
+    /// Terminating and freeing (or resetting for reuse) the instances, metrics, freeing the
+    /// run's buffers.
     pub teardown_s: f64,
     /// Waiting for the MCAP writer thread to write the rows and samples it had not written
     /// when the loop ended, and to end (on one CPU it shares the core with the loop, so part
@@ -190,7 +193,7 @@ pub struct RunTiming {
     pub drain_s: f64,
     /// Writing `/log`, the metadata records and the summary: finalizing the file.
     pub finish_s: f64,
-    /// How many of the run's instances were an earlier run's, reset ([`reuse`]), rather than
+    /// How many of the run's instances were an earlier run's, reset ([`ReusePolicy`]), rather than
     /// instantiated for it.
     pub instances_reused: usize,
 }
@@ -828,14 +831,16 @@ fn execute_run(
             }
         }
     }
+    let finished = Instant::now();
+    let trace = opts.keep_traces.then_some(trace); // else its buffers are freed here
     let secs = |a: Instant, b: Instant| b.saturating_duration_since(a).as_secs_f64();
     let timing = RunTiming {
         prepare_s: secs(started, first_fmi_call),
         init_s: secs(first_fmi_call, loop_span.start),
         loop_s: secs(loop_span.start, loop_span.end),
-        teardown_s: secs(loop_span.end, metrics_done),
+        teardown_s: secs(loop_span.end, metrics_done) + secs(finished, Instant::now()),
         drain_s: secs(metrics_done, drained),
-        finish_s: secs(drained, Instant::now()),
+        finish_s: secs(drained, finished),
         instances_reused: pool.map_or(0, |p| p.take_count()),
     };
     Ok(RunReport {
@@ -844,7 +849,7 @@ fn execute_run(
         status,
         metrics,
         mcap,
-        trace: opts.keep_traces.then_some(trace),
+        trace,
         timing,
     })
 }
