@@ -10,7 +10,8 @@
 //! Parts: `io` holds the typed value buffers (Strings in fixed-size buffers, so the loop copies
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
 //! [`Termination`] (the FMU asked to end: the run ends cleanly) or a [`RunFailure`], and turns
-//! what the loop only counted (warnings, cut Strings) into `/log` records after the run.
+//! what the loop only counted (warnings, cut Strings) into `/log` records after the run;
+//! `recycle` is the hook through which instances outlive a run (reuse across a sweep).
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -29,12 +30,14 @@ use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 mod capacity;
 mod events;
 mod io;
+mod recycle;
 mod steps;
 mod timing;
 use capacity::{trace_memory_limit, TraceCapacity};
 pub use capacity::{STRING_LOG_BYTES, STRING_LOG_ENTRIES, TRACE_MEMORY_LIMIT};
 use io::IoBuf;
 pub use io::STRING_CAPACITY;
+pub use recycle::Recycle;
 pub use steps::Termination;
 use steps::{step_instance, string_notes, StepWarnings, Stepped};
 pub use timing::timing_warnings;
@@ -1002,19 +1005,6 @@ pub fn check_run_as(
 /// that starts and then fails returns `Ok` with [`RunResult::failure`] set and the trace so far.
 pub fn simulate(plan: &Plan, run: &Run, ctx: &RunContext<'_>) -> Result<RunResult, SetupError> {
     simulate_with(plan, run, ctx, Retention::Whole, |_| {})
-}
-
-/// Instances handed from one run of a plan to the next (`crate::exec::reuse`):
-/// [`simulate_recycling`] takes an instance from it instead of instantiating one, and gives
-/// every instance back when the run is over.
-pub trait Recycle {
-    /// A ready (reset) instance for the plan's instance `index`, called `name`, or `None` to
-    /// instantiate one.
-    fn take(&mut self, index: usize, name: &str) -> Option<Instance>;
-    /// The run's instances, declaration order, after it. `clean`: the run completed without a
-    /// failure, interrupt or termination request and every instance was terminated without an
-    /// error; otherwise the instances must not serve another run.
-    fn give_back(&mut self, instances: Vec<Instance>, clean: bool);
 }
 
 /// [`simulate`], keeping `retention` of the logged rows and stimulus samples, and calling
