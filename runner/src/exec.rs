@@ -7,11 +7,17 @@
 //! runs a killed shard had completed ([`crate::resume`] checks their MCAP files' summaries);
 //! [`ExecOptions::isolate`] executes each run in a child process ([`crate::isolate`]), so a
 //! crashing or hanging FMU costs only its run.
+//!
+//! Sweep setup: the FMUs are loaded once per plan ([`load_fmus`]), and each worker keeps the
+//! instances of its last run, reset, for its next one (`exec/reuse.rs`,
+//! [`ExecOptions::reuse`]), so a run of a sweep pays little more than its step loop
+//! ([`RunTiming`] says where its time went).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
+use std::time::Instant;
 
 use dipc_plan::results::ShardInfo;
 use dipc_plan::results::{
@@ -21,12 +27,15 @@ use dipc_plan::shard::Shard;
 use dipc_plan::{Plan, Run};
 
 use crate::column::{Retention, STREAM_POINTS};
-use crate::master::{simulate_with, RunContext, SetupError, Trace};
+use crate::master::{simulate_recycling, Recycle, RunContext, SetupError, Trace};
 use crate::mcap_log::{
     BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata,
 };
 pub use fmi2_import::error_chain;
 use fmi2_import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
+
+mod reuse;
+pub use reuse::ReusePolicy;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ExecError {
@@ -90,6 +99,9 @@ pub struct ExecOptions {
     pub resume: bool,
     /// Execute each run in a child process (`crate::isolate`).
     pub isolate: Option<crate::isolate::Isolation>,
+    /// Which FMUs' instances a worker resets and reuses for its next run ([`ReusePolicy`];
+    /// docs/runner.md, "Reuse across a sweep").
+    pub reuse: ReusePolicy,
 }
 
 /// How a run ended.
@@ -155,6 +167,41 @@ pub struct RunReport {
     pub metrics: Vec<(String, Result<f64, String>)>,
     pub mcap: Option<PathBuf>,
     pub trace: Option<Trace>,
+    /// Where the run's wall time went (zero for a run not executed in this process).
+    pub timing: RunTiming,
+}
+
+/// Wall time of one run executed in this process, by phase, in seconds. Their sum is the
+/// run's time in [`execute_run`]; `loop_s` is the step loop alone (on one core it includes the
+/// time the MCAP writer thread ran meanwhile), the baseline of the sweep-setup goal
+/// (docs/runner.md, "Reuse across a sweep").
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunTiming {
+    /// Resolving the run against the FMUs and allocating its buffers (before the first FMI
+    /// call), creating the MCAP file and starting its writer.
+    pub prepare_s: f64,
+    /// Instantiation (or reuse), start values, setup and initialization of the instances.
+    pub init_s: f64,
+    /// The step loop.
+    pub loop_s: f64,
+    /// Terminating and freeing (or resetting for reuse) the instances, metrics, freeing the
+    /// run's buffers.
+    pub teardown_s: f64,
+    /// Waiting for the MCAP writer thread to write the rows and samples it had not written
+    /// when the loop ended, and to end (on one CPU it shares the core with the loop, so part
+    /// of the writing lands here instead of in `loop_s`).
+    pub drain_s: f64,
+    /// Writing `/log`, the metadata records and the summary: finalizing the file.
+    pub finish_s: f64,
+    /// How many of the run's instances were an earlier run's, reset ([`ReusePolicy`]), rather than
+    /// instantiated for it.
+    pub instances_reused: usize,
+}
+
+impl RunTiming {
+    pub fn total_s(&self) -> f64 {
+        self.prepare_s + self.init_s + self.loop_s + self.teardown_s + self.drain_s + self.finish_s
+    }
 }
 
 impl RunReport {
@@ -293,6 +340,7 @@ impl RunReport {
             metrics,
             mcap: r.mcap.map(PathBuf::from),
             trace: None,
+            timing: RunTiming::default(),
         }
     }
 }
@@ -469,32 +517,45 @@ pub fn execute_loaded(
         .map(|&ri| done.remove(&plan.runs[ri].name))
         .collect();
     let resumed_count = resumed.iter().filter(|r| r.is_some()).count();
+    // Each piece rayon splits the runs into gets its own instance pool; one worker takes the
+    // runs as one piece, so all but its first run reuse instances.
+    let min_len = if pool.current_num_threads() == 1 {
+        selected.len().max(1)
+    } else {
+        1
+    };
     let results: Vec<Result<RunReport, ExecError>> = pool.install(|| {
         use rayon::prelude::*;
         selected
             .par_iter()
             .zip(resumed)
-            .map(|(&ri, earlier)| {
-                let run = &plan.runs[ri];
-                if let Some(r) = earlier {
-                    return Ok(RunReport::from_result(plan, r));
-                }
-                let report = if let Some(iso) = &opts.isolate {
-                    Ok(crate::isolate::run_in_child(plan, ri, iso, opts, interrupt))
-                } else {
-                    let ctx = RunContext {
-                        fmus,
-                        interrupt,
-                        progress: progress.map(|p| &p.steps[ri]),
-                        instantiate: opts.instantiate,
+            .with_min_len(min_len)
+            .map_init(
+                // One pool per worker (rayon hands each its share of the runs); it frees its
+                // instances on that thread when the worker is done.
+                || reuse::Pool::new(plan, fmus, opts.reuse, opts.instantiate),
+                |pool, (&ri, earlier)| {
+                    let run = &plan.runs[ri];
+                    if let Some(r) = earlier {
+                        return Ok(RunReport::from_result(plan, r));
+                    }
+                    let report = if let Some(iso) = &opts.isolate {
+                        Ok(crate::isolate::run_in_child(plan, ri, iso, opts, interrupt))
+                    } else {
+                        let ctx = RunContext {
+                            fmus,
+                            interrupt,
+                            progress: progress.map(|p| &p.steps[ri]),
+                            instantiate: opts.instantiate,
+                        };
+                        execute_run(plan, run, &ctx, opts, &plan_json, Some(pool))
                     };
-                    execute_run(plan, run, &ctx, opts, &plan_json)
-                };
-                if let (Ok(r), Some((path, file))) = (&report, &journal) {
-                    append_journal(path, file, &hash, r)?;
-                }
-                report
-            })
+                    if let (Ok(r), Some((path, file))) = (&report, &journal) {
+                        append_journal(path, file, &hash, r)?;
+                    }
+                    report
+                },
+            )
             .collect()
     });
     if let Some(pos) = results
@@ -549,6 +610,7 @@ pub(crate) fn failed_report(plan: &Plan, run: &Run, why: String) -> RunReport {
             .collect(),
         mcap: None,
         trace: None,
+        timing: RunTiming::default(),
     }
 }
 
@@ -598,7 +660,7 @@ pub fn execute_single(
         progress: None,
         instantiate: opts.instantiate,
     };
-    match execute_run(plan, run, &ctx, opts, &plan.to_json()) {
+    match execute_run(plan, run, &ctx, opts, &plan.to_json(), None) {
         Ok(r) => r.result(),
         Err(e) => failed_report(plan, run, e.cause_text()).result(),
     }
@@ -629,6 +691,7 @@ fn execute_run(
     ctx: &RunContext<'_>,
     opts: &ExecOptions,
     plan_json: &str,
+    mut pool: Option<&mut reuse::Pool>,
 ) -> Result<RunReport, ExecError> {
     // The MCAP file is written while the run goes on, by a thread reading the trace's buffers.
     let mcap_path = opts
@@ -637,7 +700,12 @@ fn execute_run(
         .filter(|_| plan.logging.writes_file()) // `log none`: metrics only
         .map(|dir| dir.join(mcap_file_name(plan, run)));
     let mut writer: Option<Result<BackgroundWriter, McapLogError>> = None;
-    let result = simulate_with(
+    let started = Instant::now();
+    let mut first_fmi_call = started;
+    if let Some(p) = pool.as_deref_mut() {
+        p.take_count();
+    }
+    let result = simulate_recycling(
         plan,
         run,
         ctx,
@@ -649,14 +717,18 @@ fn execute_run(
             if matches!(writer, Some(Err(_))) {
                 trace.close_columns(); // no reader: the loop must not wait for one
             }
+            first_fmi_call = Instant::now();
         },
+        pool.as_deref_mut().map(|p| p as &mut dyn Recycle),
     );
+    let simulated = Instant::now();
     // simulate_with fails only before it calls the hook, so no file exists then.
     let result = result.map_err(|e| ExecError::Setup {
         run: run.name.clone(),
         source: e,
     })?;
     let trace = result.trace;
+    let loop_span = result.loop_span.unwrap_or(simulated..simulated);
     let mut status = match (&result.failure, result.interrupted, &result.terminated) {
         (Some(f), _, _) => RunStatus::Failed(f.to_string()),
         (None, true, _) => RunStatus::Interrupted,
@@ -678,6 +750,8 @@ fn execute_run(
             .map(|m| (m.name.clone(), Err(format!("run {}", status.label()))))
             .collect()
     };
+    let metrics_done = Instant::now();
+    let mut drained = metrics_done;
     let mut mcap = None;
     if let (Some(path), Some(writer)) = (mcap_path, writer) {
         let extra: Vec<LogRecord> = match &status {
@@ -731,9 +805,9 @@ fn execute_run(
                 .collect(),
             labels: run.labels.clone(),
         };
-        let written = writer
-            .and_then(BackgroundWriter::stop)
-            .and_then(|stream| stream.finish(&trace, &meta, &extra));
+        let stopped = writer.and_then(BackgroundWriter::stop);
+        drained = Instant::now();
+        let written = stopped.and_then(|stream| stream.finish(&trace, &meta, &extra));
         match written {
             Ok(()) => mcap = Some(path),
             // The simulation's results (metrics, trace) stay valid; the run is failed.
@@ -757,13 +831,26 @@ fn execute_run(
             }
         }
     }
+    let finished = Instant::now();
+    let trace = opts.keep_traces.then_some(trace); // else its buffers are freed here
+    let secs = |a: Instant, b: Instant| b.saturating_duration_since(a).as_secs_f64();
+    let timing = RunTiming {
+        prepare_s: secs(started, first_fmi_call),
+        init_s: secs(first_fmi_call, loop_span.start),
+        loop_s: secs(loop_span.start, loop_span.end),
+        teardown_s: secs(loop_span.end, metrics_done) + secs(finished, Instant::now()),
+        drain_s: secs(metrics_done, drained),
+        finish_s: secs(drained, finished),
+        instances_reused: pool.map_or(0, |p| p.take_count()),
+    };
     Ok(RunReport {
         name: run.name.clone(),
         labels: run.labels.clone(),
         status,
         metrics,
         mcap,
-        trace: opts.keep_traces.then_some(trace),
+        trace,
+        timing,
     })
 }
 

@@ -10,11 +10,13 @@
 //! Parts: `io` holds the typed value buffers (Strings in fixed-size buffers, so the loop copies
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
 //! [`Termination`] (the FMU asked to end: the run ends cleanly) or a [`RunFailure`], and turns
-//! what the loop only counted (warnings, cut Strings) into `/log` records after the run.
+//! what the loop only counted (warnings, cut Strings) into `/log` records after the run;
+//! `recycle` is the hook through which instances outlive a run (reuse across a sweep).
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 use dipc_plan::binding::{self, BindingError, Driver};
 use dipc_plan::{Algorithm, NoiseSourceId, Plan, Run, StimulusMode, Value, VarRef};
@@ -28,12 +30,14 @@ use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 mod capacity;
 mod events;
 mod io;
+mod recycle;
 mod steps;
 mod timing;
 use capacity::{trace_memory_limit, TraceCapacity};
 pub use capacity::{STRING_LOG_BYTES, STRING_LOG_ENTRIES, TRACE_MEMORY_LIMIT};
 use io::IoBuf;
 pub use io::STRING_CAPACITY;
+pub use recycle::Recycle;
 pub use steps::Termination;
 use steps::{step_instance, string_notes, StepWarnings, Stepped};
 pub use timing::timing_warnings;
@@ -314,6 +318,9 @@ pub struct RunResult {
     pub interrupted: bool,
     /// Set when an FMU ended the run (not a failure; `failure` is then `None`).
     pub terminated: Option<Termination>,
+    /// When the step loop started and ended (`None`: the run failed before its first step);
+    /// the runner's timing of a run ([`crate::exec::RunTiming`]).
+    pub loop_span: Option<std::ops::Range<Instant>>,
 }
 
 /// What [`simulate`] needs besides the plan.
@@ -1012,6 +1019,18 @@ pub fn simulate_with(
     retention: Retention,
     on_start: impl FnOnce(&Trace),
 ) -> Result<RunResult, SetupError> {
+    simulate_recycling(plan, run, ctx, retention, on_start, None)
+}
+
+/// [`simulate_with`], taking instances from `recycle` and giving them back after the run.
+pub fn simulate_recycling(
+    plan: &Plan,
+    run: &Run,
+    ctx: &RunContext<'_>,
+    retention: Retention,
+    on_start: impl FnOnce(&Trace),
+    mut recycle: Option<&mut dyn Recycle>,
+) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
     p.trace_capacity.check(trace_memory_limit(), retention)?;
     p.trace_capacity.reserve(&mut p.trace, retention)?;
@@ -1022,6 +1041,7 @@ pub fn simulate_with(
     let mut terminated = None;
     let mut interrupted = false;
     let mut initialized = false;
+    let mut loop_start = None;
     let outcome = run_instances(
         plan,
         ctx,
@@ -1030,7 +1050,10 @@ pub fn simulate_with(
         &mut warnings,
         &mut initialized,
         &mut interrupted,
+        &mut loop_start,
+        recycle.as_deref_mut(),
     );
+    let loop_span = loop_start.map(|s| s..Instant::now());
     match outcome {
         Ok(t) => terminated = t,
         Err(e) => failure = Some(e),
@@ -1044,16 +1067,20 @@ pub fn simulate_with(
         Some(RunFailure::Pending(e)) => Some(e.instance.clone()),
         _ => None,
     };
+    let mut clean = initialized && failure.is_none() && !interrupted && terminated.is_none();
     for inst in insts.iter_mut() {
         let broken = broken_instance.as_deref() == Some(inst.name());
         if initialized && !broken && !inst.is_fatal() {
-            let _ = inst.terminate();
+            clean &= inst.terminate().is_ok();
         }
     }
     for inst in insts.iter_mut() {
         p.trace.messages.extend(inst.take_messages());
     }
-    drop(insts);
+    match recycle {
+        Some(r) => r.give_back(insts, clean),
+        None => drop(insts),
+    }
     p.trace.messages.extend(warnings.records(&p.names));
     p.trace.messages.extend(string_notes(&p, ctx.fmus));
     p.trace.messages.sort_by(|a, b| a.time.total_cmp(&b.time));
@@ -1063,11 +1090,13 @@ pub fn simulate_with(
         failure,
         interrupted,
         terminated,
+        loop_span,
     })
 }
 
 /// Initialize, then step until the stop time, an interrupt, a failure (`Err`) or a termination
-/// request (`Ok(Some)`).
+/// request (`Ok(Some)`). `loop_start` is set when the step loop begins.
+#[allow(clippy::too_many_arguments)]
 fn run_instances(
     plan: &Plan,
     ctx: &RunContext<'_>,
@@ -1076,12 +1105,17 @@ fn run_instances(
     warnings: &mut StepWarnings,
     initialized: &mut bool,
     interrupted: &mut bool,
+    loop_start: &mut Option<Instant>,
+    mut recycle: Option<&mut (dyn Recycle + '_)>,
 ) -> Result<Option<Termination>, RunFailure> {
     let sim = &plan.simulation;
     let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
-    for name in &p.names {
-        let fmu = &ctx.fmus[name];
-        insts.push(fmu.instantiate(name, ctx.instantiate)?);
+    for (i, name) in p.names.iter().enumerate() {
+        let inst = match recycle.as_deref_mut().and_then(|r| r.take(i, name)) {
+            Some(reused) => reused,
+            None => ctx.fmus[name].instantiate(name, ctx.instantiate)?,
+        };
+        insts.push(inst);
     }
     for (i, vr, _, value) in &p.assignments {
         set_assignment(&mut insts[*i], *vr, value)?;
@@ -1113,6 +1147,7 @@ fn run_instances(
     p.record_point(0);
 
     // The step loop: no allocation, no lock (see tests/no_alloc.rs).
+    *loop_start = Some(Instant::now());
     for k in 0..n {
         if ctx.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             *interrupted = true;
