@@ -67,8 +67,8 @@ fn sha256_hex(bytes: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The platform directory of the binaries this importer loads.
-const PLATFORM: &str = "linux64";
+/// The platform directory of the binaries this importer loads (`instance.rs` loads from it).
+pub(crate) const PLATFORM: &str = "linux64";
 
 /// `binaries/<platform>/…` for a platform other than [`PLATFORM`].
 fn is_foreign_binary(rel: &Path) -> bool {

@@ -367,12 +367,16 @@ impl Fmu {
         let binary = unpacked
             .dir()
             .join("binaries")
-            .join("linux64")
+            .join(crate::archive::PLATFORM)
             .join(format!("{}.so", cs.model_identifier));
         if !binary.is_file() {
             return Err(ImportError::MissingBinary {
                 path: path.to_path_buf(),
-                binary: format!("binaries/linux64/{}.so", cs.model_identifier),
+                binary: format!(
+                    "binaries/{}/{}.so",
+                    crate::archive::PLATFORM,
+                    cs.model_identifier
+                ),
             });
         }
         // SAFETY: loading runs the binary's initialisers; that is what importing an FMU means.
