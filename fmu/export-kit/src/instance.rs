@@ -7,6 +7,7 @@
 //! tearing down; so does a step size the model refuses in [`Model::check_step`]. Errors of the *model* (initialization refused, a step failed) move the instance
 //! to the `error` state, from which only getters, `fmi2Reset` and `fmi2FreeInstance` lead on.
 
+use crate::access::RealAccess;
 use crate::identity::{interface_hash, model_fingerprint};
 use crate::model::{space_index, Kind, Model, Space, Values, Var};
 use crate::types::*;
@@ -169,6 +170,8 @@ pub struct Instance<M: Model> {
     last_step_status: fmi2Status,
     /// Variable (index into the definition) of each value reference, per space.
     by_vr: [Vec<usize>; 4],
+    /// The Real tables of the per-step fast paths (set, get, finite check after a step).
+    reals: RealAccess,
     pub(crate) interface_hash: [u8; 32],
     /// The FMU states this instance handed out (`fmi2GetFMUstate`/`fmi2DeSerializeFMUstate`
     /// with `*FMUstate == NULL`) and the importer has not freed yet; `fmi2FreeInstance` frees
@@ -240,6 +243,7 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             last_step_status: fmi2Status::fmi2OK,
             by_vr,
+            reals: RealAccess::of(def),
             interface_hash: interface_hash(def),
             snapshots: Vec::new(),
         }
@@ -249,6 +253,7 @@ impl<M: Model> Instance<M> {
         self.state
     }
 
+    #[inline]
     fn category_on(&self, cat: usize) -> bool {
         self.enabled.get(cat).copied().unwrap_or(false) || self.enabled[CAT_ALL]
     }
@@ -293,6 +298,7 @@ impl<M: Model> Instance<M> {
 
     /// Log a get or set call in `logCalls` as `func(name=value, …)` (variables by name; values
     /// `None` when a getter failed before reading them). Nothing is formatted when off.
+    #[inline]
     fn log_access<T: std::fmt::Display>(
         &self,
         func: &str,
@@ -300,9 +306,20 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         vals: Option<&[T]>,
     ) {
-        if !self.category_on(CAT_CALLS) {
-            return;
+        if self.category_on(CAT_CALLS) {
+            self.log_access_text(func, space, vrs, vals);
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn log_access_text<T: std::fmt::Display>(
+        &self,
+        func: &str,
+        space: Space,
+        vrs: &[u32],
+        vals: Option<&[T]>,
+    ) {
         let mut text = String::with_capacity(16 + 24 * vrs.len());
         let _ = write!(text, "{func}(");
         for (k, vr) in vrs.iter().enumerate() {
@@ -547,6 +564,17 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        // Fast path (every step): a legal state that needs no initialization, known references.
+        let fast = self.state as u8 & allowed::GET != 0
+            && self.state != State::InitializationMode
+            && self.reals.all_known(vrs);
+        if fast {
+            for (o, vr) in out.iter_mut().zip(vrs) {
+                *o = self.values.reals[*vr as usize];
+            }
+            self.log_access("fmi2GetReal", Space::Real, vrs, Some(&*out));
+            return fmi2Status::fmi2OK;
+        }
         if let Err(s) = self.prepare_get("fmi2GetReal", Space::Real, vrs) {
             self.log_access::<u8>("fmi2GetReal", Space::Real, vrs, None);
             return s;
@@ -654,6 +682,12 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
         self.log_access("fmi2SetReal", Space::Real, vrs, Some(vals));
+        // Fast path (every step): the tables say every value is acceptable; otherwise the
+        // general checks below find the problem and report it.
+        if self.reals.set_ok(self.state, vrs, vals) {
+            self.store_reals(vrs, vals);
+            return fmi2Status::fmi2OK;
+        }
         let check = |v: &Var, x: f64| {
             if !x.is_finite() {
                 return Err(format!("refusing non-finite value {x} for `{}`", v.name));
@@ -673,11 +707,19 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.prepare_set("fmi2SetReal", Space::Real, vrs, vals, check) {
             return s;
         }
+        self.store_reals(vrs, vals);
+        fmi2Status::fmi2OK
+    }
+
+    /// Store accepted Real values (what `prepare_set` does after its checks, then the copy).
+    fn store_reals(&mut self, vrs: &[u32], vals: &[f64]) {
+        if matches!(self.state, State::Instantiated | State::InitializationMode) {
+            self.dirty = true;
+        }
         for (vr, x) in vrs.iter().zip(vals) {
             self.values.reals[*vr as usize] = *x;
             self.values.reals_set[*vr as usize] = true;
         }
-        fmi2Status::fmi2OK
     }
 
     pub(crate) fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
@@ -800,7 +842,10 @@ impl<M: Model> Instance<M> {
             self.last_step_status = fmi2Status::fmi2Error;
             return self.fail(F, format!("the step from t={t} failed: {e}"));
         }
-        if let Some(name) = self.first_non_finite() {
+        // Only the Reals the model computes can have become non-finite (see `RealAccess`);
+        // the message names the first non-finite Real, as a scan of all would.
+        if !self.reals.computed_finite(&self.values.reals) {
+            let name = self.first_non_finite().unwrap_or("(unknown)");
             self.state = State::StepFailed;
             self.last_step_status = fmi2Status::fmi2Discard;
             self.log(

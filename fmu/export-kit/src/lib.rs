@@ -7,7 +7,9 @@
 //! generates the 34 `extern "C"` FMI functions, which forward to the generic bodies in [`abi`].
 //! Those check pointers, contain panics (`fmi2Fatal`) and call the [`instance`] layer: the FMI 2.0
 //! CS state machine, the value store, logging through the importer's callback, FMU-state
-//! snapshots. [`state`] defines the serialized-state format (magic, version, interface hash,
+//! snapshots; its per-step paths (`fmi2SetReal`, `fmi2GetReal`, the finite check after
+//! `fmi2DoStep`) first consult flat per-value-reference tables (`access`) and fall back to the
+//! general checks, which word any error, only when a call is not certainly fine. [`state`] defines the serialized-state format (magic, version, interface hash,
 //! checksum); [`identity`] computes the interface hash, the GUID and the pointer-tag
 //! fingerprint from the definition; [`describe`] turns the definition into
 //! `modelDescription.xml` (via `fmi2-md`) and `documentation/index.html`. The modules form no
@@ -20,6 +22,7 @@
 //! See `docs/fmu-export-kit.md` for how to add a model, the state machine and what is unsupported.
 
 pub mod abi;
+mod access;
 pub mod describe;
 pub mod identity;
 pub mod instance;

@@ -113,7 +113,8 @@ impl Model for Toy {
         }
         self.x += h * (u - self.k * self.x);
         v.set_real(vr::X, self.x);
-        v.set_real(vr::Y, u + self.x);
+        // u = 42 makes the direct-feedthrough output non-finite (the kit must discard the step).
+        v.set_real(vr::Y, if u == 42.0 { f64::INFINITY } else { u + self.x });
         Ok(())
     }
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -495,6 +496,129 @@ fn instances_and_states_of_another_kit_model_are_refused() {
         assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
         abi::free_instance::<Other>(o);
     }
+}
+
+#[test]
+fn an_output_that_becomes_non_finite_in_a_step_discards_it_and_names_the_output() {
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
+    assert_eq!(t.step(0.0, 0.1), fmi2OK);
+    assert_eq!(t.set(&[vr::U], &[42.0]), fmi2OK);
+    assert_eq!(t.step(0.1, 0.1), fmi2Discard);
+    assert!(
+        has(&t.log, "`y` became non-finite"),
+        "{:?}",
+        t.log.messages()
+    );
+    // stepFailed: no further step, the time stays at the last successful point.
+    assert_eq!(t.step(0.2, 0.1), fmi2Error);
+    assert!(has(&t.log, "illegal call sequence"));
+}
+
+/// What fmi2SetReal of one value should answer, from the toy's variable table alone.
+fn toy_set_expected(state: &str, r: u32, x: f64) -> fmi2Status {
+    let before_end_of_init = matches!(state, "instantiated" | "initializationMode");
+    let settable_now = matches!(
+        state,
+        "instantiated" | "initializationMode" | "stepComplete"
+    );
+    let ok = match r {
+        // k: fixed parameter in [0, 10]
+        vr::K => before_end_of_init && x.is_finite() && (0.0..=10.0).contains(&x),
+        // u: input, open range
+        vr::U => settable_now && x.is_finite(),
+        // x0: fixed parameter, open range
+        vr::X0 => before_end_of_init && x.is_finite(),
+        // x, y: outputs; anything else: no such Real
+        _ => false,
+    };
+    if ok {
+        fmi2OK
+    } else {
+        fmi2Error
+    }
+}
+
+#[test]
+fn set_real_accepts_exactly_the_settable_finite_in_range_values_in_every_state() {
+    let values = [
+        0.5,
+        3.0,
+        -1.0,
+        11.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    let refs = [vr::K, vr::U, vr::X, vr::X0, vr::Y, 5, 99, u32::MAX];
+    for state in [
+        "instantiated",
+        "initializationMode",
+        "stepComplete",
+        "terminated",
+    ] {
+        for &r in &refs {
+            for &x in &values {
+                let t = Toyi::new();
+                unsafe {
+                    if state != "instantiated" {
+                        assert_eq!(abi::enter_initialization_mode::<Toy>(t.c), fmi2OK);
+                    }
+                    if matches!(state, "stepComplete" | "terminated") {
+                        assert_eq!(abi::exit_initialization_mode::<Toy>(t.c), fmi2OK);
+                    }
+                    if state == "terminated" {
+                        assert_eq!(abi::terminate::<Toy>(t.c), fmi2OK);
+                    }
+                }
+                let before = (state != "instantiated").then(|| t.get(r.min(vr::Y)));
+                let expected = toy_set_expected(state, r, x);
+                let got = t.set(&[vr::U, r], &[1.0, x]);
+                assert_eq!(got, expected, "{state}: set vr {r} = {x}");
+                if got == fmi2Error {
+                    // Refused with a message, and the valid first pair is not applied either.
+                    assert!(
+                        !t.log.messages().is_empty(),
+                        "{state}: vr {r} = {x}: no message"
+                    );
+                    if let Some(b) = before {
+                        assert_eq!(t.get(r.min(vr::Y)).to_bits(), b.to_bits());
+                    }
+                    if state != "instantiated" && state != "terminated" {
+                        assert_eq!(t.get(vr::U), 0.0, "{state}: vr {r} = {x}");
+                    }
+                } else if state != "instantiated" {
+                    assert_eq!(t.get(r).to_bits(), x.to_bits());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn get_real_refuses_unknown_references_before_and_after_initialization() {
+    let t = Toyi::new();
+    let mut x = [0.0; 2];
+    let get = |vrs: &[u32], out: &mut [f64]| unsafe {
+        abi::get_real::<Toy>(t.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+    };
+    assert_eq!(
+        get(&[vr::X, 99], &mut x),
+        fmi2Error,
+        "instantiated: not allowed"
+    );
+    unsafe { assert_eq!(abi::enter_initialization_mode::<Toy>(t.c), fmi2OK) };
+    assert_eq!(get(&[vr::X, vr::Y], &mut x), fmi2OK);
+    assert_eq!(
+        x,
+        [1.0, 1.0],
+        "initial outputs computed in initialization mode"
+    );
+    unsafe { assert_eq!(abi::exit_initialization_mode::<Toy>(t.c), fmi2OK) };
+    assert_eq!(get(&[vr::X, 5], &mut x), fmi2Error);
+    assert!(has(&t.log, "unknown value reference 5 for a Real variable"));
+    assert_eq!(get(&[vr::K, vr::X0], &mut x), fmi2OK);
+    assert_eq!(x, [2.0, 1.0]);
 }
 
 #[test]
