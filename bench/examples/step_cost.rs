@@ -4,7 +4,8 @@
 //! valgrind --tool=callgrind target/release/examples/step_cost WHAT N
 //! ```
 //!
-//! with WHAT one of `plant`, `plant-direct`, `lqr`, `lqr-direct`, `flqr`, `flqr-direct`. Run it
+//! with WHAT one of `plant`, `plant-direct`, `lqr`, `lqr-direct`, `flqr`, `flqr-direct`, or
+//! `inprocess` (the in-process closed loop of section 2, `direct::InProcessLoop`). Run it
 //! with N and 2N steps: the difference of the two totals divided by N is the cost of one step in
 //! instructions, without the setup (loading, design), and it does not depend on the machine's
 //! load the way a wall-clock time does.
@@ -57,6 +58,16 @@ fn main() -> Result<()> {
             };
             let cfg = direct::controller_config(direct::law_of(law), H);
             direct::controller_steps(&cfg, &meas)?
+        }
+        "inprocess" => {
+            // The closed loop of section 2 (FLQR + hgo_kalman, noisy positions), N steps.
+            let mut l =
+                direct::InProcessLoop::new(dipc_model::control::Law::Flqr, n as f64 * H, H, 2)
+                    .map_err(|e| anyhow::anyhow!("controller design: {e}"))?;
+            let t0 = std::time::Instant::now();
+            let out = l.run();
+            std::hint::black_box(out);
+            t0.elapsed().as_nanos() as f64 / n as f64
         }
         other => bail!("unknown loop `{other}`"),
     };

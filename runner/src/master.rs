@@ -400,6 +400,11 @@ struct Prepared {
     trace: Trace,
     log_slots: Vec<Vec<(Kind, usize)>>,
     trace_capacity: TraceCapacity,
+    /// Whether logged rows are recorded at all: not when the trace keeps nothing
+    /// ([`Retention::Discard`]: a run without MCAP or trace) and no String is logged (a String
+    /// log can still run out of room and say so), so that such a run does not spend its steps
+    /// pushing rows into columns that drop them.
+    record_rows: bool,
 }
 
 fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepared, SetupError> {
@@ -682,6 +687,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         },
         log_slots,
         trace_capacity,
+        record_rows: true,
     })
 }
 
@@ -779,7 +785,7 @@ fn set_assignment(inst: &mut Instance, vr: u32, value: &Value) -> Result<(), Fmi
 }
 
 /// Target value `u_k` and its random/stimulus part, per the algorithm document.
-#[inline]
+#[inline(always)]
 fn target_value(t: &Target, outs: &[IoBuf], stim: &[f64], noise: &[f64]) -> (f64, f64) {
     let (base, mut random) = match t.drive {
         Drive::Connection {
@@ -853,7 +859,8 @@ impl Prepared {
                     }
                 }
             }
-            if record {
+            // (A trace that keeps nothing drops the samples anyway: skip the pushes.)
+            if record && self.record_rows {
                 if let Some(r) = t.record {
                     // Capacity is the step count: a full column cannot happen here.
                     let st = &self.trace.stimuli[r];
@@ -913,7 +920,7 @@ impl Prepared {
                     .push(t, self.outs[b.slot.inst].get(b.slot.kind, b.slot.idx));
             }
         }
-        if k.is_multiple_of(self.trace.decimation as u64) {
+        if self.record_rows && k.is_multiple_of(self.trace.decimation as u64) {
             for (i, li) in self.trace.instances.iter().enumerate() {
                 for (j, &(kind, slot)) in self.log_slots[i].iter().enumerate() {
                     let x = match (kind, &li.strings[j]) {
@@ -1015,6 +1022,7 @@ pub fn simulate_with(
     let mut p = prepare(plan, run, ctx.fmus)?;
     p.trace_capacity.check(trace_memory_limit(), retention)?;
     p.trace_capacity.reserve(&mut p.trace, retention)?;
+    p.record_rows = retention != Retention::Discard || p.trace_capacity.logged_strings > 0;
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut warnings = StepWarnings::new(p.names.len());

@@ -39,6 +39,9 @@ pub(crate) struct RealAccess {
     rules: Vec<RealRule>,
     /// Per value reference: is there a Real with it?
     known: Vec<bool>,
+    /// Every value reference below this one is a Real (the usual dense numbering): checking a
+    /// reference is then one comparison.
+    dense_below: u32,
     /// Value-reference ranges of the Reals a step computes (every causality but input,
     /// parameter and fixed calculated parameter), merged where adjacent: the only Reals a step
     /// can make non-finite. Inputs and parameters hold start values (checked finite by
@@ -91,9 +94,11 @@ impl RealAccess {
                 _ => computed.push((i, i + 1)),
             }
         }
+        let dense_below = known.iter().position(|k| !k).unwrap_or(known.len()) as u32;
         RealAccess {
             rules,
             known,
+            dense_below,
             computed,
         }
     }
@@ -116,8 +121,14 @@ impl RealAccess {
     /// Is every value reference that of a Real?
     #[inline]
     pub(crate) fn all_known(&self, vrs: &[u32]) -> bool {
-        vrs.iter()
-            .all(|vr| self.known.get(*vr as usize).copied().unwrap_or(false))
+        // Branch-free over the references (vectorizes); the table only for sparse numberings.
+        let dense = vrs
+            .iter()
+            .fold(true, |ok, vr| ok & (*vr < self.dense_below));
+        dense
+            || vrs
+                .iter()
+                .all(|vr| self.known.get(*vr as usize).copied().unwrap_or(false))
     }
 
     /// Is every Real the model computes finite?

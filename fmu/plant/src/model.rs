@@ -199,7 +199,11 @@ pub struct DipcPlant {
 impl DipcPlant {
     /// Number of RK4 steps for a communication step of length `h`.
     pub fn substeps_for(&self, h: f64) -> u32 {
-        (self.rk4_steps_for(h).min(1e9) as u32).max(self.substeps)
+        Self::steps_of(self.rk4_steps_for(h), self.substeps)
+    }
+
+    fn steps_of(rk4_steps: f64, substeps: u32) -> u32 {
+        (rk4_steps.min(1e9) as u32).max(substeps)
     }
 
     /// max(substeps, ceil(h / max_step)) as a float (may exceed every integer type).
@@ -250,15 +254,26 @@ impl Model for DipcPlant {
     }
 
     fn do_step(&mut self, v: &mut Values, _t: f64, h: f64) -> Result<(), String> {
-        // The kit calls `check_step` first; this only guards direct users of the rlib.
-        self.check_step(h)?;
+        // The kit calls `check_step` first; this only guards direct users of the rlib (and
+        // computes the step count once for both).
+        let n = self.rk4_steps_for(h);
+        if n > MAX_RK4_STEPS_PER_STEP as f64 {
+            return self.check_step(h);
+        }
         let shift = v.real(vr::SHIFT_THETA0);
         if shift != self.last_shift {
             self.x[0] += shift - self.last_shift;
             self.last_shift = shift;
         }
         let force = v.real(vr::U) + v.real(vr::F_DIST);
-        self.x = integrate(&self.b, self.g, &self.x, force, h, self.substeps_for(h));
+        self.x = integrate(
+            &self.b,
+            self.g,
+            &self.x,
+            force,
+            h,
+            Self::steps_of(n, self.substeps),
+        );
         self.write_outputs(v);
         Ok(())
     }
