@@ -134,13 +134,10 @@ impl RealAccess {
     /// Is every Real the model computes finite?
     #[inline]
     pub(crate) fn computed_finite(&self, reals: &[f64]) -> bool {
-        let mut bad = false;
-        for &(a, b) in &self.computed {
-            // No early exit: a branch-free pass over a handful of values.
-            for x in &reals[a..b] {
-                bad |= !x.is_finite();
-            }
-        }
-        !bad
+        // A plain scalar pass: a handful of values per model, where a vectorized loop's
+        // prologue and remainder cost more than they save.
+        self.computed
+            .iter()
+            .all(|&(a, b)| reals[a..b].iter().all(|x| x.is_finite()))
     }
 }
