@@ -6,7 +6,7 @@ events and stimuli. Deterministic stimuli are computed here from their definitio
 `plan/src/lib.rs`; random samples (noisy connections, noise stimuli) are regenerated from the
 reference implementation in the appendix of docs/stimuli.md (`noise_ref`), not read from the
 runner's output. `Result.samples` keeps the stimulus part of every stimulated or noisy target
-(what the runner logs as `value` on `/stimulus/<instance>/<variable>`), for comparison.
+(what the runner logs as `<variable>.value` on `/stimulus/<instance>`), for comparison.
 """
 
 from __future__ import annotations

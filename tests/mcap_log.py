@@ -1,9 +1,12 @@
 """Read a `dipc run` MCAP file with the `mcap` package (an independent reader of our writer).
 
 Layout (docs/runner.md): topic `/fmu/<instance>` carries `t` and every logged variable per logged
-point; `/stimulus/<instance>/<variable>` carries `t`, `value`, `applied` at every communication
-point; both are ROS 1 binary messages (`ros1msg` schema: packed little-endian fields, FMI names in the
-channel metadata `fmi_variables`) or, with `dipc run --mcap-encoding json`, JSON objects. `/log`
+point; `/stimulus/<instance>` carries, at every communication point, `t` and per stimulated or noisy
+input of the instance its `value` and `applied` (a nested `dipc/StimulusSample` in ROS 1, an object
+`{"value", "applied"}` in JSON); both are ROS 1 binary messages (`ros1msg` schema: packed
+little-endian fields, FMI names in the channel metadata `fmi_variables`) or, with
+`dipc run --mcap-encoding json`, JSON objects. `RunLog.stimulus` splits each instance's messages
+into one `Series` per input, keyed (instance, variable). `/log`
 carries JSON foxglove.Log. `log_time` is the simulation time in ns.
 
 The ROS 1 messages are decoded here with numpy from the schema text (fast, whole columns at once);
@@ -122,7 +125,8 @@ def _ros1_string_series(fields: list[tuple[str, str]], rename: dict[str, str],
 
 
 def _fmi_names(channel) -> tuple[list[str], list[str]] | None:
-    """(fields, FMI names) of an `/fmu/*` channel from its metadata, if it has them."""
+    """(fields, FMI names) of an `/fmu/*` or `/stimulus/*` channel from its metadata, if it has
+    them."""
     names, fields = channel.metadata.get("fmi_variables"), channel.metadata.get("fields")
     if names is None or fields is None:
         return None
@@ -130,6 +134,11 @@ def _fmi_names(channel) -> tuple[list[str], list[str]] | None:
     if len(names) != len(fields):
         raise ValueError(f"{channel.topic}: {len(names)} FMI names for {len(fields)} fields")
     return fields, names
+
+
+def _is_stimulus(topic: str) -> bool:
+    parts = topic.strip("/").split("/")
+    return parts[0] == "stimulus" and len(parts) == 2
 
 
 def _ros1_series(dtype: np.dtype, rename: dict[str, str], rows: list[tuple[int, bytes]]) -> Series:
@@ -149,6 +158,7 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
     raw: dict[str, list[tuple[int, dict]]] = {}
     raw_ros1: dict[str, tuple[str, list[tuple[int, bytes]]]] = {}
     renames: dict[str, dict[str, str]] = {}  # per topic: field/key -> FMI name
+    stim_fields: dict[str, tuple[list[str], list[str]]] = {}  # /stimulus/*: (fields, FMI names)
     out = RunLog()
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=validate_crcs)
@@ -157,6 +167,10 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
             if channel.topic not in renames:
                 mapping = _fmi_names(channel)
                 renames[channel.topic] = dict(zip(*mapping)) if mapping else {}
+                if _is_stimulus(channel.topic):
+                    if mapping is None:
+                        raise ValueError(f"{channel.topic}: no fmi_variables/fields metadata")
+                    stim_fields[channel.topic] = mapping
             if channel.message_encoding == "ros1":
                 if channel.topic not in raw_ros1:
                     raw_ros1[channel.topic] = (schema.data.decode(), [])
@@ -171,6 +185,24 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
                 raw.setdefault(channel.topic, []).append((message.log_time, msg))
         for md in reader.iter_metadata():
             out.metadata[md.name] = dict(md.metadata)
+    for topic in [t for t in list(raw) + list(raw_ros1) if _is_stimulus(t)]:
+        fields, names = stim_fields[topic]
+        inst = topic.strip("/").split("/")[1]
+        if topic in raw:
+            rows = raw.pop(topic)
+            t = np.array([float(m["t"]) for _, m in rows])
+            lt = np.array([lt for lt, _ in rows], dtype=np.int64)
+            for f, name in zip(fields, names):
+                out.stimulus[(inst, name)] = Series(t=t, log_time=lt, columns={
+                    c: _column([m[f][c] for _, m in rows]) for c in ("value", "applied")})
+        else:
+            _, rows = raw_ros1.pop(topic)
+            dtype = np.dtype([("t", "<f8")] + [(f"{f}.{c}", "<f8") for f in fields
+                                                 for c in ("value", "applied")])
+            ser = _ros1_series(dtype, {}, rows)
+            for f, name in zip(fields, names):
+                out.stimulus[(inst, name)] = Series(t=ser.t, log_time=ser.log_time, columns={
+                    c: ser[f"{f}.{c}"] for c in ("value", "applied")})
     series = {topic: _series(rows, renames[topic]) for topic, rows in raw.items()}
     for topic, (schema_text, rows) in raw_ros1.items():
         fields = ros1_fields(schema_text)
@@ -182,6 +214,4 @@ def read_run(path: str | Path, validate_crcs: bool = True) -> RunLog:
         parts = topic.strip("/").split("/")
         if parts[0] == "fmu" and len(parts) == 2:
             out.fmu[parts[1]] = ser
-        elif parts[0] == "stimulus" and len(parts) == 3:
-            out.stimulus[(parts[1], parts[2])] = ser
     return out

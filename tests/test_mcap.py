@@ -23,7 +23,7 @@ def test_mcap_layout_times_and_decimation(plant_fmu, dipc, tmp_path):
         assert summary is not None, "a finished run has a summary section (indexed file)"
         topics = {c.topic for c in summary.channels.values()}
     assert "/fmu/plant" in topics
-    assert "/stimulus/plant/u" in topics
+    assert "/stimulus/plant" in topics
     log = read_run(mcap)
     plant = log.fmu["plant"]
     n = 500
@@ -64,8 +64,8 @@ def test_ros1_messages_decode_the_same_with_mcap_ros1_support(plant_fmu, dipc, t
             assert channel.message_encoding == "ros1" and schema.encoding == "ros1msg"
             decoded.setdefault(channel.topic, []).append(msg)
             names.setdefault(channel.topic, msg.__slots__)
-    assert {"/fmu/plant", "/stimulus/plant/u"} <= set(decoded)
-    assert set(decoded) - {"/fmu/plant"} == {f"/stimulus/{i}/{v}" for i, v in ours.stimulus}
+    assert {"/fmu/plant", "/stimulus/plant"} <= set(decoded)
+    assert set(decoded) - {"/fmu/plant"} == {f"/stimulus/{i}" for i, _ in ours.stimulus}
     plant, fields = decoded["/fmu/plant"], names["/fmu/plant"]
     assert fields[0] == "t" and len(plant) == len(ours.fmu["plant"].t) == 301
     np.testing.assert_array_equal([m.t for m in plant], ours.fmu["plant"].t)
@@ -74,11 +74,12 @@ def test_ros1_messages_decode_the_same_with_mcap_ros1_support(plant_fmu, dipc, t
     assert fields[1:] == fmi
     for name in fmi:
         np.testing.assert_array_equal([getattr(m, name) for m in plant], ours.fmu["plant"][name])
+    # One message per point per instance; each input is a nested dipc/StimulusSample.
     for (inst, var), ser in ours.stimulus.items():
-        msgs = decoded[f"/stimulus/{inst}/{var}"]
+        msgs = decoded[f"/stimulus/{inst}"]
         np.testing.assert_array_equal([m.t for m in msgs], ser.t)
-        np.testing.assert_array_equal([m.value for m in msgs], ser["value"])
-        np.testing.assert_array_equal([m.applied for m in msgs], ser["applied"])
+        np.testing.assert_array_equal([getattr(m, var).value for m in msgs], ser["value"])
+        np.testing.assert_array_equal([getattr(m, var).applied for m in msgs], ser["applied"])
 
 
 def test_json_encoding_carries_bit_identical_values(plant_fmu, dipc, tmp_path):
@@ -92,3 +93,17 @@ def test_json_encoding_carries_bit_identical_values(plant_fmu, dipc, tmp_path):
     for key, ser in binary.stimulus.items():
         for name, col in ser.columns.items():
             np.testing.assert_array_equal(text.stimulus[key][name], col, err_msg=f"{key} {name}")
+
+
+def test_two_runs_of_one_plan_write_byte_identical_files(plant_fmu, dipc, tmp_path):
+    """The file is a function of the plan: message order and chunk boundaries do not depend on
+    the writer thread's timing (docs/runner.md, "MCAP layout")."""
+    plan = plant_plan(plant_fmu, stop=2.0)
+    path = write_plan(tmp_path / "p.json", plan)
+    files = []
+    for name in ("a", "b"):
+        dipc.call("run", path, "--out", tmp_path / name)
+        mcap, _ = run_files(tmp_path / name, plan, "main")
+        files.append(mcap.read_bytes())
+    assert len(files[0]) > 10_000
+    assert files[0] == files[1]

@@ -528,14 +528,14 @@ mod tests {
             .add_channel(0, "/fmu/plant", "json", &BTreeMap::new())
             .unwrap();
         let other = w
-            .add_channel(0, "/stimulus/plant/u", "json", &BTreeMap::new())
+            .add_channel(0, "/stimulus/plant", "json", &BTreeMap::new())
             .unwrap();
         let msgs: [(u16, &str); 5] = [
             (
                 ch,
                 r#"{"t": 0, "theta1": 0.5, "extra": {"nested": [1, 2]}, "u": 1}"#,
             ),
-            (other, r#"{"t": 0, "value": 9}"#),
+            (other, r#"{"t": 0, "u": {"value": 9, "applied": 9}}"#),
             (ch, r#"{"theta1": null, "t": 0.5, "u": "inf"}"#),
             (ch, r#"{"t": 1.0, "u": -2.5e-3}"#),
             (ch, r#"{"no_time": 1}"#),

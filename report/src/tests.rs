@@ -17,9 +17,7 @@ fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
     let meta = BTreeMap::new();
     let plant = w.add_channel(0, "/fmu/plant", "json", &meta).unwrap();
     let ctrl = w.add_channel(0, "/fmu/ctrl", "json", &meta).unwrap();
-    let stim = w
-        .add_channel(0, "/stimulus/plant/y_theta0", "json", &meta)
-        .unwrap();
+    let stim = w.add_channel(0, "/stimulus/plant", "json", &meta).unwrap();
     let mut md = BTreeMap::new();
     md.insert("run_name".to_string(), run.to_string());
     w.write_metadata(&mcap::records::Metadata {
@@ -49,7 +47,10 @@ fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
                 ctrl,
                 json!({"t": t, "u": -gain * 20.0 * d * (3.0 * t).sin()}),
             ),
-            (stim, json!({"t": t, "value": 0.001, "applied": 0.001})),
+            (
+                stim,
+                json!({"t": t, "y_theta0": {"value": 0.001, "applied": 0.001}}),
+            ),
         ];
         for (ch, v) in data {
             let bytes = serde_json::to_vec(&v).unwrap();

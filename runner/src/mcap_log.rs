@@ -1,14 +1,21 @@
 //! Writes a run's [`Trace`] as an MCAP file (zstd chunks) that Foxglove opens.
 //!
 //! Channels: `/fmu/<instance>` (fields `t` and every logged variable, schema derived from the
-//! modelDescription), `/stimulus/<instance>/<variable>` (`t`, `value`, `applied`, full rate), both
-//! in the chosen [`MessageEncoding`] (binary ROS 1 by default, see [`ros1`]; or JSON with a
-//! jsonschema), and `/log` (JSON `foxglove.Log`). Metadata records: `dipc.run`,
-//! `dipc.experiment`, `dipc.fmu.<instance>`. `log_time` = `publish_time` = simulation time in ns.
+//! modelDescription), `/stimulus/<instance>` (one message per communication point holding `t` and,
+//! per stimulated or noisy input of the instance, `value` and `applied`, full rate), both in the
+//! chosen [`MessageEncoding`] (binary ROS 1 by default, see [`ros1`]; or JSON with a jsonschema),
+//! and `/log` (JSON `foxglove.Log`). Metadata records: `dipc.run`, `dipc.experiment`,
+//! `dipc.fmu.<instance>`. `log_time` = `publish_time` = simulation time in ns.
 //!
 //! The file is written while the step loop runs, by [`BackgroundWriter`] reading the trace's
 //! append-only buffers, and finalized when the loop ends, so a run that failed or was interrupted
 //! still gets a complete, finalized file with everything simulated until then.
+//!
+//! The bytes are a function of the trace only, not of the writer thread's timing: messages go out
+//! in communication-point order (at each point the `/fmu/*` rows in instance order, then the
+//! `/stimulus/*` messages in instance order), whatever batches the thread happens to drain, and
+//! the mcap crate closes a chunk by its uncompressed size alone. Two runs of one plan give the same
+//! file.
 
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
@@ -196,12 +203,28 @@ struct InstanceChannel {
     json_keys: Vec<Vec<u8>>,
 }
 
-/// One `/stimulus/<instance>/<variable>` channel being written.
-struct StimulusChannel {
-    stimulus: StimulusTrace,
+/// One `/stimulus/<instance>` channel being written: the samples of every recorded input of one
+/// instance, one message per communication point.
+struct StimulusGroup {
+    /// The instance's recorded inputs, in trace order.
+    members: Vec<StimulusTrace>,
     channel_id: u16,
-    /// Samples written so far.
+    /// JSON only: the serialized keys, `"name"`, one per member.
+    json_keys: Vec<Vec<u8>>,
+    /// Communication points written so far (the next message is for point `done`).
     done: usize,
+}
+
+impl StimulusGroup {
+    /// Points whose samples are complete for every member.
+    fn available(&self) -> usize {
+        self.members
+            .iter()
+            // `applied` is pushed after `values`: its length is what is complete.
+            .map(|st| st.applied.len().min(st.values.len()))
+            .min()
+            .unwrap_or(0)
+    }
 }
 
 /// An MCAP file being written from a trace that may still be growing: [`McapStream::create`]
@@ -219,9 +242,13 @@ pub struct McapStream {
     step: f64,
     logged_k: Arc<Column>,
     instances: Vec<InstanceChannel>,
-    stimuli: Vec<StimulusChannel>,
+    stimuli: Vec<StimulusGroup>,
+    /// The trace's decimation: a row is logged at every point `k` that is a multiple of it.
+    decimation: u64,
     /// Logged rows written so far (all instances).
     rows_done: usize,
+    /// The communication point whose messages come next.
+    next_k: u64,
 }
 
 impl McapStream {
@@ -272,17 +299,37 @@ impl McapStream {
         }
         let mut stimuli = Vec::new();
         if !trace.stimuli.is_empty() {
-            let sid = stimulus_schema(&mut w, encoding)?;
-            for st in &trace.stimuli {
-                let channel_id = w.add_channel(
-                    sid,
-                    &format!("/stimulus/{}/{}", st.target.instance, st.target.variable),
-                    &encoding.to_string(),
-                    &BTreeMap::new(),
-                )?;
-                stimuli.push(StimulusChannel {
-                    stimulus: st.clone(),
+            // Instances in the order of the trace's logged instances, then any other (an instance
+            // may have stimuli but log nothing).
+            let mut order: Vec<&str> = Vec::new();
+            for name in trace
+                .instances
+                .iter()
+                .map(|li| li.instance.as_str())
+                .chain(trace.stimuli.iter().map(|st| st.target.instance.as_str()))
+            {
+                if !order.contains(&name)
+                    && trace.stimuli.iter().any(|st| st.target.instance == name)
+                {
+                    order.push(name);
+                }
+            }
+            for instance in order {
+                let members: Vec<StimulusTrace> = trace
+                    .stimuli
+                    .iter()
+                    .filter(|st| st.target.instance == instance)
+                    .cloned()
+                    .collect();
+                let names: Vec<&str> = members
+                    .iter()
+                    .map(|st| st.target.variable.as_str())
+                    .collect();
+                let (channel_id, json_keys) = stimulus_channel(&mut w, encoding, instance, &names)?;
+                stimuli.push(StimulusGroup {
+                    members,
                     channel_id,
+                    json_keys,
                     done: 0,
                 });
             }
@@ -297,7 +344,9 @@ impl McapStream {
             logged_k: Arc::clone(&trace.logged_k),
             instances,
             stimuli,
+            decimation: u64::from(trace.decimation.max(1)),
             rows_done: 0,
+            next_k: 0,
         })
     }
 
@@ -307,113 +356,175 @@ impl McapStream {
         for ic in &self.instances {
             out.push(Arc::clone(&ic.logged.rows));
         }
-        for sc in &self.stimuli {
-            out.push(Arc::clone(&sc.stimulus.values));
-            out.push(Arc::clone(&sc.stimulus.applied));
+        for st in self.stimuli.iter().flat_map(|g| &g.members) {
+            out.push(Arc::clone(&st.values));
+            out.push(Arc::clone(&st.applied));
         }
         out
     }
 
-    fn time(&self, k: f64) -> f64 {
-        self.start + k * self.step
+    fn time(&self, k: u64) -> f64 {
+        self.start + k as f64 * self.step
     }
 
-    /// Write every row and stimulus sample published since the last call; returns how many
-    /// messages that was.
-    pub fn drain(&mut self) -> Result<usize, McapLogError> {
+    /// Write what the loop has published since the last call, in communication-point order;
+    /// returns how many messages that was. Point `k`'s row is written once published; its
+    /// stimulus messages once every recorded input of the instance has its sample `k`. Until
+    /// `last`, writing stops at the first message that is not published yet, so that the order
+    /// never depends on when this is called: the master publishes the row of point `k` (if `k`
+    /// is logged) before any stimulus sample of `k`, so a published sample means its point's
+    /// row is there too. `last` (the loop has ended: nothing more comes) writes whatever there
+    /// is, in the same order.
+    pub fn drain(&mut self, last: bool) -> Result<usize, McapLogError> {
         let mut written = 0;
         let rows = self.logged_k.len();
-        for row_i in self.rows_done..rows {
-            let t = self.time(self.logged_k.get(row_i));
-            for ic in &self.instances {
-                let li = &ic.logged;
-                let width = li.vars.len();
-                let values = li.rows.range(row_i * width..(row_i + 1) * width);
-                self.buf.clear();
-                match self.encoding {
-                    MessageEncoding::Ros1 => {
-                        self.buf.extend_from_slice(&t.to_le_bytes());
-                        for (j, (v, x)) in li.vars.iter().zip(values).enumerate() {
-                            if v.kind == Kind::Str {
-                                string_value(li, j, x, &mut self.text);
-                                ros1::push_string(&mut self.buf, &self.text);
-                            } else {
-                                ros1::push_value(&mut self.buf, v.kind, x);
-                            }
-                        }
-                    }
-                    MessageEncoding::Json => {
-                        self.buf.extend_from_slice(b"{\"t\":");
-                        push_number(&mut self.buf, t);
-                        for (j, ((v, key), x)) in
-                            li.vars.iter().zip(&ic.json_keys).zip(values).enumerate()
-                        {
-                            self.buf.push(b',');
-                            self.buf.extend_from_slice(key);
-                            self.buf.push(b':');
-                            match v.kind {
-                                Kind::Str => {
-                                    string_value(li, j, x, &mut self.text);
-                                    let text = String::from_utf8_lossy(&self.text);
-                                    serde_json::to_writer(&mut self.buf, text.as_ref())
-                                        .expect("writing to a Vec cannot fail");
-                                }
-                                Kind::Real => push_number(&mut self.buf, x),
-                                Kind::Int => {
-                                    let _ = write!(self.buf, "{}", x as i64);
-                                }
-                                Kind::Bool => self.buf.extend_from_slice(if x != 0.0 {
-                                    b"true"
-                                } else {
-                                    b"false"
-                                }),
-                            }
-                        }
-                        self.buf.push(b'}');
-                    }
+        let available: Vec<usize> = self.stimuli.iter().map(StimulusGroup::available).collect();
+        'points: loop {
+            let k = self.next_k;
+            // The row of point k.
+            if self.rows_done < rows {
+                let row_k = self.logged_k.get(self.rows_done) as u64;
+                if row_k <= k {
+                    self.write_row(self.rows_done, row_k)?;
+                    written += self.instances.len();
+                    self.rows_done += 1;
+                    continue 'points;
                 }
-                write_message(&mut self.w, ic.channel_id, row_i, t, &self.buf)?;
-                written += 1;
+            } else if !last && k.is_multiple_of(self.decimation) {
+                break 'points; // the row of point k is not published yet
+            }
+            // The stimulus messages of point k, instance by instance.
+            for (g, &complete) in available.iter().enumerate() {
+                if self.stimuli[g].done as u64 != k {
+                    continue; // written (or, when `last`, never complete)
+                }
+                if (k as usize) < complete {
+                    self.write_stimuli(g, k)?;
+                    written += 1;
+                    self.stimuli[g].done += 1;
+                } else if !last {
+                    break 'points;
+                }
+            }
+            let more = self.rows_done < rows
+                || self
+                    .stimuli
+                    .iter()
+                    .zip(&available)
+                    .any(|(g, &n)| g.done < n);
+            if last && !more {
+                break 'points;
+            }
+            self.next_k += 1;
+            // Free ring slots as we go, so that a loop waiting on a full ring resumes early.
+            if self.next_k.is_multiple_of(RELEASE_EVERY) {
+                self.release();
             }
         }
-        self.rows_done = rows;
-        // Written: a streaming trace may reuse the slots now.
+        self.release();
+        Ok(written)
+    }
+
+    /// Tell the trace's columns what is written: a streaming trace may reuse the slots now.
+    fn release(&self) {
+        let rows = self.rows_done;
         for ic in &self.instances {
             ic.logged.rows.release(rows * ic.logged.vars.len());
         }
         self.logged_k.release(rows);
-        for sc in &mut self.stimuli {
-            let st = &sc.stimulus;
-            // `applied` is pushed after `values`: its length is what is complete.
-            let n = st.applied.len().min(st.values.len());
-            for k in sc.done..n {
-                let t = self.start + k as f64 * self.step;
-                let (v, a) = (st.values.get(k), st.applied.get(k));
-                self.buf.clear();
-                match self.encoding {
-                    MessageEncoding::Ros1 => {
-                        for x in [t, v, a] {
-                            self.buf.extend_from_slice(&x.to_le_bytes());
+        for g in &self.stimuli {
+            for st in &g.members {
+                st.values.release(g.done);
+                st.applied.release(g.done);
+            }
+        }
+    }
+
+    /// Logged row `row_i` (point `k`) of every instance.
+    fn write_row(&mut self, row_i: usize, k: u64) -> Result<(), McapLogError> {
+        let t = self.time(k);
+        for ic in &self.instances {
+            let li = &ic.logged;
+            let width = li.vars.len();
+            let values = li.rows.range(row_i * width..(row_i + 1) * width);
+            self.buf.clear();
+            match self.encoding {
+                MessageEncoding::Ros1 => {
+                    self.buf.extend_from_slice(&t.to_le_bytes());
+                    for (j, (v, x)) in li.vars.iter().zip(values).enumerate() {
+                        if v.kind == Kind::Str {
+                            string_value(li, j, x, &mut self.text);
+                            ros1::push_string(&mut self.buf, &self.text);
+                        } else {
+                            ros1::push_value(&mut self.buf, v.kind, x);
                         }
                     }
-                    MessageEncoding::Json => {
-                        self.buf.extend_from_slice(b"{\"t\":");
-                        push_number(&mut self.buf, t);
-                        self.buf.extend_from_slice(b",\"value\":");
-                        push_number(&mut self.buf, v);
-                        self.buf.extend_from_slice(b",\"applied\":");
-                        push_number(&mut self.buf, a);
-                        self.buf.push(b'}');
-                    }
                 }
-                write_message(&mut self.w, sc.channel_id, k, t, &self.buf)?;
-                written += 1;
+                MessageEncoding::Json => {
+                    self.buf.extend_from_slice(b"{\"t\":");
+                    push_number(&mut self.buf, t);
+                    for (j, ((v, key), x)) in
+                        li.vars.iter().zip(&ic.json_keys).zip(values).enumerate()
+                    {
+                        self.buf.push(b',');
+                        self.buf.extend_from_slice(key);
+                        self.buf.push(b':');
+                        match v.kind {
+                            Kind::Str => {
+                                string_value(li, j, x, &mut self.text);
+                                let text = String::from_utf8_lossy(&self.text);
+                                serde_json::to_writer(&mut self.buf, text.as_ref())
+                                    .expect("writing to a Vec cannot fail");
+                            }
+                            Kind::Real => push_number(&mut self.buf, x),
+                            Kind::Int => {
+                                let _ = write!(self.buf, "{}", x as i64);
+                            }
+                            Kind::Bool => self.buf.extend_from_slice(if x != 0.0 {
+                                b"true"
+                            } else {
+                                b"false"
+                            }),
+                        }
+                    }
+                    self.buf.push(b'}');
+                }
             }
-            sc.done = n;
-            st.values.release(n);
-            st.applied.release(n);
+            write_message(&mut self.w, ic.channel_id, row_i, t, &self.buf)?;
         }
-        Ok(written)
+        Ok(())
+    }
+
+    /// The `/stimulus/<instance>` message of group `g` at point `k`.
+    fn write_stimuli(&mut self, g: usize, k: u64) -> Result<(), McapLogError> {
+        let t = self.time(k);
+        let group = &self.stimuli[g];
+        let i = k as usize;
+        self.buf.clear();
+        match self.encoding {
+            MessageEncoding::Ros1 => {
+                self.buf.extend_from_slice(&t.to_le_bytes());
+                for st in &group.members {
+                    self.buf.extend_from_slice(&st.values.get(i).to_le_bytes());
+                    self.buf.extend_from_slice(&st.applied.get(i).to_le_bytes());
+                }
+            }
+            MessageEncoding::Json => {
+                self.buf.extend_from_slice(b"{\"t\":");
+                push_number(&mut self.buf, t);
+                for (st, key) in group.members.iter().zip(&group.json_keys) {
+                    self.buf.push(b',');
+                    self.buf.extend_from_slice(key);
+                    self.buf.extend_from_slice(b":{\"value\":");
+                    push_number(&mut self.buf, st.values.get(i));
+                    self.buf.extend_from_slice(b",\"applied\":");
+                    push_number(&mut self.buf, st.applied.get(i));
+                    self.buf.push(b'}');
+                }
+                self.buf.push(b'}');
+            }
+        }
+        write_message(&mut self.w, group.channel_id, i, t, &self.buf)
     }
 
     /// Drain, then write `/log` (the trace's FMU messages, then `extra_log`, e.g. the failure)
@@ -424,7 +535,7 @@ impl McapStream {
         meta: &RunMetadata,
         extra_log: &[LogRecord],
     ) -> Result<(), McapLogError> {
-        self.drain()?;
+        self.drain(true)?;
         let w = &mut self.w;
         // Log channel (always present, so readers find it).
         let sid = w.add_schema(
@@ -470,6 +581,8 @@ pub struct BackgroundWriter {
 const WRITER_IDLE: std::time::Duration = std::time::Duration::from_micros(500);
 /// Fewer messages than this in one drain count as caught up.
 const WRITER_BATCH: usize = 1024;
+/// A drain releases the ring slots it has written every this many communication points.
+const RELEASE_EVERY: u64 = 4096;
 
 impl BackgroundWriter {
     pub fn spawn(mut stream: McapStream) -> Result<BackgroundWriter, McapLogError> {
@@ -485,7 +598,7 @@ impl BackgroundWriter {
                 // Read the flag before draining: whatever was pushed before it was set is then
                 // visible to this (last) drain.
                 let finished = flag.load(Ordering::Acquire);
-                let written = stream.drain()?;
+                let written = stream.drain(finished)?;
                 if finished {
                     return Ok(stream);
                 }
@@ -685,38 +798,106 @@ fn json_instance_channel(
     Ok(w.add_channel(sid, &format!("/fmu/{}", li.instance), "json", &channel_meta)?)
 }
 
-/// The schema shared by the `/stimulus/*` channels: `t`, `value` (the master's added part) and
-/// `applied` (what fmi2SetReal received).
-fn stimulus_schema(w: &mut McapWriter, encoding: MessageEncoding) -> Result<u16, McapLogError> {
+/// What `value` and `applied` are, for the schemas.
+const VALUE_ABOUT: &str = "stimulus and noise part added by the master at t_k";
+const APPLIED_ABOUT: &str = "the value passed to fmi2SetReal before the step from t_k";
+
+/// The `/stimulus/<instance>` channel of the recorded inputs `names` of `instance` (one schema per
+/// instance: instances have different inputs); returns its id and, for JSON, the keys.
+///
+/// ROS 1: `t`, then one `dipc/StimulusSample` field per input (`value`, `applied`), a nested
+/// message type defined in the same schema text (the `MSG:` section ROS 1 tools expect), so that
+/// Foxglove's message path is `/stimulus/<instance>.<input>.applied` in both encodings. JSON:
+/// `{"t": s, "<input>": {"value": x, "applied": y}, …}`. The channel metadata lists the inputs'
+/// FMI names (`fmi_variables`) and their field or key names (`fields`), in message order.
+fn stimulus_channel(
+    w: &mut McapWriter,
+    encoding: MessageEncoding,
+    instance: &str,
+    names: &[&str],
+) -> Result<(u16, Vec<Vec<u8>>), McapLogError> {
+    let topic = format!("/stimulus/{instance}");
+    let about = format!(
+        "The exact samples the master applied to the stimulated or noisy inputs of FMU instance \
+         `{instance}` at one communication point"
+    );
+    let meta = |fields: &[String]| {
+        BTreeMap::from([
+            (
+                "fmi_variables".to_string(),
+                serde_json::to_string(names).expect("names serialize"),
+            ),
+            (
+                "fields".to_string(),
+                serde_json::to_string(fields).expect("names serialize"),
+            ),
+        ])
+    };
     Ok(match encoding {
         MessageEncoding::Ros1 => {
-            let schema =
-                "# The exact sample the master applied to an input at one communication point.\n\
-                 # communication point t_k [s]\nfloat64 t\n\
-                 # stimulus and noise part added by the master at t_k\nfloat64 value\n\
-                 # the value passed to fmi2SetReal before the step from t_k\nfloat64 applied\n";
-            w.add_schema("dipc/Stimulus", "ros1msg", schema.as_bytes())?
+            let fields = ros1::field_names(names.iter().copied());
+            let mut schema = format!(
+                "# {}.\n# The FMI names, in field order, are in the channel metadata \
+                 `fmi_variables`.\n# communication point t_k [s]\nfloat64 {}\n",
+                ros1::comment(&about),
+                ros1::TIME_FIELD
+            );
+            for (name, f) in names.iter().zip(&fields) {
+                if *f != *name {
+                    schema.push_str(&format!("# FMI `{}`\n", ros1::comment(name)));
+                }
+                schema.push_str(&format!("{STIMULUS_SAMPLE_TYPE} {f}\n"));
+            }
+            schema.push_str(&format!(
+                "{}\nMSG: {STIMULUS_SAMPLE_TYPE}\n# {VALUE_ABOUT}\nfloat64 value\n\
+                 # {APPLIED_ABOUT}\nfloat64 applied\n",
+                "=".repeat(80)
+            ));
+            let type_name = format!("dipc/Stimulus_{}", ros1::field_names([instance])[0]);
+            let sid = w.add_schema(&type_name, "ros1msg", schema.as_bytes())?;
+            let cid = w.add_channel(sid, &topic, "ros1", &meta(&fields))?;
+            (cid, Vec::new())
         }
         MessageEncoding::Json => {
+            let keys = ros1::json_keys(names.iter().copied());
+            let mut props = serde_json::Map::new();
+            props.insert(
+                "t".into(),
+                json!({"type": "number", "description": "communication point t_k [s]", "unit": "s"}),
+            );
+            for key in &keys {
+                props.insert(
+                    key.clone(),
+                    json!({
+                        "type": "object",
+                        "properties": {
+                            "value": {"type": "number", "description": VALUE_ABOUT},
+                            "applied": {"type": "number", "description": APPLIED_ABOUT}
+                        },
+                        "required": ["value", "applied"]
+                    }),
+                );
+            }
             let schema = json!({
-                "title": "dipc.stimulus",
-                "description": "The exact sample the master applied to an input at one communication point",
+                "title": format!("dipc.stimulus.{instance}"),
+                "description": about,
                 "type": "object",
-                "properties": {
-                    "t": {"type": "number", "description": "communication point t_k [s]", "unit": "s"},
-                    "value": {"type": "number", "description": "stimulus and noise part added by the master at t_k"},
-                    "applied": {"type": "number", "description": "the value passed to fmi2SetReal before the step from t_k"}
-                },
-                "required": ["t", "value", "applied"]
+                "properties": props,
+                "required": std::iter::once("t".to_string()).chain(keys.iter().cloned()).collect::<Vec<_>>(),
             });
-            w.add_schema(
-                "dipc.stimulus",
+            let sid = w.add_schema(
+                &format!("dipc.stimulus.{instance}"),
                 "jsonschema",
                 &serde_json::to_vec(&schema).expect("schema serializes"),
-            )?
+            )?;
+            let cid = w.add_channel(sid, &topic, "json", &meta(&keys))?;
+            (cid, keys.iter().map(|k| json_key(k)).collect())
         }
     })
 }
+
+/// The ROS 1 type of one input's sample in a `/stimulus/<instance>` message.
+const STIMULUS_SAMPLE_TYPE: &str = "dipc/StimulusSample";
 
 /// The `dipc.run`, `dipc.experiment` and `dipc.fmu.<instance>` metadata records.
 fn write_metadata(
@@ -896,9 +1077,10 @@ mod tests {
         let li = &trace.instances[0];
         let st = &trace.stimuli[0];
         for k in 0..ROWS {
-            assert!(st.values.push(-(k as f64)) && st.applied.push(k as f64 * 2.0));
+            // The master's order: the row of point k, then the samples applied at k.
             assert!(li.rows.push(k as f64 * 0.25) && li.rows.push((k % 1000) as f64));
             assert!(trace.logged_k.push(k as f64));
+            assert!(st.values.push(-(k as f64)) && st.applied.push(k as f64 * 2.0));
         }
         let waits = [&st.values, &st.applied, &li.rows, &trace.logged_k].map(|c| c.waits());
         assert!(waits.iter().sum::<u64>() > 0, "the loop lapped the writer");
@@ -907,6 +1089,7 @@ mod tests {
 
         let bytes = std::fs::read(&path).unwrap();
         let row = ros1::Layout::parse("float64 t\nfloat64 x\nint32 n\n").unwrap();
+        // One input: `t`, then its `dipc/StimulusSample` (value, applied), packed.
         let stim = ros1::Layout::parse("float64 t\nfloat64 value\nfloat64 applied\n").unwrap();
         let (mut k, mut j) = (0, 0);
         for m in mcap::MessageStream::new(&bytes).unwrap() {
@@ -918,7 +1101,7 @@ mod tests {
                     assert_eq!(row.value(&m.data, 2), Some((k % 1000) as f64));
                     k += 1;
                 }
-                "/stimulus/a/u" => {
+                "/stimulus/a" => {
                     assert_eq!(m.sequence, j as u32);
                     assert_eq!(stim.value(&m.data, 1), Some(-(j as f64)));
                     assert_eq!(stim.value(&m.data, 2), Some(j as f64 * 2.0));
@@ -928,6 +1111,148 @@ mod tests {
             }
         }
         assert_eq!((k, j), (ROWS, ROWS), "every row and sample, once");
+    }
+
+    /// A trace of `points` points with decimation 3 and stimulus samples on two inputs of the
+    /// logged instance `a` and one of `b` (not logged), filled in the master's order by `fill`
+    /// while `writer` (if any) drains it; returns the file's bytes.
+    fn write_stimulated_trace(
+        dir: &Path,
+        name: &str,
+        points: usize,
+        options: McapOptions,
+        live: bool,
+        pause: impl Fn(usize) -> Option<std::time::Duration>,
+    ) -> Vec<u8> {
+        let path = dir.join(name);
+        let mut trace = growing_trace(points);
+        trace.decimation = 3;
+        let stim = |instance: &str, variable: &str| StimulusTrace {
+            target: dipc_plan::VarRef {
+                instance: instance.into(),
+                variable: variable.into(),
+            },
+            values: Arc::new(Column::with_capacity(points).unwrap()),
+            applied: Arc::new(Column::with_capacity(points).unwrap()),
+        };
+        trace.stimuli = vec![stim("a", "u"), stim("b", "v"), stim("a", "w")];
+        let stream = McapStream::create(&path, &trace, options).unwrap();
+        let (mut writer, mut stream) = if live {
+            (Some(BackgroundWriter::spawn(stream).unwrap()), None)
+        } else {
+            (None, Some(stream))
+        };
+        let li = &trace.instances[0];
+        for k in 0..points {
+            if k % 3 == 0 {
+                assert!(li.rows.push((k as f64).sqrt()) && li.rows.push((k % 7) as f64));
+                assert!(trace.logged_k.push(k as f64));
+            }
+            if k + 1 < points {
+                for (j, st) in trace.stimuli.iter().enumerate() {
+                    assert!(st.values.push((k * (j + 1)) as f64 * 1e-3));
+                    assert!(st.applied.push(-(k as f64) - j as f64));
+                }
+            }
+            if let Some(d) = pause(k) {
+                std::thread::sleep(d);
+            }
+        }
+        trace.completed = Some(points as u64 - 1);
+        let stream = match writer.take() {
+            Some(w) => w.stop().unwrap(),
+            None => stream.take().unwrap(),
+        };
+        stream.finish(&trace, &meta(), &[]).unwrap();
+        std::fs::read(&path).unwrap()
+    }
+
+    #[test]
+    fn the_file_does_not_depend_on_the_writer_threads_timing() {
+        const POINTS: usize = 30_000;
+        let dir = tempfile::tempdir().unwrap();
+        for options in [
+            McapOptions::default(),
+            McapOptions {
+                encoding: MessageEncoding::Json,
+                compression: ChunkCompression::None,
+            },
+        ] {
+            // Written at the end in one drain; while the loop runs, caught up often; and behind.
+            let at_end =
+                write_stimulated_trace(dir.path(), "end.mcap", POINTS, options, false, |_| None);
+            let live =
+                write_stimulated_trace(dir.path(), "live.mcap", POINTS, options, true, |k| {
+                    (k % 997 == 0).then(|| std::time::Duration::from_micros(700))
+                });
+            let bursts =
+                write_stimulated_trace(dir.path(), "bursts.mcap", POINTS, options, true, |k| {
+                    (k % 7919 == 0).then(|| std::time::Duration::from_millis(2))
+                });
+            assert!(
+                at_end == live,
+                "{options:?}: a live writer wrote other bytes"
+            );
+            assert!(
+                at_end == bursts,
+                "{options:?}: another timing wrote other bytes"
+            );
+
+            // In point order: at each point the row of `a`, then `/stimulus/a`, then `/stimulus/b`.
+            let mut last: Option<(u64, usize)> = None;
+            let rank = |topic: &str| match topic {
+                "/fmu/a" => 0,
+                "/stimulus/a" => 1,
+                "/stimulus/b" => 2,
+                _ => 3,
+            };
+            let mut counts = [0usize; 4];
+            for m in mcap::MessageStream::new(&at_end).unwrap() {
+                let m = m.unwrap();
+                let key = (m.log_time, rank(&m.channel.topic));
+                counts[key.1] += 1;
+                if key.1 < 3 {
+                    assert!(last.is_none_or(|l| l < key), "{key:?} after {last:?}");
+                    last = Some(key);
+                }
+            }
+            assert_eq!(counts[..3], [POINTS.div_ceil(3), POINTS - 1, POINTS - 1]);
+        }
+    }
+
+    #[test]
+    fn a_stimulus_message_holds_every_input_of_its_instance_in_trace_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let bytes = write_stimulated_trace(
+            dir.path(),
+            "s.mcap",
+            10,
+            McapOptions::default(),
+            false,
+            |_| None,
+        );
+        // `a` has u (trace input 0) and w (input 2): t, then (value, applied) of each.
+        let layout = ros1::Layout::parse(
+            "float64 t\nfloat64 u_value\nfloat64 u_applied\nfloat64 w_value\nfloat64 w_applied\n",
+        )
+        .unwrap();
+        let mut n = 0;
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic != "/stimulus/a" {
+                continue;
+            }
+            let k = m.sequence as f64;
+            assert_eq!(layout.value(&m.data, 0), Some(1.0 + 0.5 * k));
+            assert_eq!(layout.value(&m.data, 1), Some(k * 1e-3));
+            assert_eq!(layout.value(&m.data, 2), Some(-k));
+            assert_eq!(layout.value(&m.data, 3), Some(k * 3.0 * 1e-3));
+            assert_eq!(layout.value(&m.data, 4), Some(-k - 2.0));
+            assert_eq!(m.data.len(), 5 * 8);
+            assert_eq!(m.channel.metadata["fmi_variables"], r#"["u","w"]"#);
+            n += 1;
+        }
+        assert_eq!(n, 9, "points 0..=8 have samples");
     }
 
     #[test]

@@ -695,7 +695,7 @@ fn ros1_and_json_mcap_files_carry_the_same_values_and_the_report_reader_reads_bo
     assert!(encodings(&files[0]).contains(&("/fmu/plant".into(), "ros1".into())));
     assert!(encodings(&files[1]).contains(&("/fmu/plant".into(), "json".into())));
     // 11 communication points; a stimulus sample is applied before each of the 10 steps.
-    for (topic, n) in [("/fmu/plant", 11), ("/stimulus/plant/u", 10)] {
+    for (topic, n) in [("/fmu/plant", 11), ("/stimulus/plant", 10)] {
         let (r, j) = (read_topic(&files[0], topic), read_topic(&files[1], topic));
         assert_eq!(r.len(), n, "{topic}");
         assert_eq!(r, j, "{topic}");

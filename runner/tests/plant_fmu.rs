@@ -80,11 +80,11 @@ fn plant_with_a_step_force_runs_and_the_mcap_equals_the_trajectory() {
             assert_eq!(m[&v.name].as_f64().unwrap(), expect, "{} at k={k}", v.name);
         }
     }
-    // The applied stimulus is on its own channel, full rate.
-    let stim = read_topic(mcap, "/stimulus/plant/u");
+    // The applied stimulus is on the instance's stimulus channel, full rate.
+    let stim = read_topic(mcap, "/stimulus/plant");
     assert_eq!(stim.len(), 500);
-    assert_eq!(stim[99].1["applied"], 0.0);
-    assert_eq!(stim[100].1["applied"], 1.0);
+    assert_eq!(stim[99].1["u"]["applied"], 0.0);
+    assert_eq!(stim[100].1["u"]["applied"], 1.0);
     // Metadata carries the FMU's GUID and hash.
     let bytes = std::fs::read(mcap).unwrap();
     let summary = mcap::read::Summary::read(&bytes).unwrap().unwrap();

@@ -149,6 +149,10 @@ pub fn push_string(buf: &mut Vec<u8>, s: &[u8]) {
     buf.extend_from_slice(s);
 }
 
+/// One section of a schema text: the type it defines (`None`: the message itself) and its
+/// (line index, line) pairs.
+type Section<'a> = (Option<&'a str>, Vec<(usize, &'a str)>);
+
 /// A parsed schema of primitive fields: what a reader needs to pick values out of a message.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
@@ -165,11 +169,53 @@ pub struct Layout {
 
 impl Layout {
     /// Parse a `ros1msg` schema made of `float64`/`int32`/`bool`/`string` fields (what this
-    /// module writes); comment and blank lines are skipped. Anything else is an error, not a guess.
+    /// module writes); comment and blank lines are skipped. A field of a message type defined in
+    /// the same text (a `MSG: <type>` section after a `===` separator line, as in the
+    /// `/stimulus/*` schemas) is flattened: its fields become `<field>.<subfield>`, in place.
+    /// Anything else is an error, not a guess.
     pub fn parse(schema: &str) -> Result<Layout, String> {
-        let mut fields = Vec::new();
-        let mut offset = 0;
+        // Sections: the main message, then each `MSG: <type>` definition (with its line numbers).
+        let mut sections: Vec<Section> = vec![(None, Vec::new())];
         for (i, line) in schema.lines().enumerate() {
+            if line.starts_with("===") {
+                sections.push((None, Vec::new()));
+                continue;
+            }
+            let in_definition = sections.len() > 1;
+            let last = sections.last_mut().expect("never empty");
+            if let Some(ty) = line.trim().strip_prefix("MSG:") {
+                if last.0.is_none() && last.1.is_empty() && in_definition {
+                    last.0 = Some(ty.trim());
+                    continue;
+                }
+                return Err(format!(
+                    "schema line {}: `MSG:` not after a `===` line",
+                    i + 1
+                ));
+            }
+            last.1.push((i, line));
+        }
+        let mut layout = Layout {
+            fields: Vec::new(),
+            size: 0,
+            has_strings: false,
+        };
+        if sections[1..].iter().any(|(name, _)| name.is_none()) {
+            return Err("a `===` section without a `MSG: <type>` line".into());
+        }
+        layout.add_fields(&sections, &sections[0].1, "", 0)?;
+        layout.has_strings = layout.fields.iter().any(|(_, k, _)| *k == Kind::Str);
+        Ok(layout)
+    }
+
+    fn add_fields(
+        &mut self,
+        sections: &[Section],
+        lines: &[(usize, &str)],
+        prefix: &str,
+        depth: usize,
+    ) -> Result<(), String> {
+        for &(i, line) in lines {
             let line = line.split('#').next().unwrap_or("").trim();
             if line.is_empty() {
                 continue;
@@ -183,17 +229,23 @@ impl Layout {
                 "int32" => (Kind::Int, 4),
                 "bool" => (Kind::Bool, 1),
                 "string" => (Kind::Str, 4),
-                other => return Err(format!("schema line {}: unsupported type `{other}`", i + 1)),
+                other => {
+                    let Some((_, sub)) = sections[1..].iter().find(|(n, _)| *n == Some(other))
+                    else {
+                        return Err(format!("schema line {}: unsupported type `{other}`", i + 1));
+                    };
+                    if depth > 8 {
+                        return Err(format!("schema line {}: types nested too deep", i + 1));
+                    }
+                    self.add_fields(sections, sub, &format!("{prefix}{name}."), depth + 1)?;
+                    continue;
+                }
             };
-            fields.push((name.to_string(), kind, offset));
-            offset += size;
+            self.fields
+                .push((format!("{prefix}{name}"), kind, self.size));
+            self.size += size;
         }
-        let has_strings = fields.iter().any(|(_, k, _)| *k == Kind::Str);
-        Ok(Layout {
-            fields,
-            size: offset,
-            has_strings,
-        })
+        Ok(())
     }
 
     /// Byte offset of field `i` in `msg` (`None` if the message is too short).
@@ -328,5 +380,25 @@ mod tests {
             .unwrap_err()
             .contains("unsupported type"));
         assert!(Layout::parse("float64").unwrap_err().contains("line 1"));
+    }
+
+    #[test]
+    fn layout_flattens_a_message_type_defined_in_the_schema_text() {
+        let schema = "float64 t\n# first input\ndipc/S u\ndipc/S v\n\
+                      ================================================================================\n\
+                      MSG: dipc/S\n# what was added\nfloat64 value\nfloat64 applied\n";
+        let l = Layout::parse(schema).unwrap();
+        let names: Vec<&str> = l.fields.iter().map(|f| f.0.as_str()).collect();
+        assert_eq!(names, ["t", "u.value", "u.applied", "v.value", "v.applied"]);
+        assert_eq!(l.size, 5 * 8);
+        assert_eq!(l.index_of("v.value"), Some(3));
+        assert!(Layout::parse("dipc/T u\n")
+            .unwrap_err()
+            .contains("unsupported type `dipc/T`"));
+        assert!(Layout::parse("float64 t\n===\nfloat64 x\n")
+            .unwrap_err()
+            .contains("MSG"));
+        let looped = "float64 t\nA a\n===\nMSG: A\nA a\n";
+        assert!(Layout::parse(looped).unwrap_err().contains("too deep"));
     }
 }

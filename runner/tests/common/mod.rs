@@ -169,7 +169,8 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
 
 /// Read every message of `topic` from an MCAP file, in file order, as a JSON object keyed `t`
 /// (time) and by FMI name (through the channel's `fmi_variables`/`fields` metadata): JSON
-/// messages re-keyed, ROS 1 messages decoded with their schema. The fixtures have no variable
+/// messages re-keyed, ROS 1 messages decoded with their schema (a `/stimulus/<instance>`
+/// message as `{"t": …, "<input>": {"value": …, "applied": …}}` in both encodings). The fixtures have no variable
 /// named `t`, which this map could not hold next to the time (the runner itself can).
 pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
     let bytes = std::fs::read(path).unwrap();
@@ -221,7 +222,26 @@ pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
                     assert_eq!(m.data.len(), layout.size, "message size of {topic}");
                 }
                 let mut obj = serde_json::Map::new();
+                // `/stimulus/*`: `<input>.value`, `<input>.applied` per FMI name; decoded
+                // into `{"<FMI name>": {"value": …, "applied": …}}` like the JSON messages.
+                let fields = list("fields");
                 for (i, (field, kind, _)) in layout.fields.iter().enumerate() {
+                    if let Some((head, sub)) = field.split_once('.') {
+                        let j = fields
+                            .as_ref()
+                            .unwrap()
+                            .iter()
+                            .position(|f| f == head)
+                            .unwrap();
+                        let name = fmi.as_ref().unwrap()[j].clone();
+                        let x = layout.value(&m.data, i).unwrap();
+                        obj.entry(name)
+                            .or_insert_with(|| serde_json::json!({}))
+                            .as_object_mut()
+                            .unwrap()
+                            .insert(sub.to_string(), serde_json::json!(x));
+                        continue;
+                    }
                     let key = match (&fmi, i) {
                         (Some(names), i) if i > 0 => names[i - 1].clone(),
                         _ => field.clone(),
