@@ -107,3 +107,17 @@ def test_two_runs_of_one_plan_write_byte_identical_files(plant_fmu, dipc, tmp_pa
         files.append(mcap.read_bytes())
     assert len(files[0]) > 10_000
     assert files[0] == files[1]
+
+
+def test_a_sharded_run_writes_the_same_file_as_the_unsharded_run(plant_fmu, dipc, tmp_path):
+    """docs/cluster.md: a shard runs its runs exactly as the whole plan would, down to the bytes
+    of their MCAP files."""
+    plan = plant_plan(plant_fmu, stop=1.0)
+    plan["runs"] = [{"name": n, "overrides": [], "seed_offset": i, "labels": {}}
+                    for i, n in enumerate(("first", "second"))]
+    path = write_plan(tmp_path / "p.json", plan)
+    dipc.call("run", path, "--out", tmp_path / "all")
+    dipc.call("run", path, "--shard", "1/2", "--out", tmp_path / "shard")
+    whole, _ = run_files(tmp_path / "all", plan, "second")
+    shard, _ = run_files(tmp_path / "shard", plan, "second")
+    assert whole.read_bytes() == shard.read_bytes()

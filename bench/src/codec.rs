@@ -1,5 +1,6 @@
-//! What the MCAP chunk compression costs: messages shaped like the runner's (two instance channels
-//! and three stimulus channels per communication point, ROS 1 binary: packed little-endian f64)
+//! What the MCAP chunk compression costs: messages shaped like the runner's (per communication
+//! point the two instance channels and one `/stimulus/ctrl` message holding the three noisy
+//! inputs' samples, ROS 1 binary: packed little-endian f64)
 //! written with the `mcap` crate under each compression setting. Evidence for where the runner's
 //! logging time goes and for its choice of zstd level 1.
 
@@ -65,14 +66,8 @@ pub fn write_run(
     let write = codec != Codec::FormatOnly;
     let none = Default::default();
     let sid = w.add_schema("dipc/Bench", "ros1msg", b"float64 t")?;
-    let names: [&str; 5] = [
-        "/fmu/plant",
-        "/fmu/ctrl",
-        "/stimulus/ctrl/y_theta0",
-        "/stimulus/ctrl/y_theta1",
-        "/stimulus/ctrl/y_theta2",
-    ];
-    let mut cids = [0u16; 5];
+    let names: [&str; 3] = ["/fmu/plant", "/fmu/ctrl", "/stimulus/ctrl"];
+    let mut cids = [0u16; 3];
     for (c, n) in cids.iter_mut().zip(names) {
         *c = w.add_channel(sid, n, "ros1", &none)?;
     }
@@ -116,27 +111,29 @@ pub fn write_run(
                 &buf,
             )?;
         }
-        for (j, &cid) in cids[2..].iter().enumerate() {
+        // One stimulus message: t, then (value, applied) of each noisy input.
+        buf.clear();
+        buf.extend_from_slice(&t.to_le_bytes());
+        for j in 0..3 {
             let noise =
                 1e-3 * ((k as f64 * 12.9898 + j as f64 * 78.233).sin() * 43758.5453).fract();
-            buf.clear();
-            for x in [t, noise, v(j) + noise] {
+            for x in [noise, v(j) + noise] {
                 buf.extend_from_slice(&x.to_le_bytes());
             }
-            if !write {
-                std::hint::black_box(&buf);
-                continue;
-            }
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: cid,
-                    sequence: k as u32,
-                    log_time: ns,
-                    publish_time: ns,
-                },
-                &buf,
-            )?;
         }
+        if !write {
+            std::hint::black_box(&buf);
+            continue;
+        }
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: cids[2],
+                sequence: k as u32,
+                log_time: ns,
+                publish_time: ns,
+            },
+            &buf,
+        )?;
     }
     w.finish()?;
     drop(w);
@@ -157,7 +154,7 @@ mod tests {
             assert!(bytes > 0);
             let data = std::fs::read(&p).unwrap();
             let n = mcap::MessageStream::new(&data).unwrap().count();
-            let expected = if c == Codec::FormatOnly { 0 } else { 5 * 200 };
+            let expected = if c == Codec::FormatOnly { 0 } else { 3 * 200 };
             assert_eq!(n, expected, "{c:?}");
         }
     }
