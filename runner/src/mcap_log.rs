@@ -195,6 +195,13 @@ fn push_number(buf: &mut Vec<u8>, x: f64) {
 
 type McapWriter = mcap::Writer<BufWriter<std::fs::File>>;
 
+/// Uncompressed bytes after which a chunk is closed: zstd level 1's window (2^19 bytes), so a
+/// chunk's frame never outgrows its window, which costs zstd another ~6 % per message (its
+/// "external dictionary" path; measured with callgrind on the bench's MCAP-alone messages, the
+/// crate's default of 1 MiB vs this). The file is 0.03 % larger. Chunks close by size alone, so
+/// their boundaries depend on the bytes only.
+const CHUNK_SIZE: u64 = 512 * 1024;
+
 /// One `/fmu/<instance>` channel being written.
 struct InstanceChannel {
     logged: LoggedInstance,
@@ -276,6 +283,7 @@ impl McapStream {
             // (docs/performance.md).
             .compression_level(1)
             .compression_threads(0)
+            .chunk_size(Some(CHUNK_SIZE))
             .profile("")
             .library(format!("dipc {}", env!("CARGO_PKG_VERSION")));
         let mut w = opts.create(BufWriter::new(file))?;
