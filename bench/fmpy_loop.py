@@ -11,7 +11,6 @@ Usage: fmpy_loop.py --plant DipcPlant.fmu --ctrl FlqgController.fmu [--stop 10] 
                     [--trials 3] [--law 2] [--estimator 4] [--std 1e-3]
 """
 
-import argparse
 import json
 import math
 import platform
@@ -19,6 +18,8 @@ import random
 import shutil
 import sys
 import time
+
+from peer_args import loop_arguments
 
 
 def vrs(md, names):
@@ -84,14 +85,7 @@ def trial(args, FMU2Slave, pmd, pdir, cmd, cdir, noise):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--plant", required=True)
-    ap.add_argument("--ctrl", required=True)
-    ap.add_argument("--stop", type=float, default=10.0)
-    ap.add_argument("--step", type=float, default=1e-3)
-    ap.add_argument("--trials", type=int, default=3)
-    ap.add_argument("--law", type=int, default=2)
-    ap.add_argument("--estimator", type=int, default=4)
+    ap = loop_arguments(__doc__)
     ap.add_argument("--std", type=float, default=1e-3)
     args = ap.parse_args()
 

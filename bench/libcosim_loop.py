@@ -20,7 +20,6 @@ Usage: libcosim_loop.py --plant DipcPlant.fmu --ctrl FlqgController.fmu [--stop 
                         [--observer none|file]
 """
 
-import argparse
 import json
 import math
 import os
@@ -29,6 +28,8 @@ import shutil
 import sys
 import tempfile
 import time
+
+from peer_args import loop_arguments
 
 
 def trial(args, log_dir):
@@ -84,14 +85,7 @@ def trial(args, log_dir):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--plant", required=True)
-    ap.add_argument("--ctrl", required=True)
-    ap.add_argument("--stop", type=float, default=10.0)
-    ap.add_argument("--step", type=float, default=1e-3)
-    ap.add_argument("--trials", type=int, default=3)
-    ap.add_argument("--law", type=int, default=2)
-    ap.add_argument("--estimator", type=int, default=4)
+    ap = loop_arguments(__doc__)
     ap.add_argument("--observer", choices=["none", "file"], default="none")
     args = ap.parse_args()
 

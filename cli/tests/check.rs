@@ -57,8 +57,13 @@ fn dipc_check_warns_on_stderr_when_the_controller_steps_before_the_plant() {
 
 /// `dipc check SCRIPT --fmu-path PATH`, with the script written to a temporary directory.
 fn check_script(text: &str, fmu_path: &std::ffi::OsStr) -> std::process::Output {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("exp.dipc");
+    check_in(tempfile::tempdir().unwrap().path(), text, fmu_path)
+}
+
+/// `dipc check DIR/exp.dipc --fmu-path PATH`, the script written there first (beside the files it
+/// includes).
+fn check_in(dir: &std::path::Path, text: &str, fmu_path: &std::ffi::OsStr) -> std::process::Output {
+    let path = dir.join("exp.dipc");
     std::fs::write(&path, text).unwrap();
     std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
         .arg("check")
@@ -141,20 +146,12 @@ fn dipc_check_reports_a_refused_parameter_in_an_included_file_at_its_line_there(
         "# design weights\nset ctrl.Q1 = 1\n  set ctrl.R = 0\n",
     )
     .unwrap();
-    let main = dir.path().join("exp.dipc");
     let variant = "variant fine {\n  set ctrl.R = 0.5\n}\nvariant broken {\n  set ctrl.Q1 = 2\n  set ctrl.R = -1\n}\n";
-    std::fs::write(
-        &main,
-        format!("{LOOP}include \"constants.dipc\"\n{variant}simulate to 1 s step 1 ms\n"),
-    )
-    .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
-        .arg("check")
-        .arg(&main)
-        .arg("--fmu-path")
-        .arg(&fmus)
-        .output()
-        .unwrap();
+    let out = check_in(
+        dir.path(),
+        &format!("{LOOP}include \"constants.dipc\"\n{variant}simulate to 1 s step 1 ms\n"),
+        fmus.as_os_str(),
+    );
     let err = String::from_utf8(out.stderr).unwrap();
     assert_eq!(out.status.code(), Some(1), "{err}");
     // Run `broken` fails at its own `set ctrl.R` (line 12 of the script, inside the variant);
@@ -166,18 +163,11 @@ fn dipc_check_reports_a_refused_parameter_in_an_included_file_at_its_line_there(
         "{err}"
     );
     // Without variants, the included file's `set` is the culprit, at its line and column there.
-    std::fs::write(
-        &main,
-        format!("{LOOP}include \"constants.dipc\"\nsimulate to 1 s step 1 ms\n"),
-    )
-    .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
-        .arg("check")
-        .arg(&main)
-        .arg("--fmu-path")
-        .arg(&fmus)
-        .output()
-        .unwrap();
+    let out = check_in(
+        dir.path(),
+        &format!("{LOOP}include \"constants.dipc\"\nsimulate to 1 s step 1 ms\n"),
+        fmus.as_os_str(),
+    );
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
         err.lines()

@@ -230,14 +230,9 @@ impl<'o, 'a> Checker<'o, 'a> {
         }
     }
 
-    /// The statements of a main file with its includes spliced in, with the files they come
-    /// from (`crate::statements`). Needs no FMUs: nothing is resolved.
-    pub fn statements(
-        mut self,
-        name: &str,
-        text: &str,
-        base_dir: &Path,
-    ) -> Result<crate::Statements, Diagnostics> {
+    /// The main file's statements with its includes spliced in (the include stack starts at the
+    /// main file, so including it again is a cycle).
+    fn load_main(&mut self, name: &str, text: &str, base_dir: &Path) -> Vec<Located> {
         let mut stmts = Vec::new();
         let main_path = base_dir.join(Path::new(name).file_name().unwrap_or_default());
         let canon = std::fs::canonicalize(&main_path).unwrap_or(main_path);
@@ -248,6 +243,18 @@ impl<'o, 'a> Checker<'o, 'a> {
             &mut vec![canon],
             &mut stmts,
         );
+        stmts
+    }
+
+    /// The statements of a main file with its includes spliced in, with the files they come
+    /// from (`crate::statements`). Needs no FMUs: nothing is resolved.
+    pub fn statements(
+        mut self,
+        name: &str,
+        text: &str,
+        base_dir: &Path,
+    ) -> Result<crate::Statements, Diagnostics> {
+        let stmts = self.load_main(name, text, base_dir);
         if !self.diags.is_empty() {
             return Err(self.diags);
         }
@@ -264,17 +271,7 @@ impl<'o, 'a> Checker<'o, 'a> {
         text: &str,
         base_dir: &Path,
     ) -> Result<plan::Plan, Diagnostics> {
-        let mut stmts = Vec::new();
-        let main_path = base_dir.join(Path::new(name).file_name().unwrap_or_default());
-        let canon = std::fs::canonicalize(&main_path).unwrap_or(main_path);
-        let mut stack = vec![canon];
-        self.load(
-            name.to_string(),
-            text.to_string(),
-            base_dir.to_path_buf(),
-            &mut stack,
-            &mut stmts,
-        );
+        let stmts = self.load_main(name, text, base_dir);
         if !self.diags.is_empty() {
             return Err(self.diags);
         }
