@@ -84,6 +84,11 @@ enum Cmd {
         /// format of `dipc export`).
         #[arg(long)]
         csv: bool,
+        /// Between the runs of a sweep, reset (fmi2Reset) and reuse the instances of: `kit`
+        /// (FMUs built by this project's export kit, whose reset is known to restore a new
+        /// instance), `always` (every FMU: for FMUs whose reset you trust) or `never`.
+        #[arg(long, default_value = "kit", value_name = "never|kit|always")]
+        reuse: dipc_runner::exec::ReusePolicy,
     },
     /// Export a run's logged values from its MCAP file.
     Export {
@@ -348,6 +353,7 @@ fn real_main() -> Result<std::process::ExitCode> {
             isolate,
             run_timeout,
             csv,
+            reuse,
         } => run(
             &exp,
             &out,
@@ -368,6 +374,7 @@ fn real_main() -> Result<std::process::ExitCode> {
                 },
                 shard,
                 resume,
+                reuse,
                 ..Default::default()
             },
         ),

@@ -1,6 +1,7 @@
 //! Scale-out end to end through the `dipc` binary: `run --shard` + `merge` against the unsharded
 //! run, merge refusals, `--resume`, `--isolate` with a crashing and a hanging test FMU
-//! (`tests/fixtures/crash_fmu.c`), and `recover` of MCAP files cut short or left by a SIGKILL.
+//! (`tests/fixtures/crash_fmu.c`), `recover` of MCAP files cut short or left by a SIGKILL, and
+//! `--reuse` (instances reset between a sweep's runs) against fresh instances.
 //! Needs the packaged FMUs (`cargo xtask fmu`) and a C compiler (`$CC`, default `cc`).
 
 use std::collections::BTreeMap;
@@ -432,4 +433,45 @@ fn recover_rebuilds_the_file_of_a_sigkilled_run_as_an_indexed_file() {
         .metadata_indexes
         .iter()
         .any(|m| m.name == "dipc.recovered"));
+}
+
+#[test]
+fn reusing_instances_between_runs_gives_the_same_files_byte_for_byte_as_fresh_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = mc_script(dir.path(), 4, 1.0, 3);
+    let script = script.to_str().unwrap();
+    let mut files: BTreeMap<&str, BTreeMap<String, Vec<u8>>> = BTreeMap::new();
+    for policy in ["never", "kit", "always"] {
+        // The same relative --out from different directories, so the results name the same
+        // MCAP paths; the short runs miss the script's expectation (exit 1) in every policy.
+        let cwd = dir.path().join(policy);
+        std::fs::create_dir_all(&cwd).unwrap();
+        let out = cwd.join("out");
+        let args = ["run", script, "--out", "out", "--quiet", "--jobs", "1"];
+        let o = dipc(&cwd, &[&args[..], &["--reuse", policy]].concat());
+        assert_eq!(o.status.code(), Some(1), "{policy}: {}", text(&o));
+        let mut got = BTreeMap::new();
+        for e in std::fs::read_dir(&out).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            if name.ends_with(".mcap") || name.ends_with(".metrics.json") {
+                got.insert(name, std::fs::read(&p).unwrap());
+            }
+        }
+        assert_eq!(got.len(), 5, "{policy}: {:?}", got.keys());
+        files.insert(policy, got);
+    }
+    // The metrics and every MCAP file, byte for byte (the writer's output depends on the plan only).
+    assert_eq!(files["kit"], files["never"]);
+    assert_eq!(files["always"], files["never"]);
+    let o = dipc(
+        dir.path(),
+        &["run", script, "--out", "x", "--reuse", "sometimes"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("unknown reuse policy `sometimes` (never, kit, always)"),
+        "{}",
+        text(&o)
+    );
 }

@@ -33,6 +33,21 @@ pub enum ReusePolicy {
     Always,
 }
 
+/// `dipc run --reuse never|kit|always`.
+impl std::str::FromStr for ReusePolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "never" => Ok(ReusePolicy::Never),
+            "kit" => Ok(ReusePolicy::KitFmus),
+            "always" => Ok(ReusePolicy::Always),
+            other => Err(format!(
+                "unknown reuse policy `{other}` (never, kit, always)"
+            )),
+        }
+    }
+}
+
 /// The `generationTool` prefix of FMUs built by `fmu/export-kit`.
 const KIT_GENERATION_TOOL: &str = "fmi2-export ";
 
