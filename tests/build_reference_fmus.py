@@ -3,7 +3,8 @@
     python3 tests/build_reference_fmus.py [--src DIR] [--out DIR]
 
 The sources are not ours and are not in the repository: they come from the read-only `shared/`
-tree that lies beside the clone (`<clone>/../shared/third_party/Reference-FMUs`).
+tree that lies beside the clone (`<clone>/../shared/third_party/Reference-FMUs`), or beside the
+repository a local clone was made from (`git clone /work/main "$(mktemp -d)"`).
 `DIPC_REFERENCE_FMUS_SRC` (or `--src`) names another copy. A missing tree is an error, never a
 skip: the conformance suite (tests/test_reference_fmus.py) must run in CI.
 
@@ -37,10 +38,34 @@ class BuildError(RuntimeError):
 
 
 def default_src() -> Path:
+    """`$DIPC_REFERENCE_FMUS_SRC`, else the shared tree beside the clone, else the one beside the
+    repository the clone was made from (a local `git clone /path/to/repo "$(mktemp -d)"` lands
+    where no `shared/` lies beside it, but its origin has one)."""
     env = os.environ.get(ENV_SRC)
     if env:
         return Path(env)
-    return ROOT.parent / "shared" / "third_party" / "Reference-FMUs"
+    beside = ROOT.parent / "shared" / "third_party" / "Reference-FMUs"
+    if beside.is_dir():
+        return beside
+    origin = _local_origin()
+    if origin is not None:
+        candidate = origin.parent / "shared" / "third_party" / "Reference-FMUs"
+        if candidate.is_dir():
+            return candidate
+    return beside
+
+
+def _local_origin() -> Path | None:
+    """The clone's `origin` when it is a directory on this machine (a path or a file:// URL)."""
+    try:
+        url = subprocess.run(["git", "-C", str(ROOT), "config", "--get", "remote.origin.url"],
+                             capture_output=True, text=True, check=False).stdout.strip()
+    except OSError:
+        return None
+    if url.startswith("file://"):
+        url = url[len("file://"):]
+    path = Path(url)
+    return path.resolve() if url and path.is_absolute() and path.is_dir() else None
 
 
 def default_out() -> Path:
@@ -56,7 +81,8 @@ def check_src(src: Path) -> None:
         raise BuildError(
             f"the Reference-FMUs sources are not at {src} (missing {', '.join(missing[:3])}); "
             f"they are expected in the shared tree beside the clone "
-            f"(<clone>/../shared/third_party/Reference-FMUs) or where {ENV_SRC} points")
+            f"(<clone>/../shared/third_party/Reference-FMUs), beside a local clone's origin, "
+            f"or where {ENV_SRC} points")
 
 
 def build_model(src: Path, out: Path, model: str, cc: str) -> Path:

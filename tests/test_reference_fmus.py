@@ -1,7 +1,7 @@
 """Conformance: the Modelica Association's FMI 2.0 Reference FMUs run under `dipc` as under fmpy.
 
 The FMUs are built here from their C sources with plain `cc` (`build_reference_fmus.py`; the
-sources come from the shared tree beside the clone, or `DIPC_REFERENCE_FMUS_SRC`; missing sources
+sources come from the shared tree beside the clone (or its local origin), or `DIPC_REFERENCE_FMUS_SRC`; missing sources
 fail the suite, they never skip it). Each model runs under `dipc` with its DefaultExperiment (a
 missing stepSize: fmpy's default output interval, (stop − start) / 500, for both); every output at
 every communication point must equal what fmpy's `simulate_fmu` (CoSimulation, same step) records,
