@@ -9,7 +9,7 @@ mod probe;
 
 use common::*;
 use dipc_plan::*;
-use dipc_runner::master::{simulate, RunContext, RunResult};
+use dipc_runner::master::RunResult;
 use probe::*;
 
 #[global_allocator]
@@ -68,18 +68,7 @@ fn run(stop: f64) -> (RunResult, usize) {
             every(0.4, 0.2),
         ),
     ];
-    let fmus = dipc_runner::exec::load_fmus(&plan).unwrap();
-    let ctx = RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
-    counting::start();
-    let r = simulate(&plan, &plan.runs[0], &ctx).unwrap();
-    counting::stop();
-    assert!(r.failure.is_none(), "{:?}", r.failure);
-    (r, counting::count())
+    counting::simulate_counted(&plan)
 }
 
 /// One test (the allocation counter is global, so no other test may run beside it).

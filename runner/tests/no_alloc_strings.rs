@@ -7,7 +7,6 @@ mod probe;
 
 use common::*;
 use dipc_plan::*;
-use dipc_runner::master::{simulate, RunContext};
 use probe::*;
 
 #[global_allocator]
@@ -23,17 +22,7 @@ fn count_allocations(stop: f64, alg: Algorithm) -> usize {
         offset: 0.0,
         noise: None,
     }];
-    let fmus = dipc_runner::exec::load_fmus(&plan).unwrap();
-    let ctx = RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
-    counting::start();
-    let r = simulate(&plan, &plan.runs[0], &ctx).unwrap();
-    counting::stop();
-    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let (r, allocs) = counting::simulate_counted(&plan);
     // The run did carry changing Strings through the connection.
     let li = r
         .trace
@@ -47,7 +36,7 @@ fn count_allocations(stop: f64, alg: Algorithm) -> usize {
     let n = (stop / 0.01).round() as usize - usize::from(alg == Algorithm::Jacobi);
     let got = li.string(j, last).unwrap();
     assert_eq!(got, format!("n={n}{}", "+".repeat(n % 4)), "{alg:?}");
-    counting::count()
+    allocs
 }
 
 #[test]

@@ -48,3 +48,20 @@ pub fn stop() {
 pub fn count() -> usize {
     ALLOCS.load(Ordering::SeqCst)
 }
+
+/// Run the plan's first run from freshly loaded FMUs and count the allocations of
+/// `master::simulate` alone (loading the FMUs is not counted); the run must not fail.
+pub fn simulate_counted(plan: &dipc_plan::Plan) -> (dipc_runner::master::RunResult, usize) {
+    let fmus = dipc_runner::exec::load_fmus(plan).unwrap();
+    let ctx = dipc_runner::master::RunContext {
+        fmus: &fmus,
+        interrupt: None,
+        progress: None,
+        instantiate: Default::default(),
+    };
+    start();
+    let r = dipc_runner::master::simulate(plan, &plan.runs[0], &ctx).unwrap();
+    stop();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    (r, count())
+}
