@@ -9,12 +9,15 @@
 //!
 //! The file is written while the step loop runs, by [`BackgroundWriter`] reading the trace's
 //! append-only buffers, and finalized when the loop ends, so a run that failed or was interrupted
-//! still gets a complete, finalized file with everything simulated until then.
+//! still gets a complete, finalized file with everything simulated until then. The records are
+//! written by [`writer`], which builds each chunk in memory and compresses it in one call (the
+//! `mcap` crate's `Writer` streams each field into the compressor, which cost as much as the
+//! compression itself; see its docs).
 //!
 //! The bytes are a function of the trace only, not of the writer thread's timing: messages go out
 //! in communication-point order (at each point the `/fmu/*` rows in instance order, then the
 //! `/stimulus/*` messages in instance order), whatever batches the thread happens to drain, and
-//! the mcap crate closes a chunk by its uncompressed size alone. Two runs of one plan give the same
+//! [`writer`] closes a chunk by its uncompressed size alone. Two runs of one plan give the same
 //! file.
 
 use std::collections::BTreeMap;
@@ -30,6 +33,7 @@ use crate::master::{Kind, LoggedInstance, StimulusTrace, Trace};
 use fmi2_import::{LogRecord, Status};
 
 pub mod ros1;
+pub mod writer;
 
 /// How the `/fmu/*` and `/stimulus/*` messages are encoded (`/log` is always JSON foxglove.Log).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,7 +59,8 @@ impl std::str::FromStr for MessageEncoding {
 /// How the MCAP chunks are compressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ChunkCompression {
-    /// zstd level 1: ~30 % smaller than uncompressed for these float messages; the default.
+    /// zstd in its fast mode ([`ZSTD_LEVEL`]): ~26 % smaller than uncompressed for these float
+    /// messages; the default.
     #[default]
     Zstd,
     Lz4,
@@ -193,13 +198,21 @@ fn push_number(buf: &mut Vec<u8>, x: f64) {
     serde_json::to_writer(&mut *buf, &x).expect("writing to a Vec cannot fail");
 }
 
-type McapWriter = mcap::Writer<BufWriter<std::fs::File>>;
+type McapWriter = writer::McapWriter<BufWriter<std::fs::File>>;
 
-/// Uncompressed bytes after which a chunk is closed: zstd level 1's window (2^19 bytes), so a
-/// chunk's frame never outgrows its window, which costs zstd another ~6 % per message (its
-/// "external dictionary" path; measured with callgrind on the bench's MCAP-alone messages, the
-/// crate's default of 1 MiB vs this). The file is 0.03 % larger. Chunks close by size alone, so
-/// their boundaries depend on the bytes only.
+/// zstd's level for the chunks: its fast mode, on this thread. The matcher skips ahead where it
+/// finds no match, which on these float messages halves zstd's work per byte for a file 4 %
+/// larger than level 1 (30.2 vs 29.0 MB on paper_realistic; 40.9 MB uncompressed), and it is what
+/// lets the writer thread keep up with the step loop (docs/performance.md). No compressor threads:
+/// runs already write on their own thread and sweeps parallelize across runs, so they would only
+/// compete with those.
+pub const ZSTD_LEVEL: i32 = -3;
+
+/// Uncompressed bytes after which a chunk is closed (before the next message). A chunk is one zstd
+/// frame whose matches reach back across the whole chunk: smaller chunks compress worse, larger
+/// ones make the end of a run wait longer (the last chunk is compressed when the run ends) and a
+/// reader's seek decompress more. Chunks close by size alone, so their boundaries depend on the
+/// bytes only.
 const CHUNK_SIZE: u64 = 512 * 1024;
 
 /// One `/fmu/<instance>` channel being written.
@@ -270,23 +283,15 @@ impl McapStream {
             path: path.to_path_buf(),
             source: e,
         })?;
-        let compression = match options.compression {
-            ChunkCompression::Zstd => Some(mcap::Compression::Zstd),
-            ChunkCompression::Lz4 => Some(mcap::Compression::Lz4),
-            ChunkCompression::None => None,
+        let opts = writer::WriterOptions {
+            compression: options.compression,
+            zstd_level: ZSTD_LEVEL,
+            lz4_level: 1,
+            chunk_size: CHUNK_SIZE,
+            profile: String::new(),
+            library: format!("dipc {}", env!("CARGO_PKG_VERSION")),
         };
-        let opts = mcap::WriteOptions::new()
-            .compression(compression)
-            // zstd level 1 on the calling thread: several times faster than the default level
-            // with extra threads; runs already write on their own thread, sweeps parallelize
-            // across runs, so compressor threads would only compete with them
-            // (docs/performance.md).
-            .compression_level(1)
-            .compression_threads(0)
-            .chunk_size(Some(CHUNK_SIZE))
-            .profile("")
-            .library(format!("dipc {}", env!("CARGO_PKG_VERSION")));
-        let mut w = opts.create(BufWriter::new(file))?;
+        let mut w = McapWriter::new(BufWriter::new(file), opts)?;
         let mut instances = Vec::new();
         for li in &trace.instances {
             let (channel_id, json_keys) = match encoding {
