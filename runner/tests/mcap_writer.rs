@@ -26,35 +26,27 @@ trait Sink {
     fn metadata(&mut self, m: &Metadata);
 }
 
-impl<W: Write> Sink for McapWriter<W> {
-    fn schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> u16 {
-        self.add_schema(name, encoding, data).unwrap()
-    }
-    fn channel(&mut self, s: u16, t: &str, e: &str, m: &BTreeMap<String, String>) -> u16 {
-        self.add_channel(s, t, e, m).unwrap()
-    }
-    fn message(&mut self, h: &MessageHeader, data: &[u8]) {
-        self.write_to_known_channel(h, data).unwrap()
-    }
-    fn metadata(&mut self, m: &Metadata) {
-        self.write_metadata(m).unwrap()
-    }
+/// Both writers have the same methods.
+macro_rules! sink {
+    ([$($generics:tt)*] $writer:ty) => {
+        impl<$($generics)*> Sink for $writer {
+            fn schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> u16 {
+                self.add_schema(name, encoding, data).unwrap()
+            }
+            fn channel(&mut self, s: u16, t: &str, e: &str, m: &BTreeMap<String, String>) -> u16 {
+                self.add_channel(s, t, e, m).unwrap()
+            }
+            fn message(&mut self, h: &MessageHeader, data: &[u8]) {
+                self.write_to_known_channel(h, data).unwrap()
+            }
+            fn metadata(&mut self, m: &Metadata) {
+                self.write_metadata(m).unwrap()
+            }
+        }
+    };
 }
-
-impl Sink for mcap::Writer<Cursor<Vec<u8>>> {
-    fn schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> u16 {
-        self.add_schema(name, encoding, data).unwrap()
-    }
-    fn channel(&mut self, s: u16, t: &str, e: &str, m: &BTreeMap<String, String>) -> u16 {
-        self.add_channel(s, t, e, m).unwrap()
-    }
-    fn message(&mut self, h: &MessageHeader, data: &[u8]) {
-        self.write_to_known_channel(h, data).unwrap()
-    }
-    fn metadata(&mut self, m: &Metadata) {
-        self.write_metadata(m).unwrap()
-    }
-}
+sink!([W: Write] McapWriter<W>);
+sink!([] mcap::Writer<Cursor<Vec<u8>>>);
 
 fn meta(name: &str, pairs: &[(&str, &str)]) -> Metadata {
     Metadata {

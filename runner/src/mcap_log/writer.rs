@@ -113,6 +113,21 @@ where
     Ok(())
 }
 
+/// The records of one summary group, framed, one after the other.
+fn group<T>(
+    items: &[T],
+    op: u8,
+    body: impl Fn(&mut Vec<u8>, &T) -> McapResult<()>,
+) -> McapResult<Vec<u8>> {
+    let mut out = Vec::new();
+    let mut scratch = Vec::new();
+    for item in items {
+        body(&mut scratch, item)?;
+        framed(&mut out, op, &scratch);
+    }
+    Ok(out)
+}
+
 /// The body of a Schema record: its header, then the data with a u32 length.
 fn schema_body(body: &mut Vec<u8>, s: &SchemaEntry) -> McapResult<()> {
     serialize(body, &s.header)?;
@@ -296,30 +311,6 @@ impl<W: Write> McapWriter<W> {
     fn write_summary(&mut self) -> McapResult<()> {
         let summary_start = self.position;
         self.crc = crc32fast::Hasher::new();
-        let mut offsets = Vec::new();
-        let mut group = |w: &mut Self, opcode: u8, start: u64| {
-            offsets.push(SummaryOffset {
-                group_opcode: opcode,
-                group_start: start,
-                group_length: w.position - start,
-            });
-        };
-        if !self.schemas.is_empty() {
-            let start = self.position;
-            for i in 0..self.schemas.len() {
-                schema_body(&mut self.body, &self.schemas[i])?;
-                self.emit_body(op::SCHEMA)?;
-            }
-            group(self, op::SCHEMA, start);
-        }
-        if !self.channels.is_empty() {
-            let start = self.position;
-            for i in 0..self.channels.len() {
-                serialize(&mut self.body, &self.channels[i])?;
-                self.emit_body(op::CHANNEL)?;
-            }
-            group(self, op::CHANNEL, start);
-        }
         let (message_start_time, message_end_time) = self.message_bounds.unwrap_or((0, 0));
         let channel_message_counts: BTreeMap<u16, u64> = (1u16..)
             .zip(&self.message_counts)
@@ -337,30 +328,33 @@ impl<W: Write> McapWriter<W> {
             message_end_time,
             channel_message_counts,
         };
-        let start = self.position;
-        self.emit_record(op::STATISTICS, &stats)?;
-        group(self, op::STATISTICS, start);
-        if !self.chunk_indexes.is_empty() {
-            let start = self.position;
-            for i in 0..self.chunk_indexes.len() {
-                serialize(&mut self.body, &self.chunk_indexes[i])?;
-                self.emit_body(op::CHUNK_INDEX)?;
+        let groups = [
+            (op::SCHEMA, group(&self.schemas, op::SCHEMA, schema_body)?),
+            (op::CHANNEL, group(&self.channels, op::CHANNEL, serialize)?),
+            (op::STATISTICS, group(&[stats], op::STATISTICS, serialize)?),
+            (
+                op::CHUNK_INDEX,
+                group(&self.chunk_indexes, op::CHUNK_INDEX, serialize)?,
+            ),
+            (
+                op::METADATA_INDEX,
+                group(&self.metadata_indexes, op::METADATA_INDEX, serialize)?,
+            ),
+        ];
+        let mut offsets = Vec::new();
+        for (group_opcode, bytes) in groups {
+            if bytes.is_empty() {
+                continue;
             }
-            group(self, op::CHUNK_INDEX, start);
-        }
-        if !self.metadata_indexes.is_empty() {
-            let start = self.position;
-            for i in 0..self.metadata_indexes.len() {
-                serialize(&mut self.body, &self.metadata_indexes[i])?;
-                self.emit_body(op::METADATA_INDEX)?;
-            }
-            group(self, op::METADATA_INDEX, start);
+            offsets.push(SummaryOffset {
+                group_opcode,
+                group_start: self.position,
+                group_length: bytes.len() as u64,
+            });
+            self.emit(&bytes)?;
         }
         let summary_offset_start = self.position;
-        for o in &offsets {
-            serialize(&mut self.body, o)?;
-            self.emit_body(op::SUMMARY_OFFSET)?;
-        }
+        self.emit(&group(&offsets, op::SUMMARY_OFFSET, serialize)?)?;
         // The footer's CRC covers the summary section and the footer up to the CRC itself.
         let mut footer = Vec::with_capacity(9 + 20);
         footer.push(op::FOOTER);
