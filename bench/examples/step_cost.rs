@@ -9,6 +9,11 @@
 //! with N and 2N steps: the difference of the two totals divided by N is the cost of one step in
 //! instructions, without the setup (loading, design), and it does not depend on the machine's
 //! load the way a wall-clock time does.
+//!
+//! `step_cost runner SECONDS [TRIALS]` is the wall-clock side of goal 3: the bench's no-MCAP
+//! paper_realistic run through `dipc_runner::exec::execute` (load, instantiate, init, loop,
+//! metrics) and the in-process loop over the same horizon, interleaved trial by trial, with the
+//! runner's phases and the FMU load alone; medians of the trials.
 
 use std::path::PathBuf;
 
@@ -33,6 +38,10 @@ fn main() -> Result<()> {
         let p = dir.join(name);
         Fmu::open(&p).with_context(|| format!("cannot open {}", p.display()))
     };
+    if what == "runner" {
+        let trials: usize = args.next().map_or(Ok(7), |s| s.parse())?;
+        return runner_vs_inprocess(&dir, n as f64, trials);
+    }
     let forces = direct::force_sequence(n, H);
     let meas = direct::measurement_sequence(n, H);
     let ns = match what.as_str() {
@@ -72,5 +81,56 @@ fn main() -> Result<()> {
         other => bail!("unknown loop `{other}`"),
     };
     println!("{what}: {ns:.0} ns/step over {n} steps");
+    Ok(())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Wall time of the no-MCAP runner and of the in-process loop over `stop` seconds, interleaved.
+fn runner_vs_inprocess(dir: &std::path::Path, stop: f64, trials: usize) -> Result<()> {
+    let plan = plans::paper_realistic(
+        &dir.join("DipcPlant.fmu"),
+        &dir.join("FlqgController.fmu"),
+        stop,
+        H,
+        plans::LAW_FLQR,
+    );
+    let law = direct::law_of(plans::LAW_FLQR);
+    dipc_bench::exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, None)?;
+    let (mut run, mut inproc, mut load) = (Vec::new(), Vec::new(), Vec::new());
+    let mut phases: Vec<[f64; 4]> = Vec::new();
+    for _ in 0..trials {
+        let t = dipc_bench::exp::time_execute(&plan, 1, None)?;
+        if let Some((r, why)) = t.failed.first() {
+            bail!("run `{r}` failed: {why}");
+        }
+        run.push(t.wall_s);
+        let p = &t.phases;
+        phases.push([p.prepare_s, p.init_s, p.loop_s, p.teardown_s]);
+        let mut l = direct::InProcessLoop::new(law, stop, H, 2)
+            .map_err(|e| anyhow::anyhow!("controller design: {e}"))?;
+        let t0 = std::time::Instant::now();
+        std::hint::black_box(l.run());
+        inproc.push(t0.elapsed().as_secs_f64());
+        load.push(dipc_bench::exp::time_load(&plan)?);
+    }
+    let ph = |i: usize| median(phases.iter().map(|p| p[i] * 1e3).collect());
+    let (r, ip) = (median(run), median(inproc));
+    println!(
+        "runner {:.1} ms (prepare {:.2}, init {:.2}, loop {:.1}, teardown {:.2}; load alone {:.2}) \
+         in-process {:.1} ms: ratio {:.3}, loop alone {:.3}",
+        r * 1e3,
+        ph(0),
+        ph(1),
+        ph(2),
+        ph(3),
+        median(load) * 1e3,
+        ip * 1e3,
+        r / ip,
+        ph(2) / 1e3 / ip
+    );
     Ok(())
 }
