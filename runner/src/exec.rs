@@ -355,23 +355,38 @@ fn once_per_process(fmu: &Fmu) -> bool {
 
 /// Load each distinct FMU file of the plan once; instances of the same file share the binary.
 /// An FMU that can be instantiated only once per process must serve a single instance.
+///
+/// The distinct files are loaded in parallel on rayon's pool (unzipping, hashing and writing
+/// the binary are most of a run's setup; the dynamic loader serializes only the `dlopen`s), and
+/// a failure is reported for the first failing file in plan order, as a sequential load would.
 pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
-    let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
-    let mut out = BTreeMap::new();
+    // Distinct paths in order of first use, each with the first instance that uses it.
+    let mut distinct: Vec<(&str, &str)> = Vec::new();
     for inst in &plan.instances {
-        let fmu = match by_path.get(inst.fmu.as_str()) {
-            Some(f) => f.clone(),
-            None => {
-                let f = Fmu::open(Path::new(&inst.fmu)).map_err(|e| ExecError::Import {
-                    instance: inst.name.clone(),
-                    source: e,
-                })?;
-                by_path.insert(&inst.fmu, f.clone());
-                f
-            }
-        };
-        out.insert(inst.name.clone(), fmu);
+        if !distinct.iter().any(|(p, _)| *p == inst.fmu) {
+            distinct.push((&inst.fmu, &inst.name));
+        }
     }
+    let open = |path: &str| Fmu::open(Path::new(path));
+    let opened: Vec<Result<Fmu, ImportError>> = if distinct.len() < 2 {
+        distinct.iter().map(|(p, _)| open(p)).collect()
+    } else {
+        use rayon::prelude::*;
+        distinct.par_iter().map(|(p, _)| open(p)).collect()
+    };
+    let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
+    for ((path, first_user), r) in distinct.iter().zip(opened) {
+        let f = r.map_err(|e| ExecError::Import {
+            instance: first_user.to_string(),
+            source: e,
+        })?;
+        by_path.insert(path, f);
+    }
+    let out: BTreeMap<String, Fmu> = plan
+        .instances
+        .iter()
+        .map(|i| (i.name.clone(), by_path[i.fmu.as_str()].clone()))
+        .collect();
     for (path, fmu) in &by_path {
         if !once_per_process(fmu) {
             continue;
