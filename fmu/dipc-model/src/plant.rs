@@ -105,7 +105,13 @@ pub fn mass_matrix(b: &Lumped, x: &Vector6<f64>) -> Matrix3<f64> {
 
 /// sin/cos of θ1, θ2 and θ1 − θ2, computed once per evaluation (two `sin_cos` calls and the
 /// angle-difference identities instead of six trigonometric calls: the hot path of the plant).
-struct Trig {
+///
+/// A caller that needs them for one state twice (the plant FMU: its energy output at the end of a
+/// step, then the first RK4 stage of the next step from that same state) computes them once with
+/// [`Trig::of_state`] and passes them to [`energy_from`] and [`integrate_from`]; the results are
+/// those of [`energy`] and [`integrate`], bit for bit (the same calls on the same angles).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trig {
     s1: f64,
     c1: f64,
     s2: f64,
@@ -115,6 +121,11 @@ struct Trig {
 }
 
 impl Trig {
+    /// The sines and cosines of the state `x`'s two pendulum angles.
+    pub fn of_state(x: &Vector6<f64>) -> Trig {
+        Trig::of(x[1], x[2])
+    }
+
     #[inline(always)]
     fn of(theta1: f64, theta2: f64) -> Trig {
         // `libm` (pure Rust), not `f64::sin_cos`: std calls the platform's C library, whose last
@@ -141,7 +152,12 @@ impl Trig {
 /// reachable with positive parameters) gives non-finite accelerations, as the Cholesky `None` did.
 #[inline(always)]
 fn accelerations(b: &Lumped, g: f64, x: &[f64; 6], force: f64) -> [f64; 3] {
-    let t = Trig::of(x[1], x[2]);
+    accelerations_at(b, g, x, &Trig::of(x[1], x[2]), force)
+}
+
+/// [`accelerations`] with the angles' sines and cosines `t` of `x` given.
+#[inline(always)]
+fn accelerations_at(b: &Lumped, g: f64, x: &[f64; 6], t: &Trig, force: f64) -> [f64; 3] {
     let (w1, w2) = (x[4], x[5]);
     let (ww1, ww2) = (w1 * w1, w2 * w2);
     // rhs = H F − C(q, q̇) q̇ − G(q) with the corrected signs of C (ERRATA 4): row 2 of C q̇ has
@@ -173,6 +189,12 @@ fn derivatives_arr(b: &Lumped, g: f64, x: &[f64; 6], force: f64) -> [f64; 6] {
     [x[3], x[4], x[5], a0, a1, a2]
 }
 
+#[inline(always)]
+fn derivatives_at(b: &Lumped, g: f64, x: &[f64; 6], t: &Trig, force: f64) -> [f64; 6] {
+    let [a0, a1, a2] = accelerations_at(b, g, x, t, force);
+    [x[3], x[4], x[5], a0, a1, a2]
+}
+
 /// `x + k·c`, one RK4 stage argument.
 #[inline(always)]
 fn stage(x: &[f64; 6], k: &[f64; 6], c: f64) -> [f64; 6] {
@@ -183,8 +205,14 @@ fn stage(x: &[f64; 6], k: &[f64; 6], c: f64) -> [f64; 6] {
 /// `x + (k1 + 2 k2 + 2 k3 + k4) h/6`.
 #[inline(always)]
 fn rk4_arr(b: &Lumped, g: f64, x: &[f64; 6], force: f64, h: f64) -> [f64; 6] {
+    rk4_at(b, g, x, &Trig::of(x[1], x[2]), force, h)
+}
+
+/// [`rk4_arr`] with the sines and cosines `t` of `x` (its first stage's) given.
+#[inline(always)]
+fn rk4_at(b: &Lumped, g: f64, x: &[f64; 6], t: &Trig, force: f64, h: f64) -> [f64; 6] {
     let half = h / 2.0;
-    let k1 = derivatives_arr(b, g, x, force);
+    let k1 = derivatives_at(b, g, x, t, force);
     let k2 = derivatives_arr(b, g, &stage(x, &k1, half), force);
     let k3 = derivatives_arr(b, g, &stage(x, &k2, half), force);
     let k4 = derivatives_arr(b, g, &stage(x, &k3, h), force);
@@ -211,10 +239,25 @@ pub fn integrate(
     h: f64,
     substeps: u32,
 ) -> Vector6<f64> {
+    integrate_from(b, g, x, &Trig::of_state(x), force, h, substeps)
+}
+
+/// [`integrate`] with `trig`, the sines and cosines of `x` ([`Trig::of_state`]), given: the same
+/// result, bit for bit, without computing them again.
+pub fn integrate_from(
+    b: &Lumped,
+    g: f64,
+    x: &Vector6<f64>,
+    trig: &Trig,
+    force: f64,
+    h: f64,
+    substeps: u32,
+) -> Vector6<f64> {
     let n = substeps.max(1);
     let dt = h / n as f64;
     let mut state: [f64; 6] = (*x).into();
-    for _ in 0..n {
+    state = rk4_at(b, g, &state, trig, force, dt);
+    for _ in 1..n {
         state = rk4_arr(b, g, &state, force, dt);
     }
     Vector6::from(state)
@@ -222,7 +265,11 @@ pub fn integrate(
 
 /// Total mechanical energy T + P (J), potential energy zero at the pivot height.
 pub fn energy(b: &Lumped, g: f64, x: &Vector6<f64>) -> f64 {
-    let t = Trig::of(x[1], x[2]);
+    energy_from(b, g, x, &Trig::of_state(x))
+}
+
+/// [`energy`] with `t`, the sines and cosines of `x` ([`Trig::of_state`]), given.
+pub fn energy_from(b: &Lumped, g: f64, x: &Vector6<f64>, t: &Trig) -> f64 {
     let (v0, v1, v2) = (x[3], x[4], x[5]);
     let (d01, d02, d12) = (b.b2 * t.c1, b.b3 * t.c2, b.b5 * t.c12);
     // q̇ᵀ D q̇ written out for the symmetric D
@@ -503,6 +550,37 @@ mod tests {
         }
         eprintln!("energy: worst relative deviation {worst:e}");
         assert!(worst <= 1e-12, "worst relative deviation {worst:e}");
+    }
+
+    #[test]
+    fn integrate_and_energy_from_given_trig_are_bit_identical_to_computing_it() {
+        let mut rng = Rng(12);
+        for p in plants() {
+            let b = p.lumped();
+            for i in 0..2_000 {
+                let x = random_state(&mut rng);
+                let n = 1 + i % 3;
+                let t = Trig::of_state(&x);
+                // n single RK4 steps, each computing its own sines and cosines
+                let mut chained = x;
+                for _ in 0..n {
+                    chained = rk4_step(&b, p.g, &chained, 1.5, 1e-3 / n as f64);
+                }
+                let from = integrate_from(&b, p.g, &x, &t, 1.5, 1e-3, n);
+                assert_eq!(
+                    from.map(f64::to_bits),
+                    chained.map(f64::to_bits),
+                    "{x:?}, n = {n}"
+                );
+                assert_eq!(
+                    energy_from(&b, p.g, &x, &t).to_bits(),
+                    energy(&b, p.g, &x).to_bits()
+                );
+                // A different state's values do change the result: the given ones are used.
+                let other = Trig::of_state(&random_state(&mut rng));
+                assert_ne!(integrate_from(&b, p.g, &x, &other, 1.5, 1e-3, n), from);
+            }
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! that would need more than [`MAX_RK4_STEPS_PER_STEP`] RK4 steps is refused (`fmi2Error`, the
 //! instance unchanged).
 
-use dipc_model::plant::{energy, integrate, Lumped, PlantParams};
+use dipc_model::plant::{energy_from, integrate_from, Lumped, PlantParams, Trig};
 use fmi2_export::{
     units, Capabilities, DefaultExperimentDef, Model, ModelDef, UnitDef, Values, Var,
 };
@@ -192,6 +192,10 @@ pub struct DipcPlant {
     max_step: f64,
     /// x = [θ0, θ1, θ2, θ̇0, θ̇1, θ̇2]
     x: Vector6<f64>,
+    /// The sines and cosines of `x`'s angles, kept from the energy output of the last step for
+    /// the first RK4 stage of the next (a cart shift moves θ0 only): one pair of `sincos` calls
+    /// per step fewer, the same bits. Set wherever `x` is.
+    trig: Trig,
     /// Last seen value of `shift_theta0`; a change moves the cart by the difference.
     last_shift: f64,
 }
@@ -214,11 +218,20 @@ impl DipcPlant {
             .max(self.substeps as f64)
     }
 
+    /// Set `x` (and its sines and cosines).
+    fn set_state(&mut self, x: Vector6<f64>) {
+        self.x = x;
+        self.trig = Trig::of_state(&x);
+    }
+
     fn write_outputs(&self, v: &mut Values) {
         for i in 0..6 {
             v.set_real(vr::STATE + i as u32, self.x[i]);
         }
-        v.set_real(vr::ENERGY, energy(&self.b, self.g, &self.x));
+        v.set_real(
+            vr::ENERGY,
+            energy_from(&self.b, self.g, &self.x, &self.trig),
+        );
     }
 }
 
@@ -229,12 +242,14 @@ impl Model for DipcPlant {
         let p = params_from(v);
         p.validate()?;
         let x = Vector6::from_fn(|i, _| v.real(vr::START + i as u32));
+        let substeps = v.integer(vr::SUBSTEPS).max(1) as u32;
         let plant = DipcPlant {
             b: p.lumped(),
             g: p.g,
-            substeps: v.integer(vr::SUBSTEPS).max(1) as u32,
+            substeps,
             max_step: v.real(vr::MAX_STEP),
             x,
+            trig: Trig::of_state(&x),
             last_shift: v.real(vr::SHIFT_THETA0),
         };
         plant.write_outputs(v);
@@ -266,14 +281,16 @@ impl Model for DipcPlant {
             self.last_shift = shift;
         }
         let force = v.real(vr::U) + v.real(vr::F_DIST);
-        self.x = integrate(
+        let x = integrate_from(
             &self.b,
             self.g,
             &self.x,
+            &self.trig,
             force,
             h,
             Self::steps_of(n, self.substeps),
         );
+        self.set_state(x);
         self.write_outputs(v);
         Ok(())
     }
@@ -287,7 +304,7 @@ impl Model for DipcPlant {
         if saved.len() != 7 {
             return Err(format!("expected 7 state values, got {}", saved.len()));
         }
-        self.x = Vector6::from_column_slice(&saved[..6]);
+        self.set_state(Vector6::from_column_slice(&saved[..6]));
         self.last_shift = saved[6];
         Ok(())
     }

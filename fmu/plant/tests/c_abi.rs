@@ -456,6 +456,57 @@ fn junk_bytes_to_deserialize_are_an_error() {
     }
 }
 
+/// The FMU's states and energy after each step equal, bit for bit, the model library's
+/// `integrate` and `energy` chained from the same start: through forces, a cart shift, a step
+/// size that changes, and an FMU state restored in between (the FMU keeps the sines and cosines
+/// of its state and the last step size's RK4 count between steps; neither may show).
+#[test]
+fn states_and_energy_equal_the_model_library_bit_for_bit() {
+    use dipc_model::plant::{energy, integrate, PlantParams};
+    use nalgebra::Vector6;
+    let p = PlantParams::default();
+    let b = p.lumped();
+    // RK4 steps per doStep with the default max_step (5e-4 s): 2 for 1 ms, 5 for 2.5 ms.
+    let substeps = |h: f64| (h / dipc_plant::model::DEFAULT_MAX_STEP).round() as u32;
+    let bits = |x: &Vector6<f64>| -> [u64; 6] { std::array::from_fn(|j| x[j].to_bits()) };
+    let i = initialized("bits", DEG30);
+    let a = api();
+    let mut x = Vector6::new(0.0, DEG30, DEG30, 0.0, 0.0, 0.0);
+    let mut t = 0.0;
+    let mut saved: Option<(*mut c_void, Vector6<f64>, f64)> = None;
+    for k in 0..400 {
+        let h = if (150..160).contains(&k) { 2.5e-3 } else { H };
+        let force = 3.0 * (k as f64 * 0.05).sin();
+        assert_eq!(i.set("u", force), OK);
+        if k == 100 {
+            assert_eq!(i.set("shift_theta0", 0.5), OK);
+            x[0] += 0.5;
+        }
+        if k == 200 {
+            let mut st: *mut c_void = std::ptr::null_mut();
+            assert_eq!(unsafe { (a.fmi2GetFMUstate)(i.c, &mut st) }, OK);
+            saved = Some((st, x, t));
+        }
+        assert_eq!(i.step(t, h), OK, "step {k}: {:?}", i.log.take());
+        x = integrate(&b, p.g, &x, force, h, substeps(h));
+        t += h;
+        assert_eq!(i.states().map(f64::to_bits), bits(&x), "step {k}");
+        assert_eq!(
+            i.get("energy").to_bits(),
+            energy(&b, p.g, &x).to_bits(),
+            "step {k}"
+        );
+        if k == 300 {
+            // Back to step 200's state: the next steps start from it, not from the last one.
+            let (mut st, xs, ts) = saved.take().expect("saved at step 200");
+            assert_eq!(unsafe { (a.fmi2SetFMUstate)(i.c, st) }, OK);
+            unsafe { (a.fmi2FreeFMUstate)(i.c, &mut st) };
+            (x, t) = (xs, ts);
+            assert_eq!(i.states().map(f64::to_bits), bits(&x));
+        }
+    }
+}
+
 #[test]
 fn fmu_state_round_trip_reproduces_the_trajectory_bit_for_bit() {
     let i = initialized("state", DEG30);
