@@ -357,6 +357,10 @@ pub struct FlqgController {
     /// master set none of the measurement inputs: the first `doStep` then starts it from the
     /// measurement it brings (see docs/controller.md, "Initialization").
     seeded: bool,
+    /// The last step size `samples_for` accepted and its sample count: the kit's `check_step`
+    /// and `do_step` ask for the same `h` at every step, so both find it here instead of
+    /// dividing and rounding twice per step (`h` = NaN: none yet).
+    last_step: (f64, u32),
 }
 
 fn measurement(v: &Values) -> Measurement {
@@ -395,6 +399,9 @@ impl FlqgController {
     /// The number of samples m in a communication step of length `h`: `h` must be m·Ts with
     /// 1 ≤ m ≤ [`MAX_SAMPLES_PER_STEP`] (relative tolerance 1e-9).
     pub fn samples_for(&self, h: f64) -> Result<u32, String> {
+        if h == self.last_step.0 {
+            return Ok(self.last_step.1);
+        }
         let ratio = h / self.ts;
         let m = ratio.round();
         if !(m >= 1.0 && (ratio - m).abs() <= 1e-9 * m) {
@@ -446,6 +453,7 @@ impl Model for FlqgController {
             ctl,
             ts: cfg.ts,
             seeded,
+            last_step: (f64::NAN, 0),
         };
         m.write_outputs(v);
         Ok(m)
@@ -460,6 +468,7 @@ impl Model for FlqgController {
         let m = self
             .samples_for(h)
             .map_err(|e| format!("communicationStepSize {h}: {e}"))?;
+        self.last_step = (h, m);
         if self.seeded {
             self.ctl.update_steps(&measurement(v), m);
         } else {
@@ -505,6 +514,7 @@ impl Model for FlqgController {
             ctl,
             ts: cfg.ts,
             seeded: false,
+            last_step: (f64::NAN, 0),
         };
         m.restore_state(saved)?;
         Ok(m)

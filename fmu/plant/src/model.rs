@@ -198,6 +198,12 @@ pub struct DipcPlant {
     trig: Trig,
     /// Last seen value of `shift_theta0`; a change moves the cart by the difference.
     last_shift: f64,
+    /// The last step size `do_step` took and its RK4 step count ([`Self::rk4_steps_for`]): the
+    /// kit's `check_step` and `do_step` ask for the same `h` at every step, so both find it
+    /// here instead of dividing and rounding twice per step. It starts as the count for h = 0
+    /// (`substeps`, what the formula gives there), a true entry rather than a NaN marker, so the
+    /// derived equality stays reflexive.
+    last_step: (f64, f64),
 }
 
 impl DipcPlant {
@@ -212,6 +218,9 @@ impl DipcPlant {
 
     /// max(substeps, ceil(h / max_step)) as a float (may exceed every integer type).
     fn rk4_steps_for(&self, h: f64) -> f64 {
+        if h == self.last_step.0 {
+            return self.last_step.1;
+        }
         // The small slack keeps h = k * max_step (up to rounding) at exactly k steps.
         (h / self.max_step * (1.0 - 1e-12))
             .ceil()
@@ -251,6 +260,7 @@ impl Model for DipcPlant {
             x,
             trig: Trig::of_state(&x),
             last_shift: v.real(vr::SHIFT_THETA0),
+            last_step: (0.0, substeps as f64),
         };
         plant.write_outputs(v);
         Ok(plant)
@@ -275,6 +285,7 @@ impl Model for DipcPlant {
         if n > MAX_RK4_STEPS_PER_STEP as f64 {
             return self.check_step(h);
         }
+        self.last_step = (h, n);
         let shift = v.real(vr::SHIFT_THETA0);
         if shift != self.last_shift {
             self.x[0] += shift - self.last_shift;
