@@ -540,6 +540,9 @@ impl std::fmt::Debug for Instance {
 
 macro_rules! getset {
     ($get:ident, $set:ident, $ty:ty, $fget:ident, $fset:ident, $gname:literal, $sname:literal) => {
+        // `#[inline]`: the master calls these for every instance at every step, from another
+        // crate (no LTO), and the status mapping then folds into the caller.
+        #[inline]
         pub fn $get(&mut self, vrs: &[u32], out: &mut [$ty]) -> Result<Status, FmiError> {
             assert_eq!(
                 vrs.len(),
@@ -551,6 +554,7 @@ macro_rules! getset {
             let s = unsafe { f(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
             self.check($gname, s)
         }
+        #[inline]
         pub fn $set(&mut self, vrs: &[u32], values: &[$ty]) -> Result<Status, FmiError> {
             assert_eq!(
                 vrs.len(),
@@ -574,24 +578,32 @@ impl Instance {
     }
 
     /// Map a raw status to a result, collecting the messages the FMU logged during this call on
-    /// failure.
+    /// failure. Inlined into every call (the master makes several per step); the error path is
+    /// [`Self::failed`], out of line.
+    #[inline]
     fn check(&mut self, function: &'static str, raw: RawStatus) -> Result<Status, FmiError> {
-        let status = Status::from_raw(raw);
         let call_start = std::mem::replace(&mut self.call_start, self.sink.written());
-        if status.is_success() {
-            return Ok(status);
+        match raw {
+            0 => Ok(Status::Ok),
+            1 => Ok(Status::Warning),
+            _ => Err(self.failed(function, Status::from_raw(raw), call_start)),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn failed(&mut self, function: &'static str, status: Status, call_start: u64) -> FmiError {
         if status == Status::Fatal {
             self.fatal = true;
         }
         let t = self.sink.time();
-        Err(FmiError {
+        FmiError {
             function,
             instance: self.name.clone(),
             status,
             time: if t.is_nan() { None } else { Some(t) },
             messages: self.sink.since(call_start),
-        })
+        }
     }
 
     /// Messages logged since the last take (successful calls included; at most [`LOG_CAPACITY`],
@@ -657,6 +669,7 @@ impl Instance {
         self.check("fmi2ExitInitializationMode", s)
     }
 
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Status, FmiError> {
         self.sink.set_time(t);
         // SAFETY: live component.
