@@ -290,10 +290,17 @@ impl<M: Model> Instance<M> {
 
     /// Log one FMI call as `func(args)` in `logCalls`. With the category off this is one bool
     /// test: `args` is a `format_args!`, formatted (and a message allocated) only when logged.
+    #[inline]
     pub(crate) fn log_call(&self, func: &str, args: std::fmt::Arguments) {
         if self.category_on(CAT_CALLS) {
-            self.log(fmi2Status::fmi2OK, CAT_CALLS, &format!("{func}({args})"));
+            self.log_call_text(func, args);
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn log_call_text(&self, func: &str, args: std::fmt::Arguments) {
+        self.log(fmi2Status::fmi2OK, CAT_CALLS, &format!("{func}({args})"));
     }
 
     /// Log a get or set call in `logCalls` as `func(name=value, …)` (variables by name; values
@@ -563,6 +570,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[inline]
     pub(crate) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
         // Fast path (every step): a legal state that needs no initialization, known references.
         let fast = self.state as u8 & allowed::GET != 0
@@ -680,6 +688,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[inline]
     pub(crate) fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
         self.log_access("fmi2SetReal", Space::Real, vrs, Some(vals));
         // Fast path (every step): the tables say every value is acceptable; otherwise the
@@ -803,6 +812,7 @@ impl<M: Model> Instance<M> {
 
     // ---- stepping -------------------------------------------------------------------------
 
+    #[inline]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
         const F: &str = "fmi2DoStep";
         self.log_call(
