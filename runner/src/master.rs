@@ -840,6 +840,8 @@ impl Prepared {
     }
 
     /// Compute and set all input targets of instance `i`; `record` stores the stimulus samples.
+    /// Inlined: the step loop calls it with constant flags, and their branches fold away.
+    #[inline(always)]
     fn set_inputs(
         &mut self,
         i: usize,
@@ -897,24 +899,38 @@ impl Prepared {
         t: f64,
     ) -> Result<(), RunFailure> {
         self.outs[i].read(inst)?;
-        let o = &self.outs[i];
-        if let Some(j) = o.r_val.iter().position(|x| x.is_nan()) {
-            let vr = o.r_vr[j];
-            let md = inst.fmu().description();
-            let variable = md
-                .variables()
-                .iter()
-                .find(|v| v.value_reference == vr && v.real.is_some())
-                .map(|v| v.name.clone())
-                .unwrap_or_else(|| format!("vr {vr}"));
-            return Err(RunFailure::NaN {
-                instance: self.names[i].clone(),
-                variable,
-                time: t,
-                step_from,
-            });
+        // Branch-free over the values (they are all read at every step; a NaN is the rare
+        // case, named by the out-of-line `nan_output`).
+        let any_nan = self.outs[i]
+            .r_val
+            .iter()
+            .fold(false, |nan, x| nan | x.is_nan());
+        if any_nan {
+            return Err(self.nan_output(i, inst, step_from, t));
         }
         Ok(())
+    }
+
+    /// The failure of a read that brought a NaN: the first NaN output of instance `i`.
+    #[cold]
+    #[inline(never)]
+    fn nan_output(&self, i: usize, inst: &Instance, step_from: f64, t: f64) -> RunFailure {
+        let o = &self.outs[i];
+        let j = o.r_val.iter().position(|x| x.is_nan()).unwrap_or(0);
+        let vr = o.r_vr[j];
+        let md = inst.fmu().description();
+        let variable = md
+            .variables()
+            .iter()
+            .find(|v| v.value_reference == vr && v.real.is_some())
+            .map(|v| v.name.clone())
+            .unwrap_or_else(|| format!("vr {vr}"));
+        RunFailure::NaN {
+            instance: self.names[i].clone(),
+            variable,
+            time: t,
+            step_from,
+        }
     }
 
     fn record_point(&mut self, k: u64) {
