@@ -29,6 +29,7 @@ use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 
 mod capacity;
 mod events;
+mod fast;
 mod io;
 mod recycle;
 mod steps;
@@ -412,6 +413,9 @@ struct Prepared {
     /// log can still run out of room and say so), so that such a run does not spend its steps
     /// pushing rows into columns that drop them.
     record_rows: bool,
+    /// The targets as the step loop sets them ([`fast::StepTargets`], split again whenever
+    /// `record_rows` changes).
+    step_targets: fast::StepTargets,
 }
 
 fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepared, SetupError> {
@@ -664,7 +668,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     };
 
     let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
-    Ok(Prepared {
+    let mut p = Prepared {
         names,
         outs,
         ins,
@@ -695,7 +699,10 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         log_slots,
         trace_capacity,
         record_rows: true,
-    })
+        step_targets: Default::default(),
+    };
+    p.split_step_targets();
+    Ok(p)
 }
 
 /// Dependencies of an output at initialization: `Some(inputs' value references)` when known.
@@ -849,8 +856,15 @@ impl Prepared {
         record: bool,
         only_unconnected: bool,
     ) -> Result<(), FmiError> {
+        // In the loop, the plain Real connections from their table, the rest one by one.
+        let general = if only_unconnected {
+            &self.targets_of[i]
+        } else {
+            self.set_links(i);
+            &self.step_targets.other[i]
+        };
         let ins = &mut self.ins[i];
-        for &ti in &self.targets_of[i] {
+        for &ti in general {
             let t = &self.targets[ti];
             if only_unconnected && matches!(t.drive, Drive::Connection { .. }) {
                 continue;
@@ -1058,6 +1072,7 @@ pub fn simulate_recycling(
     p.trace_capacity.check(trace_memory_limit(), retention)?;
     p.trace_capacity.reserve(&mut p.trace, retention)?;
     p.record_rows = retention != Retention::Discard || p.trace_capacity.logged_strings > 0;
+    p.split_step_targets(); // again: a target recorded before may not be now
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut warnings = StepWarnings::new(p.names.len());
