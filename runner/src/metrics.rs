@@ -289,7 +289,7 @@ impl Accumulator {
     }
 
     /// The next sample `y` at time `t` (times strictly increasing).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, t: f64, y: f64) {
         let index = self.len;
         self.len += 1;
