@@ -134,10 +134,45 @@ impl RealAccess {
     /// Is every Real the model computes finite?
     #[inline]
     pub(crate) fn computed_finite(&self, reals: &[f64]) -> bool {
-        // A plain scalar pass: a handful of values per model, where a vectorized loop's
-        // prologue and remainder cost more than they save.
-        self.computed
-            .iter()
-            .all(|&(a, b)| reals[a..b].iter().all(|x| x.is_finite()))
+        // x·0 is ±0 for a finite x and NaN for ±∞ or NaN, and a NaN stays in a sum: one
+        // multiply-add per value and no branch (every step passes; a short-circuiting scan
+        // pays a compare and a branch per value).
+        let mut zero = 0.0;
+        for &(a, b) in &self.computed {
+            for x in &reals[a..b] {
+                zero += x * 0.0;
+            }
+        }
+        zero == 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn computed_finite_refuses_any_nan_or_infinity_in_a_computed_range_only() {
+        let access = RealAccess {
+            rules: Vec::new(),
+            known: Vec::new(),
+            dense_below: 0,
+            computed: vec![(1, 3), (4, 5)],
+        };
+        let base = [0.0, -0.0, 5e-324, 7.0, -1e308];
+        assert!(access.computed_finite(&base));
+        for bad in [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in [1, 2, 4] {
+                let mut v = base;
+                v[i] = bad;
+                assert!(!access.computed_finite(&v), "{bad} at {i}");
+            }
+            // Outside the computed ranges (an input, a parameter): not this check's business.
+            for i in [0, 3] {
+                let mut v = base;
+                v[i] = bad;
+                assert!(access.computed_finite(&v), "{bad} at {i}");
+            }
+        }
     }
 }
