@@ -101,6 +101,8 @@ fn runner_vs_inprocess(dir: &std::path::Path, stop: f64, trials: usize) -> Resul
     let law = direct::law_of(plans::LAW_FLQR);
     dipc_bench::exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, None)?;
     let (mut run, mut inproc, mut load) = (Vec::new(), Vec::new(), Vec::new());
+    let mut open_each: Vec<f64> = Vec::new();
+    let mut split: Vec<[f64; 3]> = Vec::new();
     let mut phases: Vec<[f64; 4]> = Vec::new();
     for _ in 0..trials {
         let t = dipc_bench::exp::time_execute(&plan, 1, None)?;
@@ -116,18 +118,49 @@ fn runner_vs_inprocess(dir: &std::path::Path, stop: f64, trials: usize) -> Resul
         std::hint::black_box(l.run());
         inproc.push(t0.elapsed().as_secs_f64());
         load.push(dipc_bench::exp::time_load(&plan)?);
+        let t0 = std::time::Instant::now();
+        for f in ["DipcPlant.fmu", "FlqgController.fmu"] {
+            drop(Fmu::open(&dir.join(f))?);
+        }
+        open_each.push(t0.elapsed().as_secs_f64());
+        // The same execute in its three parts: load, the runs, dropping the FMUs.
+        let t0 = std::time::Instant::now();
+        let fmus = dipc_runner::exec::load_fmus(&plan)?;
+        let t1 = std::time::Instant::now();
+        let opts = dipc_runner::exec::ExecOptions {
+            jobs: 1,
+            ..Default::default()
+        };
+        dipc_runner::exec::execute_loaded(&plan, &fmus, &opts, None, None)?;
+        let t2 = std::time::Instant::now();
+        drop(fmus);
+        let t3 = std::time::Instant::now();
+        split.push([
+            (t1 - t0).as_secs_f64(),
+            (t2 - t1).as_secs_f64(),
+            (t3 - t2).as_secs_f64(),
+        ]);
     }
+    let sp = |i: usize| median(split.iter().map(|p| p[i] * 1e3).collect());
+    println!(
+        "execute split: load_fmus {:.2} ms, execute_loaded {:.2} ms, dropping the FMUs {:.2} ms",
+        sp(0),
+        sp(1),
+        sp(2)
+    );
     let ph = |i: usize| median(phases.iter().map(|p| p[i] * 1e3).collect());
     let (r, ip) = (median(run), median(inproc));
     println!(
-        "runner {:.1} ms (prepare {:.2}, init {:.2}, loop {:.1}, teardown {:.2}; load alone {:.2}) \
-         in-process {:.1} ms: ratio {:.3}, loop alone {:.3}",
+        "runner {:.1} ms (prepare {:.2}, init {:.2}, loop {:.1}, teardown {:.2}; load alone {:.2}, \
+         the two FMUs opened one after the other {:.2}) in-process {:.1} ms: ratio {:.3}, loop \
+         alone {:.3}",
         r * 1e3,
         ph(0),
         ph(1),
         ph(2),
         ph(3),
         median(load) * 1e3,
+        median(open_each) * 1e3,
         ip * 1e3,
         r / ip,
         ph(2) / 1e3 / ip
