@@ -449,7 +449,27 @@ pub fn execute(
     interrupt: Option<&AtomicBool>,
     progress: Option<&Progress>,
 ) -> Result<PlanReport, ExecError> {
-    execute_loaded(plan, &load_fmus(plan)?, opts, interrupt, progress)
+    let fmus = load_fmus(plan)?;
+    let report = execute_loaded(plan, &fmus, opts, interrupt, progress);
+    unload_fmus(fmus);
+    report
+}
+
+/// Drop loaded FMUs, the distinct files in parallel like [`load_fmus`] (each `dlclose`s its
+/// binary and removes its unpacked directory, ~1 ms apiece).
+pub fn unload_fmus(fmus: BTreeMap<String, Fmu>) {
+    // Instances of one file share its `Fmu`: what is left after the map is one per file.
+    let mut distinct: Vec<Fmu> = Vec::new();
+    for f in fmus.into_values() {
+        if !distinct.iter().any(|d| d.same_binary(&f)) {
+            distinct.push(f);
+        }
+    }
+    if distinct.len() < 2 {
+        return;
+    }
+    use rayon::prelude::*;
+    distinct.into_par_iter().for_each(drop);
 }
 
 /// The plan's content hash: `dipc_plan::hash::content_hash` with each FMU path replaced by the

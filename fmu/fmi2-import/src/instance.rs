@@ -344,6 +344,11 @@ fn is_c_identifier(s: &str) -> bool {
 }
 
 impl Fmu {
+    /// Whether `other` is this same loaded FMU (a clone of this handle), not merely the same file.
+    pub fn same_binary(&self, other: &Fmu) -> bool {
+        Arc::ptr_eq(&self.inner, &other.inner)
+    }
+
     /// Unpack, parse, require Co-Simulation, load `binaries/linux64/<id>.so`, resolve all functions.
     pub fn open(path: &Path) -> Result<Fmu, ImportError> {
         Self::open_with_limits(path, ExtractLimits::default())
