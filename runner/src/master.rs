@@ -11,7 +11,8 @@
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
 //! [`Termination`] (the FMU asked to end: the run ends cleanly) or a [`RunFailure`], and turns
 //! what the loop only counted (warnings, cut Strings) into `/log` records after the run;
-//! `recycle` is the hook through which instances outlive a run (reuse across a sweep).
+//! `recycle` is the hook through which instances outlive a run (reuse across a sweep); `fast`
+//! holds the loop's table of plain Real connections (set without the general per-target path).
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
