@@ -926,28 +926,6 @@ impl Prepared {
         Ok(())
     }
 
-    /// The failure of a read that brought a NaN: the first NaN output of instance `i`.
-    #[cold]
-    #[inline(never)]
-    fn nan_output(&self, i: usize, inst: &Instance, step_from: f64, t: f64) -> RunFailure {
-        let o = &self.outs[i];
-        let j = o.r_val.iter().position(|x| x.is_nan()).unwrap_or(0);
-        let vr = o.r_vr[j];
-        let md = inst.fmu().description();
-        let variable = md
-            .variables()
-            .iter()
-            .find(|v| v.value_reference == vr && v.real.is_some())
-            .map(|v| v.name.clone())
-            .unwrap_or_else(|| format!("vr {vr}"));
-        RunFailure::NaN {
-            instance: self.names[i].clone(),
-            variable,
-            time: t,
-            step_from,
-        }
-    }
-
     fn record_point(&mut self, k: u64) {
         let t = self.trace.time(k);
         for m in &mut self.trace.metrics {

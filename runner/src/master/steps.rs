@@ -2,7 +2,8 @@
 //! statuses"): [`step_instance`] maps it to going on, a [`Termination`] (the FMU asked to end) or
 //! a [`RunFailure`]; [`StepWarnings`] counts fmi2Warning returns in the loop without allocating;
 //! after the run, those counts and the String values that could not be kept whole
-//! ([`string_notes`]) become `/log` records.
+//! ([`string_notes`]) become `/log` records. A NaN read after a step is named out of the loop's
+//! way by `Prepared::nan_output`.
 
 use std::collections::BTreeMap;
 
@@ -139,6 +140,36 @@ impl StepWarnings {
                 ),
             })
             .collect()
+    }
+}
+
+impl Prepared {
+    /// The failure of a read that brought a NaN: the first NaN output of instance `i`.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn nan_output(
+        &self,
+        i: usize,
+        inst: &Instance,
+        step_from: f64,
+        t: f64,
+    ) -> RunFailure {
+        let o = &self.outs[i];
+        let j = o.r_val.iter().position(|x| x.is_nan()).unwrap_or(0);
+        let vr = o.r_vr[j];
+        let md = inst.fmu().description();
+        let variable = md
+            .variables()
+            .iter()
+            .find(|v| v.value_reference == vr && v.real.is_some())
+            .map(|v| v.name.clone())
+            .unwrap_or_else(|| format!("vr {vr}"));
+        RunFailure::NaN {
+            instance: self.names[i].clone(),
+            variable,
+            time: t,
+            step_from,
+        }
     }
 }
 
