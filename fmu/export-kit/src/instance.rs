@@ -815,14 +815,19 @@ impl<M: Model> Instance<M> {
     #[inline]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
         const F: &str = "fmi2DoStep";
-        self.log_call(
-            F,
-            format_args!("currentCommunicationPoint={t}, communicationStepSize={h}"),
-        );
+        // (`log_call`, with the arguments built only when the category is on.)
+        if self.category_on(CAT_CALLS) {
+            self.log_call_text(
+                F,
+                format_args!("currentCommunicationPoint={t}, communicationStepSize={h}"),
+            );
+        }
         if let Err(s) = self.sequence(F, allowed::DO_STEP) {
             return s;
         }
-        if !(h > 0.0 && h.is_finite()) {
+        // 0 < h < ∞ (NaN fails both): two comparisons, where `h.is_finite()` compiled to a
+        // dozen bit operations.
+        if !(h > 0.0 && h < f64::INFINITY) {
             return self.fail(
                 F,
                 format!("communicationStepSize must be finite and > 0, got {h}"),

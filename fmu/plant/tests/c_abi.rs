@@ -358,6 +358,9 @@ fn bad_step_size_or_communication_point_is_an_error() {
     assert_eq!(i.step(0.0, 0.0), ERROR);
     assert_eq!(i.step(0.0, -H), ERROR);
     assert_eq!(i.step(0.0, f64::NAN), ERROR);
+    assert_eq!(i.step(0.0, f64::INFINITY), ERROR);
+    assert_eq!(i.step(0.0, -0.0), ERROR);
+    assert!(i.log.any("must be finite and > 0"));
     assert_eq!(i.step(0.5, H), ERROR);
     assert!(i.log.any("does not match"));
     assert_eq!(i.step(0.0, H), OK);
