@@ -132,7 +132,7 @@ impl RealAccess {
     }
 
     /// Is every Real the model computes finite?
-    #[inline]
+    #[inline(always)]
     pub(crate) fn computed_finite(&self, reals: &[f64]) -> bool {
         // x·0 is ±0 for a finite x and NaN for ±∞ or NaN, and a NaN stays in a sum: one
         // multiply-add per value and no branch (every step passes; a short-circuiting scan
