@@ -355,23 +355,38 @@ fn once_per_process(fmu: &Fmu) -> bool {
 
 /// Load each distinct FMU file of the plan once; instances of the same file share the binary.
 /// An FMU that can be instantiated only once per process must serve a single instance.
+///
+/// The distinct files are loaded in parallel on rayon's pool (unzipping, hashing and writing
+/// the binary are most of a run's setup; the dynamic loader serializes only the `dlopen`s), and
+/// a failure is reported for the first failing file in plan order, as a sequential load would.
 pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
-    let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
-    let mut out = BTreeMap::new();
+    // Distinct paths in order of first use, each with the first instance that uses it.
+    let mut distinct: Vec<(&str, &str)> = Vec::new();
     for inst in &plan.instances {
-        let fmu = match by_path.get(inst.fmu.as_str()) {
-            Some(f) => f.clone(),
-            None => {
-                let f = Fmu::open(Path::new(&inst.fmu)).map_err(|e| ExecError::Import {
-                    instance: inst.name.clone(),
-                    source: e,
-                })?;
-                by_path.insert(&inst.fmu, f.clone());
-                f
-            }
-        };
-        out.insert(inst.name.clone(), fmu);
+        if !distinct.iter().any(|(p, _)| *p == inst.fmu) {
+            distinct.push((&inst.fmu, &inst.name));
+        }
     }
+    let open = |path: &str| Fmu::open(Path::new(path));
+    let opened: Vec<Result<Fmu, ImportError>> = if distinct.len() < 2 {
+        distinct.iter().map(|(p, _)| open(p)).collect()
+    } else {
+        use rayon::prelude::*;
+        distinct.par_iter().map(|(p, _)| open(p)).collect()
+    };
+    let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
+    for ((path, first_user), r) in distinct.iter().zip(opened) {
+        let f = r.map_err(|e| ExecError::Import {
+            instance: first_user.to_string(),
+            source: e,
+        })?;
+        by_path.insert(path, f);
+    }
+    let out: BTreeMap<String, Fmu> = plan
+        .instances
+        .iter()
+        .map(|i| (i.name.clone(), by_path[i.fmu.as_str()].clone()))
+        .collect();
     for (path, fmu) in &by_path {
         if !once_per_process(fmu) {
             continue;
@@ -434,7 +449,27 @@ pub fn execute(
     interrupt: Option<&AtomicBool>,
     progress: Option<&Progress>,
 ) -> Result<PlanReport, ExecError> {
-    execute_loaded(plan, &load_fmus(plan)?, opts, interrupt, progress)
+    let fmus = load_fmus(plan)?;
+    let report = execute_loaded(plan, &fmus, opts, interrupt, progress);
+    unload_fmus(fmus);
+    report
+}
+
+/// Drop loaded FMUs, the distinct files in parallel like [`load_fmus`] (each `dlclose`s its
+/// binary and removes its unpacked directory, ~1 ms apiece).
+pub fn unload_fmus(fmus: BTreeMap<String, Fmu>) {
+    // Instances of one file share its `Fmu`: what is left after the map is one per file.
+    let mut distinct: Vec<Fmu> = Vec::new();
+    for f in fmus.into_values() {
+        if !distinct.iter().any(|d| d.same_binary(&f)) {
+            distinct.push(f);
+        }
+    }
+    if distinct.len() < 2 {
+        return;
+    }
+    use rayon::prelude::*;
+    distinct.into_par_iter().for_each(drop);
 }
 
 /// The plan's content hash: `dipc_plan::hash::content_hash` with each FMU path replaced by the

@@ -11,7 +11,8 @@
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
 //! [`Termination`] (the FMU asked to end: the run ends cleanly) or a [`RunFailure`], and turns
 //! what the loop only counted (warnings, cut Strings) into `/log` records after the run;
-//! `recycle` is the hook through which instances outlive a run (reuse across a sweep).
+//! `recycle` is the hook through which instances outlive a run (reuse across a sweep); `fast`
+//! holds the loop's table of plain Real connections (set without the general per-target path).
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -29,6 +30,7 @@ use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 
 mod capacity;
 mod events;
+mod fast;
 mod io;
 mod recycle;
 mod steps;
@@ -412,6 +414,9 @@ struct Prepared {
     /// log can still run out of room and say so), so that such a run does not spend its steps
     /// pushing rows into columns that drop them.
     record_rows: bool,
+    /// The targets as the step loop sets them ([`fast::StepTargets`], split again whenever
+    /// `record_rows` changes).
+    step_targets: fast::StepTargets,
 }
 
 fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepared, SetupError> {
@@ -664,7 +669,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     };
 
     let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
-    Ok(Prepared {
+    let mut p = Prepared {
         names,
         outs,
         ins,
@@ -695,7 +700,10 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         log_slots,
         trace_capacity,
         record_rows: true,
-    })
+        step_targets: Default::default(),
+    };
+    p.split_step_targets();
+    Ok(p)
 }
 
 /// Dependencies of an output at initialization: `Some(inputs' value references)` when known.
@@ -840,6 +848,8 @@ impl Prepared {
     }
 
     /// Compute and set all input targets of instance `i`; `record` stores the stimulus samples.
+    /// Inlined: the step loop calls it with constant flags, and their branches fold away.
+    #[inline(always)]
     fn set_inputs(
         &mut self,
         i: usize,
@@ -847,8 +857,15 @@ impl Prepared {
         record: bool,
         only_unconnected: bool,
     ) -> Result<(), FmiError> {
+        // In the loop, the plain Real connections from their table, the rest one by one.
+        let general = if only_unconnected {
+            &self.targets_of[i]
+        } else {
+            self.set_links(i);
+            &self.step_targets.other[i]
+        };
         let ins = &mut self.ins[i];
-        for &ti in &self.targets_of[i] {
+        for &ti in general {
             let t = &self.targets[ti];
             if only_unconnected && matches!(t.drive, Drive::Connection { .. }) {
                 continue;
@@ -897,22 +914,14 @@ impl Prepared {
         t: f64,
     ) -> Result<(), RunFailure> {
         self.outs[i].read(inst)?;
-        let o = &self.outs[i];
-        if let Some(j) = o.r_val.iter().position(|x| x.is_nan()) {
-            let vr = o.r_vr[j];
-            let md = inst.fmu().description();
-            let variable = md
-                .variables()
-                .iter()
-                .find(|v| v.value_reference == vr && v.real.is_some())
-                .map(|v| v.name.clone())
-                .unwrap_or_else(|| format!("vr {vr}"));
-            return Err(RunFailure::NaN {
-                instance: self.names[i].clone(),
-                variable,
-                time: t,
-                step_from,
-            });
+        // Branch-free over the values (they are all read at every step; a NaN is the rare
+        // case, named by the out-of-line `nan_output`).
+        let any_nan = self.outs[i]
+            .r_val
+            .iter()
+            .fold(false, |nan, x| nan | x.is_nan());
+        if any_nan {
+            return Err(self.nan_output(i, inst, step_from, t));
         }
         Ok(())
     }
@@ -1042,6 +1051,7 @@ pub fn simulate_recycling(
     p.trace_capacity.check(trace_memory_limit(), retention)?;
     p.trace_capacity.reserve(&mut p.trace, retention)?;
     p.record_rows = retention != Retention::Discard || p.trace_capacity.logged_strings > 0;
+    p.split_step_targets(); // again: a target recorded before may not be now
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut warnings = StepWarnings::new(p.names.len());

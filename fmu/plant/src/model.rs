@@ -7,7 +7,7 @@
 //! that would need more than [`MAX_RK4_STEPS_PER_STEP`] RK4 steps is refused (`fmi2Error`, the
 //! instance unchanged).
 
-use dipc_model::plant::{energy, integrate, Lumped, PlantParams};
+use dipc_model::plant::{energy_from, integrate_from, Lumped, PlantParams, Trig};
 use fmi2_export::{
     units, Capabilities, DefaultExperimentDef, Model, ModelDef, UnitDef, Values, Var,
 };
@@ -192,8 +192,18 @@ pub struct DipcPlant {
     max_step: f64,
     /// x = [θ0, θ1, θ2, θ̇0, θ̇1, θ̇2]
     x: Vector6<f64>,
+    /// The sines and cosines of `x`'s angles, kept from the energy output of the last step for
+    /// the first RK4 stage of the next (a cart shift moves θ0 only): one pair of `sincos` calls
+    /// per step fewer, the same bits. Set wherever `x` is.
+    trig: Trig,
     /// Last seen value of `shift_theta0`; a change moves the cart by the difference.
     last_shift: f64,
+    /// The last step size `do_step` took and its RK4 step count ([`Self::rk4_steps_for`]): the
+    /// kit's `check_step` and `do_step` ask for the same `h` at every step, so both find it
+    /// here instead of dividing and rounding twice per step. It starts as the count for h = 0
+    /// (`substeps`, what the formula gives there), a true entry rather than a NaN marker, so the
+    /// derived equality stays reflexive.
+    last_step: (f64, f64),
 }
 
 impl DipcPlant {
@@ -208,17 +218,29 @@ impl DipcPlant {
 
     /// max(substeps, ceil(h / max_step)) as a float (may exceed every integer type).
     fn rk4_steps_for(&self, h: f64) -> f64 {
+        if h == self.last_step.0 {
+            return self.last_step.1;
+        }
         // The small slack keeps h = k * max_step (up to rounding) at exactly k steps.
         (h / self.max_step * (1.0 - 1e-12))
             .ceil()
             .max(self.substeps as f64)
     }
 
+    /// Set `x` (and its sines and cosines).
+    fn set_state(&mut self, x: Vector6<f64>) {
+        self.x = x;
+        self.trig = Trig::of_state(&x);
+    }
+
     fn write_outputs(&self, v: &mut Values) {
         for i in 0..6 {
             v.set_real(vr::STATE + i as u32, self.x[i]);
         }
-        v.set_real(vr::ENERGY, energy(&self.b, self.g, &self.x));
+        v.set_real(
+            vr::ENERGY,
+            energy_from(&self.b, self.g, &self.x, &self.trig),
+        );
     }
 }
 
@@ -229,13 +251,16 @@ impl Model for DipcPlant {
         let p = params_from(v);
         p.validate()?;
         let x = Vector6::from_fn(|i, _| v.real(vr::START + i as u32));
+        let substeps = v.integer(vr::SUBSTEPS).max(1) as u32;
         let plant = DipcPlant {
             b: p.lumped(),
             g: p.g,
-            substeps: v.integer(vr::SUBSTEPS).max(1) as u32,
+            substeps,
             max_step: v.real(vr::MAX_STEP),
             x,
+            trig: Trig::of_state(&x),
             last_shift: v.real(vr::SHIFT_THETA0),
+            last_step: (0.0, substeps as f64),
         };
         plant.write_outputs(v);
         Ok(plant)
@@ -260,20 +285,23 @@ impl Model for DipcPlant {
         if n > MAX_RK4_STEPS_PER_STEP as f64 {
             return self.check_step(h);
         }
+        self.last_step = (h, n);
         let shift = v.real(vr::SHIFT_THETA0);
         if shift != self.last_shift {
             self.x[0] += shift - self.last_shift;
             self.last_shift = shift;
         }
         let force = v.real(vr::U) + v.real(vr::F_DIST);
-        self.x = integrate(
+        let x = integrate_from(
             &self.b,
             self.g,
             &self.x,
+            &self.trig,
             force,
             h,
             Self::steps_of(n, self.substeps),
         );
+        self.set_state(x);
         self.write_outputs(v);
         Ok(())
     }
@@ -287,7 +315,7 @@ impl Model for DipcPlant {
         if saved.len() != 7 {
             return Err(format!("expected 7 state values, got {}", saved.len()));
         }
-        self.x = Vector6::from_column_slice(&saved[..6]);
+        self.set_state(Vector6::from_column_slice(&saved[..6]));
         self.last_shift = saved[6];
         Ok(())
     }
