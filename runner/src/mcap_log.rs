@@ -208,6 +208,11 @@ type McapWriter = writer::McapWriter<BufWriter<std::fs::File>>;
 /// compete with those.
 pub const ZSTD_LEVEL: i32 = -3;
 
+/// zstd's level for JSON messages. Text is where the fast mode gives up the most (paper_realistic:
+/// 60.9 MB against level 1's 36.7 MB), and a JSON run's writer is bound by formatting the numbers
+/// anyway, so level 1.
+pub const ZSTD_LEVEL_JSON: i32 = 1;
+
 /// Uncompressed bytes after which a chunk is closed (before the next message). A chunk is one zstd
 /// frame whose matches reach back across the whole chunk: smaller chunks compress worse, larger
 /// ones make the end of a run wait longer (the last chunk is compressed when the run ends) and a
@@ -285,7 +290,10 @@ impl McapStream {
         })?;
         let opts = writer::WriterOptions {
             compression: options.compression,
-            zstd_level: ZSTD_LEVEL,
+            zstd_level: match encoding {
+                MessageEncoding::Ros1 => ZSTD_LEVEL,
+                MessageEncoding::Json => ZSTD_LEVEL_JSON,
+            },
             lz4_level: 1,
             chunk_size: CHUNK_SIZE,
             profile: String::new(),
