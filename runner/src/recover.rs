@@ -2,8 +2,9 @@
 //! (SIGKILL, preemption, power loss).
 //!
 //! Such a file holds the header, the chunks completed before the kill (each followed by its
-//! message indexes), and then a chunk whose record length is still the writer's placeholder, or
-//! a record cut short; no data-end record, summary or footer, so indexed readers refuse it. The
+//! message indexes), and perhaps a record cut short (the runner's writer writes a chunk whole;
+//! other writers, the `mcap` crate's among them, leave a chunk whose record length is still a
+//! placeholder); no data-end record, summary or footer, so indexed readers refuse it. The
 //! runner writes `/log`, the metadata and the summary only when a run ends, so these are missing
 //! too. [`recover`] walks the top-level records by their framing (opcode, u64 length, body),
 //! keeps every record that is whole — schemas, channels and messages out of each complete chunk
