@@ -10,41 +10,12 @@ use dipc_plan::*;
 use dipc_runner::exec::{execute, ExecOptions, RunStatus};
 
 fn plant_fmu() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/DipcPlant.fmu");
-    assert!(
-        p.is_file(),
-        "{} is missing: run `cargo xtask fmu` first (it builds the FMUs into target/fmu/)",
-        p.display()
-    );
-    p.canonicalize().unwrap()
-}
-
-fn plant_plan(stop: f64) -> Plan {
-    let mut p = lag_plan(&["plant"], stop, 0.001);
-    p.name = "plant_step".into();
-    p.instances[0].fmu = plant_fmu().display().to_string();
-    p.stimuli = vec![Stimulus {
-        target: var("plant", "u"),
-        signal: Signal::Step {
-            time: 0.1,
-            before: 0.0,
-            after: 1.0,
-        },
-        mode: StimulusMode::Set,
-    }];
-    p.metrics = vec![Metric {
-        name: "theta1_max".into(),
-        signal: var("plant", "theta1"),
-        kind: MetricKind::MaxAbs,
-        reference: 0.0,
-        window: None,
-    }];
-    p
+    product_fmu_dir().join("DipcPlant.fmu")
 }
 
 #[test]
 fn plant_with_a_step_force_runs_and_the_mcap_equals_the_trajectory() {
-    let plan = plant_plan(0.5);
+    let plan = plant_step_plan(0.5);
     let out = tempfile::tempdir_in(scratch_dir()).unwrap();
     let opts = ExecOptions {
         out_dir: Some(out.path().to_path_buf()),
@@ -103,7 +74,7 @@ fn plant_with_a_step_force_runs_and_the_mcap_equals_the_trajectory() {
 
 #[test]
 fn a_shift_event_moves_the_cart_by_its_value_at_the_next_step() {
-    let mut plan = plant_plan(0.5);
+    let mut plan = plant_step_plan(0.5);
     plan.stimuli.clear();
     plan.events = vec![Event {
         target: var("plant", "shift_theta0"),

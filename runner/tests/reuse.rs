@@ -7,22 +7,12 @@ mod common;
 mod probe;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::*;
 use dipc_plan::*;
 use dipc_runner::exec::{execute, ExecOptions, PlanReport, ReusePolicy, RunStatus};
 use probe::*;
-
-fn fmu_dir() -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu");
-    assert!(
-        d.join("DipcPlant.fmu").is_file() && d.join("FlqgController.fmu").is_file(),
-        "{} lacks the FMUs: run `cargo xtask fmu` first",
-        d.display()
-    );
-    d.canonicalize().unwrap()
-}
 
 fn run(name: &str, overrides: Vec<Assignment>) -> Run {
     Run {
@@ -126,7 +116,7 @@ fn reused(report: &PlanReport) -> Vec<usize> {
 
 #[test]
 fn hgo_scan_runs_on_reset_instances_equal_runs_on_fresh_ones_bit_for_bit() {
-    let dir = fmu_dir();
+    let dir = product_fmu_dir();
     let example = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/hgo_scan.dipc");
     let loader =
         |p: &Path| fmi2_import::read_model_description(p).map_err(|e| fmi2_import::error_chain(&e));
@@ -148,25 +138,8 @@ fn hgo_scan_runs_on_reset_instances_equal_runs_on_fresh_ones_bit_for_bit() {
 }
 
 fn plant_plan(runs: Vec<Run>) -> Plan {
-    let mut p = lag_plan(&["plant"], 0.5, 0.001);
+    let mut p = plant_step_plan(0.5);
     p.name = "reuse_plant".into();
-    p.instances[0].fmu = fmu_dir().join("DipcPlant.fmu").display().to_string();
-    p.stimuli = vec![Stimulus {
-        target: var("plant", "u"),
-        signal: Signal::Step {
-            time: 0.1,
-            before: 0.0,
-            after: 1.0,
-        },
-        mode: StimulusMode::Set,
-    }];
-    p.metrics = vec![Metric {
-        name: "theta1_max".into(),
-        signal: var("plant", "theta1"),
-        kind: MetricKind::MaxAbs,
-        reference: 0.0,
-        window: None,
-    }];
     p.runs = runs;
     p
 }

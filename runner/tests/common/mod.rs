@@ -270,3 +270,43 @@ pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
     }
     out
 }
+
+/// The product's FMUs' directory, `target/fmu` (built by `cargo xtask fmu`); panics with that
+/// advice when an FMU is missing.
+pub fn product_fmu_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu");
+    assert!(
+        d.join("DipcPlant.fmu").is_file() && d.join("FlqgController.fmu").is_file(),
+        "{} lacks the FMUs: run `cargo xtask fmu` first (it builds them into target/fmu/)",
+        d.display()
+    );
+    d.canonicalize().unwrap()
+}
+
+/// The product's plant FMU alone from `stop` s at 1 ms: a force step 0 → 1 N at 0.1 s, and the
+/// metric `theta1_max` (max |θ1|).
+pub fn plant_step_plan(stop: f64) -> Plan {
+    let mut p = lag_plan(&["plant"], stop, 0.001);
+    p.name = "plant_step".into();
+    p.instances[0].fmu = product_fmu_dir()
+        .join("DipcPlant.fmu")
+        .display()
+        .to_string();
+    p.stimuli = vec![Stimulus {
+        target: var("plant", "u"),
+        signal: Signal::Step {
+            time: 0.1,
+            before: 0.0,
+            after: 1.0,
+        },
+        mode: StimulusMode::Set,
+    }];
+    p.metrics = vec![Metric {
+        name: "theta1_max".into(),
+        signal: var("plant", "theta1"),
+        kind: MetricKind::MaxAbs,
+        reference: 0.0,
+        window: None,
+    }];
+    p
+}
