@@ -158,12 +158,7 @@ pub fn master_allocations(plan: &Plan, steps: u64) -> Result<(u64, u64), ExecErr
     p.expectations.clear();
     p.runs.truncate(1);
     let fmus = load_fmus(&p)?;
-    let ctx = RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = RunContext::new(&fmus);
     let run = p.runs[0].clone();
     let (allocs, result) = crate::alloc::count(|| simulate(&p, &run, &ctx));
     let result = result.map_err(|e: SetupError| ExecError::Setup {

@@ -21,7 +21,7 @@ use dipc_dsl::ast::{BlockItem, Stmt, VarPath};
 use dipc_dsl::Statements;
 use dipc_plan::Plan;
 use dipc_runner::master::{self, RunContext, RunFailure};
-use fmi2_import::{Fmu, InstantiateOptions};
+use fmi2_import::Fmu;
 
 /// The problems found, each as `file:line:col: error: …` (or `file: error: …`); empty = ok.
 pub fn check(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> Result<Vec<String>> {
@@ -36,12 +36,7 @@ pub fn check(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> Result<Vec<String>> {
             .iter()
             .any(|t| *t <= first_step.simulation.stop)
     });
-    let ctx = RunContext {
-        fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: InstantiateOptions::default(),
-    };
+    let ctx = RunContext::new(fmus);
     let mut seen = BTreeSet::new();
     let mut problems = Vec::new();
     for run in &first_step.runs {

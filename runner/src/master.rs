@@ -336,6 +336,18 @@ pub struct RunContext<'a> {
     pub instantiate: InstantiateOptions,
 }
 
+impl<'a> RunContext<'a> {
+    /// A context for a plain run: no interrupt flag, no progress counter, default instantiation.
+    pub fn new(fmus: &'a BTreeMap<String, Fmu>) -> RunContext<'a> {
+        RunContext {
+            fmus,
+            interrupt: None,
+            progress: None,
+            instantiate: InstantiateOptions::default(),
+        }
+    }
+}
+
 fn lookup<'m>(
     md: &'m ModelDescription,
     instance: &str,

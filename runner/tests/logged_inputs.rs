@@ -35,12 +35,7 @@ fn a_logged_input_shows_at_t_k_plus_1_the_value_applied_at_t_k() {
         when: EventTimes::At(vec![0.3]),
     }];
     let fmus = dipc_runner::exec::load_fmus(&plan).unwrap();
-    let ctx = RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = RunContext::new(&fmus);
     let r = simulate(&plan, &plan.runs[0], &ctx).unwrap();
     assert!(r.failure.is_none(), "{:?}", r.failure);
     let t = &r.trace;

@@ -17,12 +17,7 @@ fn fmus(plan: &Plan) -> BTreeMap<String, Fmu> {
 }
 
 fn ctx(f: &BTreeMap<String, Fmu>) -> RunContext<'_> {
-    RunContext {
-        fmus: f,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    }
+    RunContext::new(f)
 }
 
 /// Two integrators in a loop: `a.u = -b.y`, `b.u = a.y` (a harmonic oscillator).

@@ -37,12 +37,7 @@ fn a_run_that_keeps_no_trace_has_the_metrics_and_points_of_one_that_keeps_it_all
     })
     .collect();
     let fmus = dipc_runner::exec::load_fmus(&p).unwrap();
-    let ctx = RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = RunContext::new(&fmus);
     let run = |retention| simulate_with(&p, &p.runs[0], &ctx, retention, |_| {}).unwrap();
     let whole = run(Retention::Whole);
     let none = run(Retention::Discard);

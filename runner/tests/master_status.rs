@@ -131,12 +131,7 @@ fn a_discard_without_a_termination_request_fails_the_run_and_says_why() {
     assert_eq!(r.trace.as_ref().unwrap().completed, Some(3));
     assert!(!report.success());
     let f = dipc_runner::exec::load_fmus(&plan).unwrap();
-    let ctx = RunContext {
-        fmus: &f,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = RunContext::new(&f);
     let res = simulate(&plan, &plan.runs[0], &ctx).unwrap();
     assert!(
         matches!(res.failure, Some(RunFailure::Discarded(_))),

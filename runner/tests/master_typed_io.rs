@@ -95,12 +95,7 @@ fn connections_of_every_base_type_pass_values_on_and_every_type_is_logged() {
 fn the_ros1_schema_declares_strings_and_the_trace_gives_them_back() {
     let plan = typed_plan();
     let f = dipc_runner::exec::load_fmus(&plan).unwrap();
-    let ctx = RunContext {
-        fmus: &f,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = RunContext::new(&f);
     let r = simulate(&plan, &plan.runs[0], &ctx).unwrap();
     assert!(r.failure.is_none(), "{:?}", r.failure);
     let li = r

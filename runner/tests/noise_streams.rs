@@ -110,12 +110,7 @@ fn two_repetitions_apply_the_reference_generators_samples() {
     p.runs = vec![run("r0", 0), run("r5", 5)];
     p.check().unwrap();
     let fmus = dipc_runner::exec::load_fmus(&p).unwrap();
-    let ctx = RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = RunContext::new(&fmus);
     // noise(42, source, offset, 0.5) of the appendix, samples 0, 1, 2 and 9.
     let reference: [(&str, u64, [f64; 4]); 4] = [
         (

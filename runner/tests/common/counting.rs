@@ -53,12 +53,7 @@ pub fn count() -> usize {
 /// `master::simulate` alone (loading the FMUs is not counted); the run must not fail.
 pub fn simulate_counted(plan: &dipc_plan::Plan) -> (dipc_runner::master::RunResult, usize) {
     let fmus = dipc_runner::exec::load_fmus(plan).unwrap();
-    let ctx = dipc_runner::master::RunContext {
-        fmus: &fmus,
-        interrupt: None,
-        progress: None,
-        instantiate: Default::default(),
-    };
+    let ctx = dipc_runner::master::RunContext::new(&fmus);
     start();
     let r = dipc_runner::master::simulate(plan, &plan.runs[0], &ctx).unwrap();
     stop();
