@@ -1,6 +1,6 @@
-//! The per-step fast paths of [`crate::instance`]: what `fmi2SetReal`, `fmi2GetReal` and the
-//! finite check after `fmi2DoStep` need to know about each Real, precomputed from the
-//! [`ModelDef`] once per instance into flat tables indexed by value reference.
+//! The per-step fast paths of [`crate::instance`]: what `fmi2SetReal` and `fmi2GetReal` need to
+//! know about each Real, precomputed from the [`ModelDef`] once per instance into flat tables
+//! indexed by value reference, and the finite check after `fmi2DoStep` ([`all_finite`]).
 //!
 //! Why: a master calls these three functions for every instance at every communication step.
 //! The general checks walk the definition (`Var` → `Kind` → causality/variability match, a
@@ -42,13 +42,6 @@ pub(crate) struct RealAccess {
     /// Every value reference below this one is a Real (the usual dense numbering): checking a
     /// reference is then one comparison.
     dense_below: u32,
-    /// Value-reference ranges of the Reals a step computes (every causality but input,
-    /// parameter and fixed calculated parameter), merged where adjacent: the only Reals a step
-    /// can make non-finite. Inputs and parameters hold start values (checked finite by
-    /// [`ModelDef::check`]) or values `fmi2SetReal` accepted (finite); fixed calculated
-    /// parameters are set at initialization, where the kit checks every Real; a model's
-    /// `do_step` writes only what it computes.
-    computed: Vec<(usize, usize)>,
 }
 
 impl RealAccess {
@@ -56,8 +49,6 @@ impl RealAccess {
         let n = def.space_sizes()[0];
         let mut rules = vec![UNKNOWN; n];
         let mut known = vec![false; n];
-        let mut computed: Vec<(usize, usize)> = Vec::new();
-        let mut computed_vrs: Vec<usize> = Vec::new();
         for v in def.variables {
             let Kind::Real { min, max, .. } = v.kind else {
                 continue;
@@ -77,29 +68,12 @@ impl RealAccess {
                 min: min.unwrap_or(f64::NEG_INFINITY),
                 max: max.unwrap_or(f64::INFINITY),
             };
-            // A fixed calculated parameter is computed at initialization (checked there with
-            // every Real) and cannot change in a step.
-            let fixed_after_init = v.causality == Causality::CalculatedParameter
-                && v.variability != Variability::Tunable;
-            if !matches!(v.causality, Causality::Input | Causality::Parameter) && !fixed_after_init
-            {
-                computed_vrs.push(i);
-            }
-        }
-        computed_vrs.sort_unstable();
-        computed_vrs.dedup();
-        for i in computed_vrs {
-            match computed.last_mut() {
-                Some((_, end)) if *end == i => *end = i + 1,
-                _ => computed.push((i, i + 1)),
-            }
         }
         let dense_below = known.iter().position(|k| !k).unwrap_or(known.len()) as u32;
         RealAccess {
             rules,
             known,
             dense_below,
-            computed,
         }
     }
 
@@ -130,21 +104,16 @@ impl RealAccess {
                 .iter()
                 .all(|vr| self.known.get(*vr as usize).copied().unwrap_or(false))
     }
+}
 
-    /// Is every Real the model computes finite?
-    #[inline(always)]
-    pub(crate) fn computed_finite(&self, reals: &[f64]) -> bool {
-        // x·0 is ±0 for a finite x and NaN for ±∞ or NaN, and a NaN stays in a sum: one
-        // multiply-add per value and no branch (every step passes; a short-circuiting scan
-        // pays a compare and a branch per value).
-        let mut zero = 0.0;
-        for &(a, b) in &self.computed {
-            for x in &reals[a..b] {
-                zero += x * 0.0;
-            }
-        }
-        zero == 0.0
-    }
+/// Is every Real of the store finite? Every Real, not only those the model's step computes: a
+/// model may write any value reference, and a NaN it leaves in an input or a parameter must
+/// not get past the check either. x·0 is ±0 for a finite x and NaN for ±∞ or NaN, and a NaN
+/// stays in a sum: one multiply-add per value and no branch (every step passes; a
+/// short-circuiting scan pays a compare and a branch per value).
+#[inline(always)]
+pub(crate) fn all_finite(reals: &[f64]) -> bool {
+    reals.iter().fold(0.0, |zero, x| zero + x * 0.0) == 0.0
 }
 
 #[cfg(test)]
@@ -152,26 +121,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn computed_finite_refuses_any_nan_or_infinity_in_a_computed_range_only() {
-        let access = RealAccess {
-            rules: Vec::new(),
-            known: Vec::new(),
-            dense_below: 0,
-            computed: vec![(1, 3), (4, 5)],
-        };
-        let base = [0.0, -0.0, 5e-324, 7.0, -1e308];
-        assert!(access.computed_finite(&base));
+    fn all_finite_refuses_a_nan_or_an_infinity_anywhere() {
+        let base = [0.0, -0.0, 5e-324, 7.0, -1e308, 1e308];
+        assert!(all_finite(&base));
+        assert!(all_finite(&[]));
         for bad in [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            for i in [1, 2, 4] {
+            for i in 0..base.len() {
                 let mut v = base;
                 v[i] = bad;
-                assert!(!access.computed_finite(&v), "{bad} at {i}");
-            }
-            // Outside the computed ranges (an input, a parameter): not this check's business.
-            for i in [0, 3] {
-                let mut v = base;
-                v[i] = bad;
-                assert!(access.computed_finite(&v), "{bad} at {i}");
+                assert!(!all_finite(&v), "{bad} at {i}");
             }
         }
     }

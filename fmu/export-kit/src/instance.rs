@@ -857,9 +857,8 @@ impl<M: Model> Instance<M> {
             self.last_step_status = fmi2Status::fmi2Error;
             return self.fail(F, format!("the step from t={t} failed: {e}"));
         }
-        // Only the Reals the model computes can have become non-finite (see `RealAccess`);
-        // the message names the first non-finite Real, as a scan of all would.
-        if !self.reals.computed_finite(&self.values.reals) {
+        // The message names the first non-finite Real.
+        if !crate::access::all_finite(&self.values.reals) {
             let name = self.first_non_finite().unwrap_or("(unknown)");
             self.state = State::StepFailed;
             self.last_step_status = fmi2Status::fmi2Discard;

@@ -115,6 +115,11 @@ impl Model for Toy {
         v.set_real(vr::X, self.x);
         // u = 42 makes the direct-feedthrough output non-finite (the kit must discard the step).
         v.set_real(vr::Y, if u == 42.0 { f64::INFINITY } else { u + self.x });
+        // u = 43 leaves a NaN in the parameter `k`, which a step does not compute: the check
+        // after the step covers every Real, not only outputs.
+        if u == 43.0 {
+            v.set_real(vr::K, f64::NAN);
+        }
         Ok(())
     }
     fn save_state(&self, out: &mut Vec<f64>) {
@@ -496,6 +501,18 @@ fn instances_and_states_of_another_kit_model_are_refused() {
         assert_eq!(abi::free_fmu_state::<Toy>(t.c, &mut st), fmi2OK);
         abi::free_instance::<Other>(o);
     }
+}
+
+#[test]
+fn a_nan_a_step_leaves_in_a_parameter_discards_the_step_and_names_it() {
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[43.0]), fmi2OK);
+    assert_eq!(t.step(0.0, 0.1), fmi2Discard);
+    assert!(
+        has(&t.log, "`k` became non-finite"),
+        "{:?}",
+        t.log.messages()
+    );
 }
 
 #[test]
