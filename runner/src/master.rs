@@ -681,7 +681,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     };
 
     let (init_order, init_passes) = init_order(plan, &mds, &conn_targets, &targets, &names);
-    let mut p = Prepared {
+    Ok(Prepared {
         names,
         outs,
         ins,
@@ -713,9 +713,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         trace_capacity,
         record_rows: true,
         step_targets: Default::default(),
-    };
-    p.split_step_targets();
-    Ok(p)
+    })
 }
 
 /// Dependencies of an output at initialization: `Some(inputs' value references)` when known.
@@ -1063,7 +1061,8 @@ pub fn simulate_recycling(
     p.trace_capacity.check(trace_memory_limit(), retention)?;
     p.trace_capacity.reserve(&mut p.trace, retention)?;
     p.record_rows = retention != Retention::Discard || p.trace_capacity.logged_strings > 0;
-    p.split_step_targets(); // again: a target recorded before may not be now
+    // Once `record_rows` is known: a target whose samples are recorded stays on the general path.
+    p.split_step_targets();
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());
     let mut warnings = StepWarnings::new(p.names.len());
