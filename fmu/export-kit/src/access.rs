@@ -108,12 +108,19 @@ impl RealAccess {
 
 /// Is every Real of the store finite? Every Real, not only those the model's step computes: a
 /// model may write any value reference, and a NaN it leaves in an input or a parameter must
-/// not get past the check either. x·0 is ±0 for a finite x and NaN for ±∞ or NaN, and a NaN
-/// stays in a sum: one multiply-add per value and no branch (every step passes; a
-/// short-circuiting scan pays a compare and a branch per value).
+/// not get past the check either. Integer arithmetic on the bits, no branch, so that the
+/// compiler vectorizes it (every step passes; a float sum would be one long dependency chain,
+/// a short-circuiting scan a compare and a branch per value): a value is non-finite exactly when
+/// its exponent bits are all ones, and then adding one to the lowest exponent bit carries into
+/// the sign bit.
 #[inline(always)]
 pub(crate) fn all_finite(reals: &[f64]) -> bool {
-    reals.iter().fold(0.0, |zero, x| zero + x * 0.0) == 0.0
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    const CARRY: u64 = 1 << 52;
+    let carried = reals
+        .iter()
+        .fold(0u64, |acc, x| acc | ((x.to_bits() & EXPONENT) + CARRY));
+    carried >> 63 == 0
 }
 
 #[cfg(test)]
