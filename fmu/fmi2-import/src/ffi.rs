@@ -18,6 +18,7 @@ pub enum Status {
 }
 
 impl Status {
+    #[inline]
     pub fn from_raw(s: RawStatus) -> Status {
         match s {
             0 => Status::Ok,
@@ -30,6 +31,7 @@ impl Status {
         }
     }
     /// OK and Warning let the simulation go on.
+    #[inline]
     pub fn is_success(self) -> bool {
         matches!(self, Status::Ok | Status::Warning)
     }

@@ -588,10 +588,11 @@ impl Instance {
     #[inline]
     fn check(&mut self, function: &'static str, raw: RawStatus) -> Result<Status, FmiError> {
         let call_start = std::mem::replace(&mut self.call_start, self.sink.written());
-        match raw {
-            0 => Ok(Status::Ok),
-            1 => Ok(Status::Warning),
-            _ => Err(self.failed(function, Status::from_raw(raw), call_start)),
+        let status = Status::from_raw(raw);
+        if status.is_success() {
+            Ok(status)
+        } else {
+            Err(self.failed(function, status, call_start))
         }
     }
 
