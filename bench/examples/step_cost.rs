@@ -10,7 +10,7 @@
 //! instructions, without the setup (loading, design), and it does not depend on the machine's
 //! load the way a wall-clock time does.
 //!
-//! `step_cost runner SECONDS [TRIALS]` is the wall-clock side of goal 3: the bench's no-MCAP
+//! `step_cost runner SECONDS [TRIALS]` is the wall-clock side of goal 3: the bench's `log none`
 //! paper_realistic run through `dipc_runner::exec::execute` (load, instantiate, init, loop,
 //! metrics) and the in-process loop over the same horizon, interleaved trial by trial, with the
 //! runner's phases and the FMU load alone; medians of the trials.
@@ -91,13 +91,13 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Wall time of the no-MCAP runner and of the in-process loop over `stop` seconds, interleaved.
 fn runner_vs_inprocess(dir: &std::path::Path, stop: f64, trials: usize) -> Result<()> {
-    let plan = plans::paper_realistic(
+    let plan = plans::log_none(plans::paper_realistic(
         &dir.join("DipcPlant.fmu"),
         &dir.join("FlqgController.fmu"),
         stop,
         H,
         plans::LAW_FLQR,
-    );
+    ));
     let law = direct::law_of(plans::LAW_FLQR);
     dipc_bench::exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, None)?;
     let (mut run, mut inproc, mut load) = (Vec::new(), Vec::new(), Vec::new());

@@ -520,10 +520,10 @@ fn closed_loop(
         );
     }
 
-    // Where the runner's time goes: the same plan without MCAP, and the FMU loading alone.
-    let bare = rt_summary(&time_plan(&plan, 1, b.run_trials, None)?);
+    // Where the runner's time goes: the same plan with `log none`, and the FMU loading alone.
+    let bare = rt_summary(&time_plan(&plans::log_none(plan.clone()), 1, b.run_trials, None)?);
     r.row(
-        "  same, no MCAP written",
+        "  same, `log none` (no MCAP, no rows; only what connections and metrics use is read)",
         pm(&bare, "×RT", 0),
         format!(
             "MCAP costs {:.2} µs per step",
@@ -867,8 +867,7 @@ fn sweep(
         format!("{:.3}× ± {:.0}%", ratio.median, ratio.spread_percent()),
         "per trial, then the median".into(),
     );
-    let mut quiet = plan.clone();
-    quiet.logging.output = dipc_plan::LogOutput::None;
+    let quiet = plans::log_none(plan.clone());
     let (none, _) =
         dipc_bench::affinity::on_one_cpu(|| time_plan(&quiet, 1, b.sweep_trials, Some(scratch)));
     let none = none?;

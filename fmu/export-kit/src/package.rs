@@ -91,9 +91,15 @@ pub fn write_fmu(out: &Path, contents: &FmuContents<'_>) -> Result<(), PackageEr
         zip.start_file("modelDescription.xml", opts)?;
         zip.write_all(contents.model_description_xml.as_bytes())
             .map_err(io)?;
+        // The linux64 binary is stored, not deflated: an importer on Linux (dipc, fmpy,
+        // libcosim) unpacks it at every load, and inflating ~0.8 MB cost ~4 ms of a 10 ms
+        // load here; the archive grows by ~0.4 MB. Store (0) and deflate (8) are the two
+        // methods every zip reader supports. The DLL stays deflated: it is the larger file, and
+        // dipc's importer unpacks only its own platform's binary.
         zip.start_file(
             format!("binaries/linux64/{id}.so"),
-            opts.unix_permissions(0o755),
+            opts.compression_method(zip::CompressionMethod::Stored)
+                .unix_permissions(0o755),
         )?;
         zip.write_all(&so).map_err(io)?;
         if let Some(dll) = &dll {

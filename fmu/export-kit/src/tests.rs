@@ -976,6 +976,14 @@ fn package_writes_the_three_archive_members() {
             "modelDescription.xml"
         ]
     );
+    // The binary an importer on Linux unpacks at every load is stored; the text is deflated.
+    for (name, method) in [
+        ("binaries/linux64/Toy.so", zip::CompressionMethod::Stored),
+        ("modelDescription.xml", zip::CompressionMethod::Deflated),
+        ("documentation/index.html", zip::CompressionMethod::Deflated),
+    ] {
+        assert_eq!(zip.by_name(name).unwrap().compression(), method, "{name}");
+    }
     let mut s = String::new();
     std::io::Read::read_to_string(&mut zip.by_name("modelDescription.xml").unwrap(), &mut s)
         .unwrap();
