@@ -521,7 +521,12 @@ fn closed_loop(
     }
 
     // Where the runner's time goes: the same plan with `log none`, and the FMU loading alone.
-    let bare = rt_summary(&time_plan(&plans::log_none(plan.clone()), 1, b.run_trials, None)?);
+    let bare = rt_summary(&time_plan(
+        &plans::log_none(plan.clone()),
+        1,
+        b.run_trials,
+        None,
+    )?);
     r.row(
         "  same, `log none` (no MCAP, no rows; only what connections and metrics use is read)",
         pm(&bare, "×RT", 0),
