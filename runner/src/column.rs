@@ -5,7 +5,11 @@
 //! Lock-free and allocation-free after creation: each value is an `AtomicU64` (a plain store
 //! on x86-64 and AArch64 with `Relaxed`) and the length is published with `Release`, so a reader
 //! that loads the length with `Acquire` sees every value before it. Values are never changed
-//! while a reader may still need them. Three kinds ([`Retention`]):
+//! while a reader may still need them. [`Column::push_row`] appends several values and
+//! publishes them once (a logged row). The writer's length and the reader's release mark sit on
+//! cache lines of their own, and the writer looks at the reader's mark only when its last look
+//! says the ring is full: a push touches no line the other core writes. Three kinds
+//! ([`Retention`]):
 //! - [`Column::with_capacity`] keeps every value of the run (a full column refuses more);
 //! - [`Column::ring`] keeps a window of `capacity` values that slides as the reader
 //!   [`Column::release`]s them: memory independent of the run length. When the reader is a
@@ -19,6 +23,8 @@
 //! [`StringColumn`] does the same for String values of any length, in a fixed byte arena.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, AtomicUsize, Ordering};
+
+use crossbeam_utils::CachePadded;
 
 /// What a run keeps of its logged rows and stimulus samples (the master's choice, by caller).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,13 +49,23 @@ pub struct Column {
     mask: usize,
     ring: bool,
     discard: bool,
-    len: AtomicUsize,
+    /// Written by the writer only.
+    writer: CachePadded<WriterSide>,
     /// Ring: values the reader is done with (published by the reader with `Release`).
-    released: AtomicUsize,
+    released: CachePadded<AtomicUsize>,
     /// Ring: the reader has stopped; pushes no longer wait.
     closed: AtomicBool,
     /// Ring: pushes that found the ring full and waited.
     waits: AtomicU64,
+}
+
+/// The writer's cache line of a [`Column`].
+#[derive(Debug, Default)]
+struct WriterSide {
+    /// Values published so far.
+    len: AtomicUsize,
+    /// Ring: `released` as the writer last loaded it (it only grows, so room seen is room).
+    released_seen: AtomicUsize,
 }
 
 impl Column {
@@ -87,42 +103,65 @@ impl Column {
     #[inline]
     #[must_use = "a full column drops the value"]
     pub fn push(&self, x: f64) -> bool {
+        self.push_row(1, |_| x)
+    }
+
+    /// Append `value(0) .. value(n − 1)` and publish them together (the single writer): a
+    /// reader sees all of them or none. `false`, and nothing appended, when a whole-run column
+    /// has no room for all `n`, or `n` exceeds a ring's capacity. A ring without room for them
+    /// waits for the reader.
+    #[inline]
+    #[must_use = "a full column drops the values"]
+    pub fn push_row(&self, n: usize, value: impl Fn(usize) -> f64) -> bool {
         if self.discard {
             return true;
         }
-        let n = self.len.load(Ordering::Relaxed);
+        let start = self.writer.len.load(Ordering::Relaxed);
+        let end = start + n;
+        let capacity = self.values.len();
         if self.ring {
-            if n - self.released.load(Ordering::Acquire) > self.mask {
-                self.wait_for_room(n);
+            if n > capacity {
+                return false;
             }
-        } else if n >= self.values.len() {
+            if end - self.writer.released_seen.load(Ordering::Relaxed) > capacity {
+                self.wait_for_room(end);
+            }
+        } else if end > capacity {
             return false;
         }
-        self.values[n & self.mask].store(x.to_bits(), Ordering::Relaxed);
-        self.len.store(n + 1, Ordering::Release);
+        for j in 0..n {
+            self.values[(start + j) & self.mask].store(value(j).to_bits(), Ordering::Relaxed);
+        }
+        self.writer.len.store(end, Ordering::Release);
         true
     }
 
+    /// Reload the reader's mark; if there is still no room for values up to `end`, wait for it
+    /// (spin, then yield), or until the reader closes the column.
     #[cold]
-    fn wait_for_room(&self, n: usize) {
-        self.waits.fetch_add(1, Ordering::Relaxed);
-        let mut spins = 0u32;
-        while n - self.released.load(Ordering::Acquire) > self.mask
-            && !self.closed.load(Ordering::Acquire)
-        {
-            if spins < 64 {
-                std::hint::spin_loop();
-                spins += 1;
-            } else {
-                std::thread::yield_now();
+    fn wait_for_room(&self, end: usize) {
+        let capacity = self.values.len();
+        let mut released = self.released.load(Ordering::Acquire);
+        if end - released > capacity {
+            self.waits.fetch_add(1, Ordering::Relaxed);
+            let mut spins = 0u32;
+            while end - released > capacity && !self.closed.load(Ordering::Acquire) {
+                if spins < 64 {
+                    std::hint::spin_loop();
+                    spins += 1;
+                } else {
+                    std::thread::yield_now();
+                }
+                released = self.released.load(Ordering::Acquire);
             }
         }
+        self.writer.released_seen.store(released, Ordering::Relaxed);
     }
 
     /// Values published so far (for a ring: ever, including the released ones).
     #[inline]
     pub fn len(&self) -> usize {
-        self.len.load(Ordering::Acquire)
+        self.writer.len.load(Ordering::Acquire)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -383,6 +422,41 @@ mod tests {
         assert_eq!(reader.join().unwrap(), N);
         assert_eq!(c.len(), N);
         assert!(c.waits() > 0, "the slow reader made the writer wait");
+    }
+
+    #[test]
+    fn a_row_is_published_whole_and_one_that_does_not_fit_is_refused_whole() {
+        const ROWS: usize = 50_000;
+        const W: usize = 3;
+        let c = Arc::new(Column::ring(64).unwrap());
+        let reader = {
+            let c = Arc::clone(&c);
+            std::thread::spawn(move || {
+                let mut seen = 0;
+                while seen < ROWS * W {
+                    let n = c.len();
+                    assert_eq!(n % W, 0, "a reader never sees part of a row");
+                    for (i, x) in c.range(seen..n).enumerate() {
+                        assert_eq!(x, (seen + i) as f64);
+                    }
+                    seen = n;
+                    c.release(seen);
+                }
+            })
+        };
+        for r in 0..ROWS {
+            assert!(c.push_row(W, |j| (r * W + j) as f64));
+        }
+        reader.join().unwrap();
+        assert!(!c.push_row(65, |_| 0.0), "more than the ring holds");
+        assert_eq!(c.len(), ROWS * W);
+
+        let whole = Column::with_capacity(5).unwrap();
+        assert!(whole.push_row(3, |j| j as f64));
+        assert!(!whole.push_row(3, |_| 9.0), "no room for the whole row");
+        assert_eq!(whole.to_vec(), [0.0, 1.0, 2.0]);
+        assert!(whole.push_row(2, |j| 3.0 + j as f64));
+        assert_eq!(whole.to_vec(), [0.0, 1.0, 2.0, 3.0, 4.0]);
     }
 
     #[test]

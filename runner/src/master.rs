@@ -420,6 +420,9 @@ struct Prepared {
     assignments: Vec<(usize, u32, BaseType, Value)>,
     trace: Trace,
     log_slots: Vec<Vec<(Kind, usize)>>,
+    /// Per instance, when every logged variable is a Real (the usual case): their `r_val`
+    /// slots, so that a row is pushed in one [`Column::push_row`].
+    log_real_slots: Vec<Option<Box<[usize]>>>,
     trace_capacity: TraceCapacity,
     /// Whether logged rows are recorded at all: not when the trace keeps nothing
     /// ([`Retention::Discard`]: a run without MCAP or trace) and no String is logged (a String
@@ -709,6 +712,15 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             stimuli,
             messages: Vec::new(),
         },
+        log_real_slots: log_slots
+            .iter()
+            .map(|slots| {
+                slots
+                    .iter()
+                    .map(|&(kind, slot)| (kind == Kind::Real).then_some(slot))
+                    .collect()
+            })
+            .collect(),
         log_slots,
         trace_capacity,
         record_rows: true,
@@ -948,6 +960,12 @@ impl Prepared {
         }
         if self.record_rows && k.is_multiple_of(self.trace.decimation as u64) {
             for (i, li) in self.trace.instances.iter().enumerate() {
+                if let Some(slots) = &self.log_real_slots[i] {
+                    let r = &self.outs[i].r_val;
+                    let pushed = li.rows.push_row(slots.len(), |j| r[slots[j]]);
+                    debug_assert!(pushed, "row columns sized for the run");
+                    continue;
+                }
                 for (j, &(kind, slot)) in self.log_slots[i].iter().enumerate() {
                     let x = match (kind, &li.strings[j]) {
                         (Kind::Str, Some(col)) => {
