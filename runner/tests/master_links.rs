@@ -1,6 +1,7 @@
-//! The step loop sets plain Real connections (`u = gain·y + offset (+ noise)`, nothing added,
-//! nothing recorded) from a table of their own and every other input target one by one: both
-//! ways must give the same inputs, bit for bit.
+//! The step loop sets plain Real connections (`u = gain·y + offset (+ noise)`, nothing added)
+//! from a table of their own, recording a noisy one's samples there too, and every other input
+//! target one by one: both ways must give the same inputs and record the same samples, bit for
+//! bit.
 
 mod common;
 
@@ -73,13 +74,18 @@ fn plan(output: LogOutput) -> Plan {
 }
 
 fn run(output: LogOutput) -> PlanReport {
+    run_plan(&plan(output), false)
+}
+
+fn run_plan(plan: &Plan, keep_traces: bool) -> PlanReport {
     let out = tempfile::tempdir_in(scratch_dir()).unwrap();
     let opts = ExecOptions {
         out_dir: Some(out.path().to_path_buf()),
         jobs: 1,
+        keep_traces,
         ..Default::default()
     };
-    let report = execute(&plan(output), &opts, None, None).unwrap();
+    let report = execute(plan, &opts, None, None).unwrap();
     assert_eq!(report.runs[0].status, RunStatus::Completed);
     report
 }
@@ -104,8 +110,8 @@ fn a_plain_connection_from_the_table_equals_the_same_connection_on_the_general_p
 
 #[test]
 fn a_noisy_connection_from_the_table_equals_the_recorded_one_on_the_general_path() {
-    // With MCAP the noisy connection's samples are recorded (general path); without, it comes
-    // from the table. Every metric, bit for bit.
+    // With MCAP the noisy connection's samples are recorded; without, they are not. Every
+    // metric, bit for bit.
     let (logged, bare) = (run(LogOutput::Mcap), run(LogOutput::None));
     let (l, b) = (&logged.runs[0], &bare.runs[0]);
     assert!(l.mcap.is_some() && b.mcap.is_none());
@@ -114,4 +120,34 @@ fn a_noisy_connection_from_the_table_equals_the_recorded_one_on_the_general_path
         let (lv, bv) = (lv.as_ref().unwrap(), bv.as_ref().unwrap());
         assert_eq!(lv.to_bits(), bv.to_bits(), "{name}");
     }
+}
+
+#[test]
+fn a_noisy_connection_records_the_same_samples_from_the_table_as_on_the_general_path() {
+    // The same plan twice, the second with `add 0` on `noisy.u`, which sends that target down
+    // the general path; the recorded noise and applied values must match bit for bit.
+    let table = plan(LogOutput::Mcap);
+    let mut general = table.clone();
+    general.stimuli.push(Stimulus {
+        target: var("noisy", "u"),
+        signal: Signal::Constant { value: 0.0 },
+        mode: StimulusMode::Add,
+    });
+    let samples = |p: &Plan| {
+        let report = run_plan(p, true);
+        let trace = report.runs[0].trace.as_ref().expect("kept").clone();
+        let st = trace
+            .stimuli
+            .iter()
+            .find(|s| s.target == var("noisy", "u"))
+            .expect("noisy.u is recorded")
+            .clone();
+        (st.values.to_vec(), st.applied.to_vec())
+    };
+    let ((tv, ta), (gv, ga)) = (samples(&table), samples(&general));
+    assert_eq!(tv.len(), 400, "every step of 4 s at 10 ms");
+    assert!(tv.iter().any(|&w| w.abs() > 0.05), "the noise is there");
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&tv), bits(&gv), "noise samples");
+    assert_eq!(bits(&ta), bits(&ga), "applied values");
 }
