@@ -142,20 +142,21 @@ impl Trig {
             c12: c1 * c2 + s1 * s2,
         }
     }
+
+    /// Bit for bit the same values (NaN angles included, which `==` would call different).
+    fn same_bits(&self, other: &Trig) -> bool {
+        let bits = |t: &Trig| [t.s1, t.c1, t.s2, t.c2, t.s12, t.c12].map(f64::to_bits);
+        bits(self) == bits(other)
+    }
 }
 
-/// q̈ = D(q)⁻¹ rhs for the state `x`: the hot kernel, on plain arrays (no nalgebra temporaries).
+/// q̈ = D(q)⁻¹ rhs for the state `x`, whose angles' sines and cosines are `t`: the hot kernel, on
+/// plain arrays (no nalgebra temporaries).
 ///
 /// D is SPD for any q (a kinetic-energy metric), and for valid parameters well conditioned, so the
 /// 3×3 system is solved in closed form with the symmetric adjugate, `D⁻¹ = adj(D) / det(D)`: one
 /// division and no square root (a Cholesky factorization needs three of each). A singular D (not
 /// reachable with positive parameters) gives non-finite accelerations, as the Cholesky `None` did.
-#[inline(always)]
-fn accelerations(b: &Lumped, g: f64, x: &[f64; 6], force: f64) -> [f64; 3] {
-    accelerations_at(b, g, x, &Trig::of(x[1], x[2]), force)
-}
-
-/// [`accelerations`] with the angles' sines and cosines `t` of `x` given.
 #[inline(always)]
 fn accelerations_at(b: &Lumped, g: f64, x: &[f64; 6], t: &Trig, force: f64) -> [f64; 3] {
     let (w1, w2) = (x[4], x[5]);
@@ -183,12 +184,13 @@ fn accelerations_at(b: &Lumped, g: f64, x: &[f64; 6], t: &Trig, force: f64) -> [
     ]
 }
 
+/// ẋ for the state `x` on plain arrays.
 #[inline(always)]
 fn derivatives_arr(b: &Lumped, g: f64, x: &[f64; 6], force: f64) -> [f64; 6] {
-    let [a0, a1, a2] = accelerations(b, g, x, force);
-    [x[3], x[4], x[5], a0, a1, a2]
+    derivatives_at(b, g, x, &Trig::of(x[1], x[2]), force)
 }
 
+/// [`derivatives_arr`] with the sines and cosines `t` of `x` given.
 #[inline(always)]
 fn derivatives_at(b: &Lumped, g: f64, x: &[f64; 6], t: &Trig, force: f64) -> [f64; 6] {
     let [a0, a1, a2] = accelerations_at(b, g, x, t, force);
@@ -253,6 +255,10 @@ pub fn integrate_from(
     h: f64,
     substeps: u32,
 ) -> Vector6<f64> {
+    debug_assert!(
+        trig.same_bits(&Trig::of_state(x)),
+        "integrate_from: `trig` is not Trig::of_state(x)"
+    );
     let n = substeps.max(1);
     let dt = h / n as f64;
     let mut state: [f64; 6] = (*x).into();
@@ -270,6 +276,10 @@ pub fn energy(b: &Lumped, g: f64, x: &Vector6<f64>) -> f64 {
 
 /// [`energy`] with `t`, the sines and cosines of `x` ([`Trig::of_state`]), given.
 pub fn energy_from(b: &Lumped, g: f64, x: &Vector6<f64>, t: &Trig) -> f64 {
+    debug_assert!(
+        t.same_bits(&Trig::of_state(x)),
+        "energy_from: `t` is not Trig::of_state(x)"
+    );
     let (v0, v1, v2) = (x[3], x[4], x[5]);
     let (d01, d02, d12) = (b.b2 * t.c1, b.b3 * t.c2, b.b5 * t.c12);
     // q̇ᵀ D q̇ written out for the symmetric D
@@ -576,10 +586,19 @@ mod tests {
                     energy_from(&b, p.g, &x, &t).to_bits(),
                     energy(&b, p.g, &x).to_bits()
                 );
-                // A different state's values do change the result: the given ones are used.
-                let other = Trig::of_state(&random_state(&mut rng));
-                assert_ne!(integrate_from(&b, p.g, &x, &other, 1.5, 1e-3, n), from);
             }
+        }
+        // Another state's values: a debug build refuses them (debug_assert), a release build
+        // uses them, so the result changes.
+        let p = PlantParams::default();
+        let b = p.lumped();
+        let x = random_state(&mut rng);
+        let other = Trig::of_state(&random_state(&mut rng));
+        let wrong = std::panic::catch_unwind(|| integrate_from(&b, p.g, &x, &other, 1.5, 1e-3, 2));
+        if cfg!(debug_assertions) {
+            assert!(wrong.is_err(), "the debug_assert catches a wrong `trig`");
+        } else {
+            assert_ne!(wrong.unwrap(), integrate(&b, p.g, &x, 1.5, 1e-3, 2));
         }
     }
 
