@@ -149,12 +149,7 @@ pub fn paper_realistic(plant_fmu: &Path, ctrl_fmu: &Path, stop: f64, step: f64, 
         },
         metrics,
         expectations: vec![],
-        runs: vec![Run {
-            name: "main".into(),
-            overrides: vec![],
-            seed_offset: 0,
-            labels: BTreeMap::new(),
-        }],
+        runs: vec![Run::new("main", vec![])],
         presentation: Default::default(),
     }
 }

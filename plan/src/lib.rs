@@ -798,6 +798,16 @@ pub struct Run {
 }
 
 impl Run {
+    /// A run named `name` with these overrides, repetition 0, no labels.
+    pub fn new(name: impl Into<String>, overrides: Vec<Assignment>) -> Run {
+        Run {
+            name: name.into(),
+            overrides,
+            seed_offset: 0,
+            labels: Default::default(),
+        }
+    }
+
     /// The run name as it appears in output file names (the runner's MCAP files): `/`, `\` and
     /// NUL become `_`. [`Plan::check`] refuses plans in which two runs share this form.
     pub fn file_safe_name(&self) -> String {

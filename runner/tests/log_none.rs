@@ -54,12 +54,7 @@ fn plan(output: LogOutput) -> Plan {
     ];
     p.runs = [0.5, 2.0]
         .iter()
-        .map(|a| Run {
-            name: format!("a={a}"),
-            overrides: vec![real("lag", "a", *a)],
-            seed_offset: 0,
-            labels: Default::default(),
-        })
+        .map(|a| Run::new(format!("a={a}"), vec![real("lag", "a", *a)]))
         .collect();
     p
 }

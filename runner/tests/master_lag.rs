@@ -335,10 +335,8 @@ fn sweeps_run_in_parallel_and_merge_into_one_report_with_expectations() {
     p.runs = [0.5, 1.0, 4.0]
         .iter()
         .map(|a| Run {
-            name: format!("a={a}"),
-            overrides: vec![real("lag", "a", *a)],
-            seed_offset: 0,
             labels: [("a".to_string(), a.to_string())].into(),
+            ..Run::new(format!("a={a}"), vec![real("lag", "a", *a)])
         })
         .collect();
     let out = tempfile::tempdir_in(scratch_dir()).unwrap();
@@ -453,12 +451,7 @@ fn a_run_that_fails_to_set_up_or_to_write_its_mcap_is_failed_and_the_others_keep
         reference: 0.0,
         window: None,
     }];
-    let run = |name: &str, overrides| Run {
-        name: name.into(),
-        overrides,
-        seed_offset: 0,
-        labels: Default::default(),
-    };
+    let run = Run::new;
     p.runs = vec![
         run("good", vec![real("lag", "x0", 1.0)]),
         // a Boolean for a Real parameter: refused in setup, before any FMI call

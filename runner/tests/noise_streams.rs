@@ -102,10 +102,8 @@ fn two_repetitions_apply_the_reference_generators_samples() {
         mode: StimulusMode::Set,
     }];
     let run = |name: &str, seed_offset| Run {
-        name: name.into(),
-        overrides: vec![],
         seed_offset,
-        labels: Default::default(),
+        ..Run::new(name, vec![])
     };
     p.runs = vec![run("r0", 0), run("r5", 5)];
     p.check().unwrap();

@@ -14,15 +14,6 @@ use dipc_plan::*;
 use dipc_runner::exec::{execute, ExecOptions, PlanReport, ReusePolicy, RunStatus};
 use probe::*;
 
-fn run(name: &str, overrides: Vec<Assignment>) -> Run {
-    Run {
-        name: name.into(),
-        overrides,
-        seed_offset: 0,
-        labels: Default::default(),
-    }
-}
-
 /// Execute `plan` one run after the other (one worker, so every run after the first can take
 /// the previous run's instances) with MCAP files in a fresh directory.
 fn execute_with(plan: &Plan, reuse: ReusePolicy) -> (PlanReport, tempfile::TempDir) {
@@ -149,12 +140,12 @@ fn a_reset_plant_forgets_the_parameters_the_previous_run_overrode() {
     // Run `b` sets nothing: on a reset instance it must see the start values again, not the
     // previous run's masses and initial angle.
     let plan = plant_plan(vec![
-        run(
+        Run::new(
             "a",
             vec![real("plant", "m0", 2.0), real("plant", "theta1_start", 0.2)],
         ),
-        run("b", vec![]),
-        run("c", vec![real("plant", "m1", 0.3)]),
+        Run::new("b", vec![]),
+        Run::new("c", vec![real("plant", "m1", 0.3)]),
     ]);
     let (fresh, _d1) = execute_with(&plan, ReusePolicy::Never);
     let (kept, _d2) = execute_with(&plan, ReusePolicy::KitFmus);
@@ -171,13 +162,13 @@ fn plant_and_probe_plan() -> Plan {
     let probe = probe_plan(&["probe"], 0.5, 0.001);
     p.instances.push(probe.instances[0].clone());
     p.runs = vec![
-        run("ok1", vec![]),
-        run(
+        Run::new("ok1", vec![]),
+        Run::new(
             "fail",
             vec![int("probe", "mode", 4), real("probe", "at", 0.2)],
         ),
-        run("ok2", vec![real("plant", "m0", 1.5)]),
-        run("ok3", vec![]),
+        Run::new("ok2", vec![real("plant", "m0", 1.5)]),
+        Run::new("ok3", vec![]),
     ];
     p
 }
@@ -215,8 +206,8 @@ fn another_tools_fmu_is_reused_only_when_the_caller_trusts_its_reset() {
         window: None,
     }];
     plan.runs = vec![
-        run("one", vec![real("probe", "ri", 5.0)]),
-        run("two", vec![]),
+        Run::new("one", vec![real("probe", "ri", 5.0)]),
+        Run::new("two", vec![]),
     ];
     let (fresh, _d1) = execute_with(&plan, ReusePolicy::Never);
     let (default, _d2) = execute_with(&plan, ReusePolicy::default());
@@ -235,7 +226,7 @@ fn another_tools_fmu_is_reused_only_when_the_caller_trusts_its_reset() {
 
 #[test]
 fn with_fmu_logging_on_nothing_is_reused() {
-    let plan = plant_plan(vec![run("a", vec![]), run("b", vec![])]);
+    let plan = plant_plan(vec![Run::new("a", vec![]), Run::new("b", vec![])]);
     let out = tempfile::tempdir_in(scratch_dir()).unwrap();
     let opts = ExecOptions {
         out_dir: Some(out.path().to_path_buf()),

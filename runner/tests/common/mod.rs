@@ -159,12 +159,7 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
         },
         metrics: vec![],
         expectations: vec![],
-        runs: vec![Run {
-            name: "main".into(),
-            overrides: vec![],
-            seed_offset: 0,
-            labels: Default::default(),
-        }],
+        runs: vec![Run::new("main", vec![])],
         presentation: Default::default(),
     }
 }
