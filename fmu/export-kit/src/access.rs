@@ -13,7 +13,6 @@
 
 use crate::instance::{allowed, State};
 use crate::model::{Kind, ModelDef};
-use fmi2_md::{Causality, Variability};
 
 /// What may be done with one Real value reference.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,16 +54,8 @@ impl RealAccess {
             };
             let i = v.vr as usize;
             known[i] = true;
-            let before_end_of_init = State::Instantiated as u8 | State::InitializationMode as u8;
-            let settable_in = match (v.causality, v.variability) {
-                (_, Variability::Constant) => 0,
-                (Causality::Input, _) => allowed::SET,
-                (Causality::Parameter, Variability::Tunable) => allowed::SET,
-                (Causality::Parameter, _) => before_end_of_init,
-                _ => 0,
-            };
             rules[i] = RealRule {
-                settable_in,
+                settable_in: allowed::settable_in(v.causality, v.variability),
                 min: min.unwrap_or(f64::NEG_INFINITY),
                 max: max.unwrap_or(f64::INFINITY),
             };

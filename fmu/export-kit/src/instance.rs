@@ -85,6 +85,20 @@ pub(crate) mod allowed {
     pub const CANCEL_STEP: u8 = 0;
     pub const STATUS: u8 =
         StepComplete as u8 | StepFailed as u8 | StepCanceled as u8 | Terminated as u8;
+
+    /// The states in which a variable of this causality and variability may be set (FMI 2.0
+    /// CS): inputs and tunable parameters whenever `fmi2Set*` may be called, fixed parameters
+    /// until initialization ends, nothing else ever. The one statement of the rule: the
+    /// instance's checks and the fast path's tables ([`crate::access`]) both read it.
+    pub fn settable_in(causality: fmi2_md::Causality, variability: fmi2_md::Variability) -> u8 {
+        use fmi2_md::{Causality, Variability};
+        match (causality, variability) {
+            (_, Variability::Constant) => 0,
+            (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => SET,
+            (Causality::Parameter, _) => Instantiated as u8 | InitializationMode as u8,
+            _ => 0,
+        }
+    }
 }
 
 /// Tag in front of every instance, checked before use, to refuse a pointer that is not a live
@@ -648,13 +662,12 @@ impl<M: Model> Instance<M> {
 
     /// May this variable be set now? (causality, variability and state rules of FMI 2.0.)
     fn settable(&self, v: &Var) -> Result<(), String> {
-        let before_end_of_init =
-            matches!(self.state, State::Instantiated | State::InitializationMode);
+        if allowed::settable_in(v.causality, v.variability) & self.state as u8 != 0 {
+            return Ok(());
+        }
+        // Why not (the call sequence is checked before: the state allows fmi2Set*).
         match (v.causality, v.variability) {
             (_, Variability::Constant) => Err(format!("`{}` is a constant", v.name)),
-            (Causality::Input, _) => Ok(()),
-            (Causality::Parameter, Variability::Tunable) => Ok(()),
-            (Causality::Parameter, _) if before_end_of_init => Ok(()),
             (Causality::Parameter, _) => Err(format!(
                 "`{}` is a fixed parameter and cannot change after initialization",
                 v.name

@@ -1070,3 +1070,64 @@ fn a_failed_package_leaves_no_partial_file() {
     assert_eq!(left, ["Toy.fmu", "libtoy.so"]);
     assert!(out.join("keep").exists());
 }
+
+#[test]
+fn settable_in_states_the_fmi_2_0_rule_for_every_causality_and_variability() {
+    use crate::instance::State::{self, *};
+    use fmi2_md::{Causality as C, Variability as V};
+    // FMI 2.0 CS, the fmi2Set* column of the state table (section 4.2.4), stated per variable
+    // kind: (kind, the states in which it may be set).
+    let any_set = [Instantiated, InitializationMode, StepComplete];
+    let until_init = [Instantiated, InitializationMode];
+    let every_state = [
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        StepCanceled,
+        Terminated,
+        Error,
+        Fatal,
+    ];
+    let causalities = [
+        C::Parameter,
+        C::CalculatedParameter,
+        C::Input,
+        C::Output,
+        C::Local,
+        C::Independent,
+    ];
+    let variabilities = [
+        V::Constant,
+        V::Fixed,
+        V::Tunable,
+        V::Discrete,
+        V::Continuous,
+    ];
+    let mut settable_pairs = 0;
+    for c in causalities {
+        for v in variabilities {
+            let expected: &[State] = match (c, v) {
+                (_, V::Constant) => &[],
+                (C::Input, _) => &any_set,
+                (C::Parameter, V::Tunable) => &any_set,
+                // Fixed, and the combinations FMI 2.0 does not allow, treated as fixed.
+                (C::Parameter, _) => &until_init,
+                _ => &[],
+            };
+            settable_pairs += !expected.is_empty() as usize;
+            let mask = crate::instance::allowed::settable_in(c, v);
+            for s in every_state {
+                assert_eq!(
+                    mask & s as u8 != 0,
+                    expected.contains(&s),
+                    "{c:?} {v:?} in {s:?}"
+                );
+            }
+        }
+    }
+    assert_eq!(
+        settable_pairs, 8,
+        "inputs and parameters, each of 4 variabilities"
+    );
+}
