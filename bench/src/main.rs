@@ -52,7 +52,8 @@ struct Args {
     /// Internal: execute this plan JSON once and print the peak RSS (memory section).
     #[arg(long, hide = true)]
     child_plan: Option<PathBuf>,
-    /// Internal: --child-plan writes no MCAP (for profiling the master alone).
+    /// Internal: --child-plan runs the plan with `log none` (the bench's no-MCAP row; for
+    /// profiling the master alone).
     #[arg(long, hide = true)]
     child_no_mcap: bool,
     /// Write the paper_realistic plan the bench times (JSON) to this file and exit (for
@@ -195,8 +196,7 @@ fn real_main() -> Result<()> {
     let args = Args::parse();
     let scratch = args.scratch.clone().unwrap_or_else(std::env::temp_dir);
     if let Some(plan) = &args.child_plan {
-        let out = (!args.child_no_mcap).then_some(scratch.as_path());
-        return child(plan, args.child_jobs, out);
+        return child(plan, args.child_jobs, &scratch, args.child_no_mcap);
     }
     let ws = workspace();
     let fmu_dir = args
@@ -940,10 +940,14 @@ fn sweep(
 }
 
 /// Execute one plan in this process (child side of the memory section).
-fn child(plan_path: &Path, jobs: usize, scratch: Option<&Path>) -> Result<()> {
+fn child(plan_path: &Path, jobs: usize, scratch: &Path, log_none: bool) -> Result<()> {
     let text = std::fs::read_to_string(plan_path)?;
-    let plan = dipc_plan::Plan::from_json(&text)?;
-    let t = exp::time_execute(&plan, jobs, scratch)?;
+    let mut plan = dipc_plan::Plan::from_json(&text)?;
+    if log_none {
+        plan = plans::log_none(plan);
+    }
+    let out = (!log_none).then_some(scratch);
+    let t = exp::time_execute(&plan, jobs, out)?;
     let hwm = exp::peak_rss_kib().context("no VmHWM in /proc/self/status")?;
     println!(
         "VMHWM_KIB={hwm} STEPS={} FAILED={}",

@@ -242,8 +242,6 @@ pub fn single_run(mut plan: Plan, prefer: &str) -> Plan {
     plan
 }
 
-/// `plan` shortened (or lengthened) to `stop` seconds; events past the new stop are dropped so
-/// the plan stays valid.
 /// `plan` with `log none`: no MCAP file and no logged rows; the runner reads only what the
 /// connections and metrics use. Goal 2 and goal 3 of issue 17 compare against this run.
 pub fn log_none(mut plan: Plan) -> Plan {
@@ -251,6 +249,8 @@ pub fn log_none(mut plan: Plan) -> Plan {
     plan
 }
 
+/// `plan` shortened (or lengthened) to `stop` seconds; events past the new stop are dropped so
+/// the plan stays valid.
 pub fn with_stop(mut plan: Plan, stop: f64) -> Plan {
     plan.simulation.stop = plan.simulation.start + stop;
     let end = plan.simulation.stop;

@@ -13,7 +13,7 @@
 //! - [`Column::with_capacity`] keeps every value of the run (a full column refuses more);
 //! - [`Column::ring`] keeps a window of `capacity` values that slides as the reader
 //!   [`Column::release`]s them: memory independent of the run length. When the reader is a
-//!   whole ring behind, [`Column::push`] waits for it (spins, then yields the CPU) — the writer
+//!   whole ring behind, [`Column::push`] and [`Column::push_row`] wait for it (spins, then yields the CPU) — the writer
 //!   sets the pace then anyway, and neither dropping values (holes in the MCAP) nor growing
 //!   (memory that follows the lag, allocation in the loop) is acceptable. A reader that stops
 //!   ([`Column::close`], e.g. on an I/O error) ends every wait; values are then overwritten;
@@ -351,6 +351,16 @@ mod tests {
     use super::*;
     use std::sync::Arc;
 
+    /// Closes the column when the reader thread ends, also by a failed assertion: a ring's
+    /// writer waiting for room then stops waiting, and the test fails instead of hanging.
+    struct CloseOnDrop(Arc<Column>);
+
+    impl Drop for CloseOnDrop {
+        fn drop(&mut self) {
+            self.0.close();
+        }
+    }
+
     #[test]
     fn push_until_full_then_refuse() {
         let c = Column::with_capacity(3).unwrap();
@@ -400,6 +410,7 @@ mod tests {
         let reader = {
             let c = Arc::clone(&c);
             std::thread::spawn(move || {
+                let _close = CloseOnDrop(Arc::clone(&c));
                 let mut seen = 0;
                 while seen < N {
                     let n = c.len();
@@ -432,10 +443,12 @@ mod tests {
         let reader = {
             let c = Arc::clone(&c);
             std::thread::spawn(move || {
+                let _close = CloseOnDrop(Arc::clone(&c));
                 let mut seen = 0;
                 while seen < ROWS * W {
                     let n = c.len();
                     assert_eq!(n % W, 0, "a reader never sees part of a row");
+                    assert!(n - seen <= c.capacity(), "never more than a ring ahead");
                     for (i, x) in c.range(seen..n).enumerate() {
                         assert_eq!(x, (seen + i) as f64);
                     }

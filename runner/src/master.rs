@@ -884,7 +884,7 @@ impl Prepared {
             &self.targets_of[i]
         } else {
             self.set_links(i);
-            &self.step_targets.other[i]
+            &self.step_targets[i].other
         };
         let ins = &mut self.ins[i];
         for &ti in general {
@@ -1079,7 +1079,7 @@ pub fn simulate_recycling(
     p.trace_capacity.check(trace_memory_limit(), retention)?;
     p.trace_capacity.reserve(&mut p.trace, retention)?;
     p.record_rows = retention != Retention::Discard || p.trace_capacity.logged_strings > 0;
-    // Once `record_rows` is known: a target whose samples are recorded stays on the general path.
+    // Once `record_rows` is known: whether each link records its samples.
     p.split_step_targets();
     on_start(&p.trace);
     let mut insts: Vec<Instance> = Vec::with_capacity(p.names.len());

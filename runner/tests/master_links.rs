@@ -92,8 +92,8 @@ fn run_plan(plan: &Plan, keep_traces: bool) -> PlanReport {
 
 #[test]
 fn a_plain_connection_from_the_table_equals_the_same_connection_on_the_general_path() {
-    // `log none`: nothing is recorded, so `plain` and `noisy` come from the table; `added` has
-    // a stimulus added and takes the general path.
+    // `plain` and `noisy` come from the table; `added` has a stimulus added and takes the
+    // general path.
     let r = &run(LogOutput::None).runs[0];
     let m = |name: &str| r.metric(name).unwrap();
     for k in ["rmse", "max"] {
@@ -109,7 +109,7 @@ fn a_plain_connection_from_the_table_equals_the_same_connection_on_the_general_p
 }
 
 #[test]
-fn a_noisy_connection_from_the_table_equals_the_recorded_one_on_the_general_path() {
+fn recording_a_noisy_connections_samples_changes_no_metric() {
     // With MCAP the noisy connection's samples are recorded; without, they are not. Every
     // metric, bit for bit.
     let (logged, bare) = (run(LogOutput::Mcap), run(LogOutput::None));

@@ -92,10 +92,10 @@ pub fn write_fmu(out: &Path, contents: &FmuContents<'_>) -> Result<(), PackageEr
         zip.write_all(contents.model_description_xml.as_bytes())
             .map_err(io)?;
         // The linux64 binary is stored, not deflated: an importer on Linux (dipc, fmpy,
-        // libcosim) unpacks it at every load, and inflating ~0.8 MB cost ~4 ms of a 10 ms
-        // load here; the archive grows by ~0.4 MB. Store (0) and deflate (8) are the two
-        // methods every zip reader supports. The DLL stays deflated: it is the larger file, and
-        // dipc's importer unpacks only its own platform's binary.
+        // libcosim) unpacks it at every load, and inflating ~1 MB cost ~4 ms of a 10 ms load
+        // here; the archives grow by 0.24 (plant) and 0.45 MB (controller). Store (0) and
+        // deflate (8) are the two methods every zip reader supports. The DLL stays deflated: it
+        // is the larger file, and dipc's importer unpacks only its own platform's binary.
         zip.start_file(
             format!("binaries/linux64/{id}.so"),
             opts.compression_method(zip::CompressionMethod::Stored)

@@ -1026,6 +1026,11 @@ fn package_adds_the_win64_dll_and_refuses_a_binary_of_the_wrong_platform() {
     .unwrap();
     assert_eq!(bytes, b"MZ fake");
     assert_eq!(zip.len(), 4);
+    // Only the linux64 binary is stored; the DLL stays deflated.
+    assert_eq!(
+        zip.by_name("binaries/win64/Toy.dll").unwrap().compression(),
+        zip::CompressionMethod::Deflated
+    );
     // Swapped binaries: each is refused for the platform it would be stored under.
     for (linux, win) in [(&dll, &dll), (&so, &so)] {
         let r = crate::package::write_fmu(&out, &contents(linux, Some(win)));
@@ -1104,18 +1109,25 @@ fn settable_in_states_the_fmi_2_0_rule_for_every_causality_and_variability() {
         V::Discrete,
         V::Continuous,
     ];
-    let mut settable_pairs = 0;
+    // The settable kinds, row by row; every other pair (constants, outputs, locals,
+    // calculated parameters, the independent variable) is never settable. FMI 2.0 allows only
+    // fixed and tunable parameters; the kit treats a parameter of another variability as fixed.
+    let settable: [((C, V), &[State]); 8] = [
+        ((C::Input, V::Fixed), &any_set),
+        ((C::Input, V::Tunable), &any_set),
+        ((C::Input, V::Discrete), &any_set),
+        ((C::Input, V::Continuous), &any_set),
+        ((C::Parameter, V::Tunable), &any_set),
+        ((C::Parameter, V::Fixed), &until_init),
+        ((C::Parameter, V::Discrete), &until_init),
+        ((C::Parameter, V::Continuous), &until_init),
+    ];
     for c in causalities {
         for v in variabilities {
-            let expected: &[State] = match (c, v) {
-                (_, V::Constant) => &[],
-                (C::Input, _) => &any_set,
-                (C::Parameter, V::Tunable) => &any_set,
-                // Fixed, and the combinations FMI 2.0 does not allow, treated as fixed.
-                (C::Parameter, _) => &until_init,
-                _ => &[],
-            };
-            settable_pairs += !expected.is_empty() as usize;
+            let expected: &[State] = settable
+                .iter()
+                .find(|(pair, _)| *pair == (c, v))
+                .map_or(&[], |(_, states)| states);
             let mask = crate::instance::allowed::settable_in(c, v);
             for s in every_state {
                 assert_eq!(
@@ -1126,8 +1138,4 @@ fn settable_in_states_the_fmi_2_0_rule_for_every_causality_and_variability() {
             }
         }
     }
-    assert_eq!(
-        settable_pairs, 8,
-        "inputs and parameters, each of 4 variabilities"
-    );
 }

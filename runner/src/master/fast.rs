@@ -9,8 +9,7 @@
 
 use super::{Drive, Kind, Prepared};
 
-/// One plain Real connection: the input's slot, the source's Real slot, gain, offset, noise,
-/// and the stimulus trace its samples go to (when the run records them).
+/// One plain Real connection: the input's slot, the source's Real slot, gain, offset, noise.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct RealLink {
     slot: usize,
@@ -19,25 +18,44 @@ pub(super) struct RealLink {
     gain: f64,
     offset: f64,
     noise: Option<usize>,
-    record: Option<usize>,
 }
 
-/// Per instance: the plain Real connections, and the indices of every other target.
+/// A noisy plain Real connection whose samples the run records (every MCAP run): as
+/// [`RealLink`], plus the stimulus trace its noise and applied values go to.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RecordedLink {
+    slot: usize,
+    src_inst: usize,
+    src_idx: usize,
+    gain: f64,
+    offset: f64,
+    noise: usize,
+    record: usize,
+}
+
+/// Per instance ([`InstanceTargets`]).
+pub(super) type StepTargets = Vec<InstanceTargets>;
+
+/// One instance's input targets: the plain Real connections, unrecorded and recorded (two
+/// tables, so that a run that records nothing runs the plain loop alone), and the indices of
+/// every other target.
 #[derive(Debug, Default)]
-pub(super) struct StepTargets {
-    pub(super) links: Vec<Vec<RealLink>>,
-    pub(super) other: Vec<Vec<usize>>,
+pub(super) struct InstanceTargets {
+    links: Vec<RealLink>,
+    recorded: Vec<RecordedLink>,
+    pub(super) other: Vec<usize>,
 }
 
 impl Prepared {
     /// Split the targets for the step loop (after `record_rows` is known: whether a link
     /// records its samples).
     pub(super) fn split_step_targets(&mut self) {
-        let mut split = StepTargets::default();
+        let mut split = StepTargets::new();
         for of in &self.targets_of {
-            let (mut links, mut other) = (Vec::new(), Vec::new());
+            let (mut links, mut recorded, mut other) = (Vec::new(), Vec::new(), Vec::new());
             for &ti in of {
                 let t = &self.targets[ti];
+                let record = t.record.filter(|_| self.record_rows);
                 match t.drive {
                     Drive::Connection {
                         src,
@@ -45,21 +63,37 @@ impl Prepared {
                         offset,
                         noise,
                     } if t.kind == Kind::Real && src.kind == Kind::Real && t.adds.is_empty() => {
-                        links.push(RealLink {
-                            slot: t.slot,
-                            src_inst: src.inst,
-                            src_idx: src.idx,
-                            gain,
-                            offset,
-                            noise,
-                            record: t.record.filter(|_| self.record_rows),
-                        })
+                        match (record, noise) {
+                            (None, noise) => links.push(RealLink {
+                                slot: t.slot,
+                                src_inst: src.inst,
+                                src_idx: src.idx,
+                                gain,
+                                offset,
+                                noise,
+                            }),
+                            (Some(record), Some(noise)) => recorded.push(RecordedLink {
+                                slot: t.slot,
+                                src_inst: src.inst,
+                                src_idx: src.idx,
+                                gain,
+                                offset,
+                                noise,
+                                record,
+                            }),
+                            // Only noisy links are recorded; were another one, the general
+                            // path would handle it.
+                            (Some(_), None) => other.push(ti),
+                        }
                     }
                     _ => other.push(ti),
                 }
             }
-            split.links.push(links);
-            split.other.push(other);
+            split.push(InstanceTargets {
+                links,
+                recorded,
+                other,
+            });
         }
         self.step_targets = split;
     }
@@ -69,23 +103,25 @@ impl Prepared {
     #[inline(always)]
     pub(super) fn set_links(&mut self, i: usize) {
         let ins = &mut self.ins[i];
-        for l in &self.step_targets.links[i] {
+        let targets = &self.step_targets[i];
+        for l in &targets.links {
             let y = self.outs[l.src_inst].r_val[l.src_idx];
-            // As `target_value`: (gain·y + offset) + noise; the random part is the noise.
-            let (u, random) = match l.noise {
-                Some(n) => {
-                    let w = self.noise_samples[n];
-                    ((l.gain * y + l.offset) + w, w)
-                }
-                None => (l.gain * y + l.offset, 0.0),
+            // As `target_value`: (gain·y + offset) + noise.
+            ins.r_val[l.slot] = match l.noise {
+                Some(n) => (l.gain * y + l.offset) + self.noise_samples[n],
+                None => l.gain * y + l.offset,
             };
+        }
+        for l in &targets.recorded {
+            let y = self.outs[l.src_inst].r_val[l.src_idx];
+            // As `target_value`: the random part is the noise.
+            let w = self.noise_samples[l.noise];
+            let u = (l.gain * y + l.offset) + w;
             ins.r_val[l.slot] = u;
-            if let Some(r) = l.record {
-                // Capacity is the step count: a full column cannot happen here.
-                let st = &self.trace.stimuli[r];
-                let pushed = st.values.push(random) & st.applied.push(u);
-                debug_assert!(pushed, "stimulus columns sized for the run");
-            }
+            // Capacity is the step count: a full column cannot happen here.
+            let st = &self.trace.stimuli[l.record];
+            let pushed = st.values.push(w) & st.applied.push(u);
+            debug_assert!(pushed, "stimulus columns sized for the run");
         }
     }
 }
