@@ -39,20 +39,20 @@ pub enum State {
 }
 
 impl State {
+    /// Every state, in the order of their bits.
+    pub(crate) const ALL: [State; 8] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::StepCanceled,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
+
     pub(crate) fn from_u8(v: u8) -> Option<State> {
-        use State::*;
-        [
-            Instantiated,
-            InitializationMode,
-            StepComplete,
-            StepFailed,
-            StepCanceled,
-            Terminated,
-            Error,
-            Fatal,
-        ]
-        .into_iter()
-        .find(|s| *s as u8 == v)
+        State::ALL.into_iter().find(|s| *s as u8 == v)
     }
 }
 

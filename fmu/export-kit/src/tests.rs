@@ -1084,16 +1084,6 @@ fn settable_in_states_the_fmi_2_0_rule_for_every_causality_and_variability() {
     // kind: (kind, the states in which it may be set).
     let any_set = [Instantiated, InitializationMode, StepComplete];
     let until_init = [Instantiated, InitializationMode];
-    let every_state = [
-        Instantiated,
-        InitializationMode,
-        StepComplete,
-        StepFailed,
-        StepCanceled,
-        Terminated,
-        Error,
-        Fatal,
-    ];
     let causalities = [
         C::Parameter,
         C::CalculatedParameter,
@@ -1129,7 +1119,7 @@ fn settable_in_states_the_fmi_2_0_rule_for_every_causality_and_variability() {
                 .find(|(pair, _)| *pair == (c, v))
                 .map_or(&[], |(_, states)| states);
             let mask = crate::instance::allowed::settable_in(c, v);
-            for s in every_state {
+            for s in State::ALL {
                 assert_eq!(
                     mask & s as u8 != 0,
                     expected.contains(&s),

@@ -7,28 +7,38 @@
 //! match on its drive, a stimulus loop and the recording test for each of them at every step.
 //! The arithmetic is the general path's, in the same order: the same bits.
 
-use super::{Drive, Kind, Prepared};
+use super::{Drive, IoBuf, Kind, Prepared};
 
-/// One plain Real connection: the input's slot, the source's Real slot, gain, offset, noise.
+/// `gain·y + offset` from a source's Real slot into an input's slot.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct RealLink {
+struct Affine {
     slot: usize,
     src_inst: usize,
     src_idx: usize,
     gain: f64,
     offset: f64,
+}
+
+impl Affine {
+    /// `gain·y + offset` with the source's current value `y`.
+    #[inline(always)]
+    fn value(&self, outs: &[IoBuf]) -> f64 {
+        self.gain * outs[self.src_inst].r_val[self.src_idx] + self.offset
+    }
+}
+
+/// One plain Real connection, with its noise source if it has one.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RealLink {
+    to: Affine,
     noise: Option<usize>,
 }
 
-/// A noisy plain Real connection whose samples the run records (every MCAP run): as
-/// [`RealLink`], plus the stimulus trace its noise and applied values go to.
+/// A noisy plain Real connection whose samples the run records (every MCAP run): its noise
+/// source and the stimulus trace its noise and applied values go to.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct RecordedLink {
-    slot: usize,
-    src_inst: usize,
-    src_idx: usize,
-    gain: f64,
-    offset: f64,
+    to: Affine,
     noise: usize,
     record: usize,
 }
@@ -63,24 +73,18 @@ impl Prepared {
                         offset,
                         noise,
                     } if t.kind == Kind::Real && src.kind == Kind::Real && t.adds.is_empty() => {
+                        let to = Affine {
+                            slot: t.slot,
+                            src_inst: src.inst,
+                            src_idx: src.idx,
+                            gain,
+                            offset,
+                        };
                         match (record, noise) {
-                            (None, noise) => links.push(RealLink {
-                                slot: t.slot,
-                                src_inst: src.inst,
-                                src_idx: src.idx,
-                                gain,
-                                offset,
-                                noise,
-                            }),
-                            (Some(record), Some(noise)) => recorded.push(RecordedLink {
-                                slot: t.slot,
-                                src_inst: src.inst,
-                                src_idx: src.idx,
-                                gain,
-                                offset,
-                                noise,
-                                record,
-                            }),
+                            (None, noise) => links.push(RealLink { to, noise }),
+                            (Some(record), Some(noise)) => {
+                                recorded.push(RecordedLink { to, noise, record })
+                            }
                             // Only noisy links are recorded; were another one, the general
                             // path would handle it.
                             (Some(_), None) => other.push(ti),
@@ -104,20 +108,19 @@ impl Prepared {
     pub(super) fn set_links(&mut self, i: usize) {
         let ins = &mut self.ins[i];
         let targets = &self.step_targets[i];
+        let outs = &self.outs;
         for l in &targets.links {
-            let y = self.outs[l.src_inst].r_val[l.src_idx];
             // As `target_value`: (gain·y + offset) + noise.
-            ins.r_val[l.slot] = match l.noise {
-                Some(n) => (l.gain * y + l.offset) + self.noise_samples[n],
-                None => l.gain * y + l.offset,
+            ins.r_val[l.to.slot] = match l.noise {
+                Some(n) => l.to.value(outs) + self.noise_samples[n],
+                None => l.to.value(outs),
             };
         }
         for l in &targets.recorded {
-            let y = self.outs[l.src_inst].r_val[l.src_idx];
             // As `target_value`: the random part is the noise.
             let w = self.noise_samples[l.noise];
-            let u = (l.gain * y + l.offset) + w;
-            ins.r_val[l.slot] = u;
+            let u = l.to.value(outs) + w;
+            ins.r_val[l.to.slot] = u;
             // Capacity is the step count: a full column cannot happen here.
             let st = &self.trace.stimuli[l.record];
             let pushed = st.values.push(w) & st.applied.push(u);
