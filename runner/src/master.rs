@@ -429,8 +429,8 @@ struct Prepared {
     /// log can still run out of room and say so), so that such a run does not spend its steps
     /// pushing rows into columns that drop them.
     record_rows: bool,
-    /// The targets as the step loop sets them ([`fast::StepTargets`], split again whenever
-    /// `record_rows` changes).
+    /// The targets as the step loop sets them ([`fast::StepTargets`], split once `record_rows`
+    /// is known).
     step_targets: fast::StepTargets,
 }
 

@@ -828,7 +828,8 @@ impl<M: Model> Instance<M> {
     #[inline]
     pub(crate) fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
         const F: &str = "fmi2DoStep";
-        // (`log_call`, with the arguments built only when the category is on.)
+        // `log_call` by hand: through the call, the `format_args!` is built at every step even
+        // with the category off (+9 instructions per plant step, callgrind); here only when on.
         if self.category_on(CAT_CALLS) {
             self.log_call_text(
                 F,

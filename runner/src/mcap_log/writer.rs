@@ -413,11 +413,9 @@ impl<W: Write> McapWriter<W> {
         };
         let chunk_start_offset = self.position;
         serialize(&mut self.body, &header)?;
-        let mut framing = Vec::with_capacity(9 + self.body.len());
-        framing.push(op::CHUNK);
-        framing.extend_from_slice(&((self.body.len() + data.len()) as u64).to_le_bytes());
-        framing.extend_from_slice(&self.body);
-        self.emit(&framing)?;
+        // The record's body is the header and the (compressed) records after it.
+        self.emit_head(op::CHUNK, self.body.len() + data.len())?;
+        self.emit_body_bytes()?;
         self.emit(&data)?;
         let chunk_length = self.position - chunk_start_offset;
         // Give the buffer back for the next chunk.
@@ -485,16 +483,26 @@ impl<W: Write> McapWriter<W> {
         Ok(())
     }
 
-    /// Write the record whose body is in `self.body`.
-    fn emit_body(&mut self, op: u8) -> McapResult<()> {
+    /// Write a record's opcode and body length.
+    fn emit_head(&mut self, op: u8, body_len: usize) -> McapResult<()> {
         let mut head = [0u8; 9];
         head[0] = op;
-        head[1..].copy_from_slice(&(self.body.len() as u64).to_le_bytes());
-        self.emit(&head)?;
+        head[1..].copy_from_slice(&(body_len as u64).to_le_bytes());
+        self.emit(&head)
+    }
+
+    /// Write the bytes in `self.body`.
+    fn emit_body_bytes(&mut self) -> McapResult<()> {
         let body = std::mem::take(&mut self.body);
         let r = self.emit(&body);
         self.body = body;
         r
+    }
+
+    /// Write the record whose body is in `self.body`.
+    fn emit_body(&mut self, op: u8) -> McapResult<()> {
+        self.emit_head(op, self.body.len())?;
+        self.emit_body_bytes()
     }
 
     /// Serialize and write a record outside a chunk.
