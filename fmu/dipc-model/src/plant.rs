@@ -262,9 +262,16 @@ pub fn integrate_from(
     let n = substeps.max(1);
     let dt = h / n as f64;
     let mut state: [f64; 6] = (*x).into();
-    state = rk4_at(b, g, &state, trig, force, dt);
-    for _ in 1..n {
-        state = rk4_arr(b, g, &state, force, dt);
+    // One RK4 body for every substep, the first with the given sines and cosines, later ones
+    // with those of their own start. (A separate first step, as before, held a second inlined
+    // copy of the RK4 body: 6.2 KiB of hot code instead of 3.5, in a closed loop whose hot code
+    // shares a 32 KiB instruction cache with the master and the other FMUs; docs/performance.md.)
+    let mut t = *trig;
+    for i in 0..n {
+        if i > 0 {
+            t = Trig::of(state[1], state[2]);
+        }
+        state = rk4_at(b, g, &state, &t, force, dt);
     }
     Vector6::from(state)
 }

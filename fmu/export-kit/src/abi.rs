@@ -24,6 +24,7 @@ use std::ffi::{c_char, CStr, CString};
 use std::io::Write as _;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+#[cold]
 fn stderr_line(msg: &str) {
     let _ = writeln!(std::io::stderr(), "{msg}");
 }

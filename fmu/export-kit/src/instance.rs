@@ -292,7 +292,11 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Log an error naming the instance and the function; returns `fmi2Error`.
+    /// Log an error naming the instance and the function; returns `fmi2Error`. Cold and out of
+    /// line: the compiler then moves every error branch of the per-step functions away from
+    /// their hot path, so that path takes fewer instruction-cache lines.
+    #[cold]
+    #[inline(never)]
     pub(crate) fn fail(&self, func: &str, msg: impl std::fmt::Display) -> fmi2Status {
         self.log(
             fmi2Status::fmi2Error,

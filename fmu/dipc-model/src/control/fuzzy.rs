@@ -236,7 +236,11 @@ fn firing_sets(mu: &[f64; 7]) -> ([usize; 7], usize) {
 
 /// `(∫T, ∫y T)` over `[lo, hi]` of the clipped triangle `T(y) = max(0, min(h, (y − a)/w,
 /// (b − y)/w))`: feet a and b, level h (capped at the peak (b − a)/2w), slopes ±1/w.
-#[inline(always)]
+///
+/// Out of line: [`Flc::centroid`] calls it from four places, and with four inlined copies the
+/// centroid was 2.6 KiB of hot code (1.9 KiB with this one), in a closed loop whose hot code
+/// shares a 32 KiB instruction cache with the master and the other FMUs (docs/performance.md).
+#[inline(never)]
 fn trapezoid(a: f64, b: f64, h: f64, w: f64, inv_w: f64, lo: f64, hi: f64) -> (f64, f64) {
     let h = h.min(0.5 * (b - a) * inv_w);
     if h <= 0.0 {
