@@ -1143,6 +1143,10 @@ pub fn simulate_recycling(
 
 /// Initialize, then step until the stop time, an interrupt, a failure (`Err`) or a termination
 /// request (`Ok(Some)`). `loop_start` is set when the step loop begins.
+///
+/// Initialization, which runs once, and the step loop of each algorithm are separate functions,
+/// so that the code run at every step is not spread among the rest: together they were one
+/// 16 KiB function of which a Gauss–Seidel step used ~2 KiB (docs/performance.md, "Session 7").
 #[allow(clippy::too_many_arguments)]
 fn run_instances(
     plan: &Plan,
@@ -1153,10 +1157,29 @@ fn run_instances(
     initialized: &mut bool,
     interrupted: &mut bool,
     loop_start: &mut Option<Instant>,
-    mut recycle: Option<&mut (dyn Recycle + '_)>,
+    recycle: Option<&mut (dyn Recycle + '_)>,
 ) -> Result<Option<Termination>, RunFailure> {
+    initialize_instances(plan, ctx, p, insts, initialized, recycle)?;
+    // The step loop: no allocation, no lock (see tests/no_alloc.rs).
+    *loop_start = Some(Instant::now());
+    match plan.simulation.algorithm {
+        Algorithm::GaussSeidel => step_loop::<false>(plan, ctx, p, insts, warnings, interrupted),
+        Algorithm::Jacobi => step_loop::<true>(plan, ctx, p, insts, warnings, interrupted),
+    }
+}
+
+/// Instantiate (or take reused instances), set the start values, initialize, and record point 0.
+#[inline(never)]
+fn initialize_instances(
+    plan: &Plan,
+    ctx: &RunContext<'_>,
+    p: &mut Prepared,
+    insts: &mut Vec<Instance>,
+    initialized: &mut bool,
+    mut recycle: Option<&mut (dyn Recycle + '_)>,
+) -> Result<(), RunFailure> {
     let sim = &plan.simulation;
-    let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
+    let start = sim.start;
     for (i, name) in p.names.iter().enumerate() {
         let inst = match recycle.as_deref_mut().and_then(|r| r.take(i, name)) {
             Some(reused) => reused,
@@ -1192,9 +1215,23 @@ fn run_instances(
         p.read_outputs(i, inst, start, start)?;
     }
     p.record_point(0);
+    Ok(())
+}
 
-    // The step loop: no allocation, no lock (see tests/no_alloc.rs).
-    *loop_start = Some(Instant::now());
+/// The steps from the start to the stop time, Gauss–Seidel (`JACOBI = false`: each instance
+/// sees the outputs its predecessors just computed) or Jacobi (all inputs set from the previous
+/// point, then every instance steps).
+#[inline(never)]
+fn step_loop<const JACOBI: bool>(
+    plan: &Plan,
+    ctx: &RunContext<'_>,
+    p: &mut Prepared,
+    insts: &mut [Instance],
+    warnings: &mut StepWarnings,
+    interrupted: &mut bool,
+) -> Result<Option<Termination>, RunFailure> {
+    let sim = &plan.simulation;
+    let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
     for k in 0..n {
         if ctx.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             *interrupted = true;
@@ -1210,34 +1247,31 @@ fn run_instances(
         // (the other instances finish their step), then the run ends. One that stopped short
         // ends the run at t_k at once.
         let mut ended: Option<Termination> = None;
-        match sim.algorithm {
-            Algorithm::GaussSeidel => {
-                for (i, inst) in insts.iter_mut().enumerate() {
-                    p.set_inputs(i, inst, true, false)?;
-                    if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
-                        if !e.step_completed {
-                            return Ok(Some(e));
-                        }
-                        ended.get_or_insert(e);
+        if JACOBI {
+            for (i, inst) in insts.iter_mut().enumerate() {
+                p.set_inputs(i, inst, true, false)?;
+            }
+            for (i, inst) in insts.iter_mut().enumerate() {
+                if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
+                    if !e.step_completed {
+                        return Ok(Some(e));
                     }
-                    p.read_outputs(i, inst, t, t_next)?;
+                    ended.get_or_insert(e);
                 }
             }
-            Algorithm::Jacobi => {
-                for (i, inst) in insts.iter_mut().enumerate() {
-                    p.set_inputs(i, inst, true, false)?;
-                }
-                for (i, inst) in insts.iter_mut().enumerate() {
-                    if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
-                        if !e.step_completed {
-                            return Ok(Some(e));
-                        }
-                        ended.get_or_insert(e);
+            for (i, inst) in insts.iter_mut().enumerate() {
+                p.read_outputs(i, inst, t, t_next)?;
+            }
+        } else {
+            for (i, inst) in insts.iter_mut().enumerate() {
+                p.set_inputs(i, inst, true, false)?;
+                if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
+                    if !e.step_completed {
+                        return Ok(Some(e));
                     }
+                    ended.get_or_insert(e);
                 }
-                for (i, inst) in insts.iter_mut().enumerate() {
-                    p.read_outputs(i, inst, t, t_next)?;
-                }
+                p.read_outputs(i, inst, t, t_next)?;
             }
         }
         p.record_point(k + 1);
