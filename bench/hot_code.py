@@ -13,6 +13,8 @@ reads the per-instruction counts of
         target/profiling/dipc-bench --child-plan PLAN.json --child-no-mcap
 
 Usage: hot_code.py OUT [threshold]   (threshold: executions, e.g. half the run's steps)
+
+callgrind writes addresses in absolute form only with --compress-pos=no, as above.
 """
 import collections
 import re
@@ -23,10 +25,19 @@ def hot_lines(path, threshold):
     """{(binary, line): executions} and {(binary, function): set of lines}, hot lines only."""
     ob = fn = None
     after_calls = False
+    instr_col = ir_col = None  # from the `positions:` and `events:` headers
     count = collections.defaultdict(int)
     per_fn = collections.defaultdict(set)
     for line in open(path):
-        if line.startswith("ob="):
+        if line.startswith("positions:"):
+            positions = line.split()[1:]
+            if "instr" not in positions:
+                sys.exit("hot_code.py: run callgrind with --dump-instr=yes")
+            instr_col = positions.index("instr")
+        elif line.startswith("events:"):
+            events = line.split()[1:]
+            ir_col = len(positions) + events.index("Ir")
+        elif line.startswith("ob="):
             ob = re.sub(r"/tmp/dipc-fmu-\w+/", "", line[3:].strip())
         elif line.startswith("fn="):
             fn = line[3:].strip()
@@ -36,11 +47,12 @@ def hot_lines(path, threshold):
             if after_calls:
                 after_calls = False
                 continue
-            addr, _, ir = line.split()[:3]
-            key = (ob, int(addr, 16) >> 6)
-            count[key] = max(count[key], int(ir))
-            if int(ir) >= threshold:
-                per_fn[(ob, fn)].add(key[1])
+            fields = line.split()
+            addr, ir = int(fields[instr_col], 16), int(fields[ir_col])
+            key = (ob or "?", addr >> 6)
+            count[key] = max(count[key], ir)
+            if ir >= threshold:
+                per_fn[(ob or "?", fn)].add(key[1])
     return {k: v for k, v in count.items() if v >= threshold}, per_fn
 
 
@@ -48,6 +60,8 @@ def main():
     path = sys.argv[1]
     threshold = int(sys.argv[2]) if len(sys.argv) > 2 else 1
     hot, per_fn = hot_lines(path, threshold)
+    if not hot:
+        sys.exit(f"hot_code.py: no line executed {threshold} times (was collection on?)")
     print(f"{len(hot)} hot lines = {len(hot) * 64 / 1024:.1f} KiB")
     for ob, n in collections.Counter(k[0] for k in hot).most_common():
         print(f"  {n * 64 / 1024:6.1f} KiB  {ob}")

@@ -1147,7 +1147,9 @@ pub fn simulate_recycling(
 /// Initialization, which runs once, and the step loop of each algorithm are separate functions,
 /// so that the code run at every step is not spread among the rest: together they were one
 /// 16 KiB function of which a Gauss–Seidel step used ~2 KiB (docs/performance.md, "Session 7").
+/// Out of line: the profiling commands of docs/performance.md collect inside this function.
 #[allow(clippy::too_many_arguments)]
+#[inline(never)]
 fn run_instances(
     plan: &Plan,
     ctx: &RunContext<'_>,
