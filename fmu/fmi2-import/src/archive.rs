@@ -70,13 +70,24 @@ fn sha256_hex(bytes: &[u8]) -> String {
 /// The platform directory of the binaries this importer loads (`instance.rs` loads from it).
 pub(crate) const PLATFORM: &str = "linux64";
 
-/// `binaries/<platform>/…` for a platform other than [`PLATFORM`].
-fn is_foreign_binary(rel: &Path) -> bool {
+/// An entry nothing in a run reads: `binaries/<platform>/…` for a platform other than
+/// [`PLATFORM`], and the archive's `documentation/` and `sources/` (for people and for source
+/// builds; an FMU reaches its files through `resources/`, and this importer reads
+/// `modelDescription.xml` from the archive). Such entries are checked like every other but not
+/// written: they are often most of an archive (a win64 DLL beside the .so), and on a disk
+/// filesystem every directory and file costs a metadata write when unpacked and again when
+/// removed (~0.3–0.5 ms each on this project's ext4 VM, `strace -T`).
+fn is_not_needed_to_run(rel: &Path) -> bool {
     let mut c = rel.components();
-    c.next() == Some(Component::Normal("binaries".as_ref()))
-        && c.next()
-            .is_some_and(|p| p != Component::Normal(PLATFORM.as_ref()))
-        && c.next().is_some()
+    match c.next() {
+        Some(Component::Normal(top)) if top == "binaries" => {
+            c.next()
+                .is_some_and(|p| p != Component::Normal(PLATFORM.as_ref()))
+                && c.next().is_some()
+        }
+        Some(Component::Normal(top)) => top == "documentation" || top == "sources",
+        _ => false,
+    }
 }
 
 /// Check an entry name and turn it into a relative path that stays inside the target dir.
@@ -237,13 +248,12 @@ pub fn unpack_in(
             path: parent.to_path_buf(),
             source: e,
         })?;
-    // Pass 2: write, counting actual bytes against the same limit. The binaries of other
-    // platforms are checked above but not written: nothing here loads them, and they are
-    // often most of the archive (a win64 DLL beside the .so), so a sweep's one load costs less.
+    // Pass 2: write, counting actual bytes against the same limit; what no run reads is
+    // checked above but not written (`is_not_needed_to_run`).
     let mut written: u64 = 0;
     let mut buf = vec![0u8; 64 * 1024];
     for (i, (rel, is_dir)) in plan.iter().enumerate() {
-        if is_foreign_binary(rel) {
+        if is_not_needed_to_run(rel) {
             continue;
         }
         let target = dir.path().join(rel);
@@ -304,7 +314,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn another_platforms_binary_is_checked_but_not_written() {
+    fn what_no_run_reads_is_checked_but_not_written() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("M.fmu");
         let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -321,6 +331,8 @@ mod tests {
             ("binaries/linux64/M.so", b"so".as_slice()),
             ("binaries/win64/M.dll", b"dll".as_slice()),
             ("resources/data.txt", b"data".as_slice()),
+            ("documentation/index.html", b"doc".as_slice()),
+            ("sources/M.c", b"c".as_slice()),
         ] {
             z.start_file(name, opts).unwrap();
             z.write_all(data).unwrap();
@@ -335,8 +347,11 @@ mod tests {
             std::fs::read(u.dir().join("resources/data.txt")).unwrap(),
             b"data"
         );
+        assert!(u.dir().join("modelDescription.xml").exists());
         assert!(!u.dir().join("binaries/win64").exists());
-        // Still counted against the limits: 2 + 3 + 4 bytes plus the XML.
+        assert!(!u.dir().join("documentation").exists());
+        assert!(!u.dir().join("sources").exists());
+        // Still counted against the limits: 2 + 3 + 4 + 3 + 1 bytes plus the XML.
         let tight = ExtractLimits {
             max_total_bytes: xml.len() as u64 + 8,
             ..Default::default()
@@ -348,23 +363,28 @@ mod tests {
     }
 
     #[test]
-    fn only_the_binaries_of_other_platforms_are_foreign() {
+    fn other_platforms_binaries_documentation_and_sources_are_not_unpacked() {
         for p in [
             "binaries/win64/M.dll",
             "binaries/darwin64/M.dylib",
             "binaries/win64/sub/x",
+            "documentation/index.html",
+            "documentation",
+            "sources/model.c",
         ] {
-            assert!(is_foreign_binary(Path::new(p)), "{p}");
+            assert!(is_not_needed_to_run(Path::new(p)), "{p}");
         }
         for p in [
             "binaries/linux64/M.so",
             "binaries/linux64/libdep.so",
             "binaries/win64",
             "resources/binaries/win64/x",
+            "resources/documentation/table.csv",
+            "resources/sources",
             "modelDescription.xml",
-            "documentation/index.html",
+            "documentationX/a",
         ] {
-            assert!(!is_foreign_binary(Path::new(p)), "{p}");
+            assert!(!is_not_needed_to_run(Path::new(p)), "{p}");
         }
     }
 
