@@ -356,7 +356,7 @@ fn once_per_process(fmu: &Fmu) -> bool {
 /// Load each distinct FMU file of the plan once; instances of the same file share the binary.
 /// An FMU that can be instantiated only once per process must serve a single instance.
 ///
-/// The distinct files are loaded in parallel on rayon's pool (unzipping, hashing and writing
+/// The distinct files are loaded in parallel ([`on_own_threads`]: unzipping, hashing and writing
 /// the binary are most of a run's setup; the dynamic loader serializes only the `dlopen`s), and
 /// a failure is reported for the first failing file in plan order, as a sequential load would.
 pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
@@ -367,13 +367,8 @@ pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
             distinct.push((&inst.fmu, &inst.name));
         }
     }
-    let open = |path: &str| Fmu::open(Path::new(path));
-    let opened: Vec<Result<Fmu, ImportError>> = if distinct.len() < 2 {
-        distinct.iter().map(|(p, _)| open(p)).collect()
-    } else {
-        use rayon::prelude::*;
-        distinct.par_iter().map(|(p, _)| open(p)).collect()
-    };
+    let opened: Vec<Result<Fmu, ImportError>> =
+        on_own_threads(distinct.clone(), |(path, _)| Fmu::open(Path::new(path)));
     let mut by_path: BTreeMap<&str, Fmu> = BTreeMap::new();
     for ((path, first_user), r) in distinct.iter().zip(opened) {
         let f = r.map_err(|e| ExecError::Import {
@@ -456,7 +451,7 @@ pub fn execute(
 }
 
 /// Drop loaded FMUs, the distinct files in parallel like [`load_fmus`] (each `dlclose`s its
-/// binary and removes its unpacked directory, ~1 ms apiece).
+/// binary and removes its unpacked directory, ~0.5 ms apiece).
 pub fn unload_fmus(fmus: BTreeMap<String, Fmu>) {
     // Instances of one file share its `Fmu`: what is left after the map is one per file.
     let mut distinct: Vec<Fmu> = Vec::new();
@@ -465,11 +460,46 @@ pub fn unload_fmus(fmus: BTreeMap<String, Fmu>) {
             distinct.push(f);
         }
     }
-    if distinct.len() < 2 {
-        return;
+    on_own_threads(distinct, drop);
+}
+
+/// `f` applied to each item, in parallel on at most one thread per core (the first share on the
+/// calling thread, the others on scoped threads started for the call); the results in the
+/// items' order. A panic in `f` is re-raised here.
+///
+/// For the few, millisecond-long tasks of loading and unloading FMUs, not rayon's global pool:
+/// once its workers have gone to sleep (during any run longer than a few milliseconds), handing
+/// them work woke them later than the work took. On the bench VM two 1 ms tasks after 100 ms of
+/// other work took 2.1 ms through `rayon::join` (no overlap at all) and 1.2 ms with a scoped
+/// thread, and `load_fmus` of the paper's two FMUs 4.7–4.9 ms instead of 3.1–3.3 ms.
+fn on_own_threads<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(items.len());
+    if threads <= 1 {
+        return items.into_iter().map(f).collect();
     }
-    use rayon::prelude::*;
-    distinct.into_par_iter().for_each(drop);
+    let share = items.len().div_ceil(threads);
+    let mut shares: Vec<Vec<T>> = Vec::with_capacity(threads);
+    let mut rest = items;
+    while rest.len() > share {
+        let tail = rest.split_off(share);
+        shares.push(std::mem::replace(&mut rest, tail));
+    }
+    shares.push(rest);
+    let f = &f;
+    std::thread::scope(|s| {
+        let mut shares = shares.into_iter();
+        let first = shares.next().expect("at least two shares");
+        let others: Vec<_> = shares
+            .map(|sh| s.spawn(move || sh.into_iter().map(f).collect::<Vec<R>>()))
+            .collect();
+        let mut out: Vec<R> = first.into_iter().map(f).collect();
+        for h in others {
+            out.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        }
+        out
+    })
 }
 
 /// The plan's content hash: `dipc_plan::hash::content_hash` with each FMU path replaced by the
@@ -912,4 +942,47 @@ fn evaluate_expectations(plan: &Plan, runs: &[RunReport]) -> Vec<ExpectationResu
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::on_own_threads;
+
+    #[test]
+    fn on_own_threads_keeps_the_items_order() {
+        for n in [0usize, 1, 2, 3, 5, 17] {
+            let items: Vec<usize> = (0..n).collect();
+            let got = on_own_threads(items, |i| 10 * i + 1);
+            assert_eq!(
+                got,
+                (0..n).map(|i| 10 * i + 1).collect::<Vec<_>>(),
+                "n = {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn on_own_threads_uses_more_than_the_calling_thread_when_there_are_cores() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let here = std::thread::current().id();
+        let ids = on_own_threads((0..4).collect(), |_| std::thread::current().id());
+        assert_eq!(ids[0], here, "the first share runs on the calling thread");
+        let elsewhere = ids.iter().filter(|id| **id != here).count();
+        if cores > 1 {
+            assert!(elsewhere > 0, "{cores} cores, yet every item ran here");
+        } else {
+            assert_eq!(elsewhere, 0);
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "item 3")]
+    fn on_own_threads_re_raises_a_panic_of_another_thread() {
+        on_own_threads((0..4).collect(), |i: i32| {
+            if i == 3 {
+                panic!("item 3");
+            }
+            i
+        });
+    }
 }
