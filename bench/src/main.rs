@@ -16,7 +16,7 @@ use clap::Parser;
 use dipc_bench::alloc::{self, CountingAlloc};
 use dipc_bench::direct::{self, InProcessLoop};
 use dipc_bench::exp::{self, ExecTiming};
-use dipc_bench::stats::{repeat, Summary};
+use dipc_bench::stats::{interleave, repeat, Summary};
 use dipc_bench::{fmu_step, peers, plans};
 use dipc_runner::mcap_log::{ChunkCompression, McapOptions, MessageEncoding};
 use fmi2_import::Fmu;
@@ -74,6 +74,8 @@ struct Budget {
     step_trials: usize,
     run_stop: f64,
     run_trials: usize,
+    /// Rounds of the interleaved runs behind goals 2 and 3 (MCAP, `log none`, in-process).
+    ratio_trials: usize,
     peer_stop: f64,
     peer_trials: usize,
     sweep_stop: f64,
@@ -92,6 +94,7 @@ impl Budget {
                 step_trials: 3,
                 run_stop: 20.0,
                 run_trials: 2,
+                ratio_trials: 2,
                 peer_stop: 2.0,
                 peer_trials: 1,
                 sweep_stop: 1.0,
@@ -106,6 +109,7 @@ impl Budget {
                 step_trials: 7,
                 run_stop: 120.0,
                 run_trials: 5,
+                ratio_trials: 9,
                 peer_stop: 10.0,
                 peer_trials: 3,
                 sweep_stop: 20.0,
@@ -426,6 +430,20 @@ fn rt_summary(timings: &[ExecTiming]) -> Summary {
     .expect("at least one timing")
 }
 
+/// One execution of a one-run `plan` (MCAP under `scratch`, none without), failing if the run
+/// did not complete.
+fn timed_run(plan: &dipc_plan::Plan, scratch: Option<&Path>) -> Result<ExecTiming> {
+    completed(plan, exp::time_execute(plan, 1, scratch)?)
+}
+
+/// `t`, or an error naming the first run of `plan` that did not complete.
+fn completed(plan: &dipc_plan::Plan, t: ExecTiming) -> Result<ExecTiming> {
+    if let Some((run, why)) = t.failed.first() {
+        bail!("run `{run}` of `{}` did not complete: {why}", plan.name);
+    }
+    Ok(t)
+}
+
 fn time_plan(
     plan: &dipc_plan::Plan,
     jobs: usize,
@@ -456,10 +474,7 @@ fn time_plan_reusing(
     let mut v = Vec::new();
     for _ in 0..trials {
         let t = exp::time_execute_reusing(plan, jobs, scratch, mcap, reuse)?;
-        if let Some((run, why)) = t.failed.first() {
-            bail!("run `{run}` of `{}` did not complete: {why}", plan.name);
-        }
-        v.push(t);
+        v.push(completed(plan, t)?);
     }
     Ok(v)
 }
@@ -476,8 +491,34 @@ fn closed_loop(
     let plan = plans::paper_realistic(plant_path, ctrl_path, b.run_stop, H, plans::LAW_FLQR);
     // Warm-up (page cache of the FMUs, first dlopen), then the timed trials.
     exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, Some(scratch))?;
-    let runner = time_plan(&plan, 1, b.run_trials, Some(scratch))?;
-    let rt = rt_summary(&runner);
+    // The three runs the goal ratios compare (full MCAP, `log none`, the in-process loop) are
+    // timed interleaved, one of each per round, so that their ratios compare the same moments of
+    // a noisy host (`stats::interleave`).
+    let bare_plan = plans::log_none(plan.clone());
+    let substeps = fmu_step::plant_substeps(&Fmu::open(plant_path)?, H)?;
+    let law = direct::law_of(plans::LAW_FLQR);
+    let mut runner: Vec<ExecTiming> = Vec::new();
+    let mut with_mcap = || -> Result<f64> {
+        let t = timed_run(&plan, Some(scratch))?;
+        let rt = t.realtime_factor();
+        runner.push(t);
+        Ok(rt)
+    };
+    let mut without_mcap = || -> Result<f64> { Ok(timed_run(&bare_plan, None)?.realtime_factor()) };
+    let mut in_process = || -> Result<f64> {
+        let mut l = InProcessLoop::new(law, b.run_stop, H, substeps)
+            .map_err(|e| anyhow::anyhow!("controller design: {e}"))?;
+        let t0 = std::time::Instant::now();
+        let out = l.run();
+        let wall = t0.elapsed().as_secs_f64();
+        std::hint::black_box(out);
+        Ok(out.steps as f64 * H / wall)
+    };
+    let [rt, bare, inproc] = interleave(
+        1,
+        b.ratio_trials,
+        [&mut with_mcap, &mut without_mcap, &mut in_process],
+    )?;
     r.row(
         &format!(
             "runner (dipc_runner::exec, {} s, MCAP) [sim s / wall s]",
@@ -521,12 +562,6 @@ fn closed_loop(
     }
 
     // Where the runner's time goes: the same plan with `log none`, and the FMU loading alone.
-    let bare = rt_summary(&time_plan(
-        &plans::log_none(plan.clone()),
-        1,
-        b.run_trials,
-        None,
-    )?);
     r.row(
         "  same, `log none` (no MCAP, no rows; only what connections and metrics use is read)",
         pm(&bare, "×RT", 0),
@@ -609,17 +644,6 @@ fn closed_loop(
         );
     }
 
-    let substeps = fmu_step::plant_substeps(&Fmu::open(plant_path)?, H)?;
-    let law = direct::law_of(plans::LAW_FLQR);
-    let inproc = repeat(1, b.run_trials, || -> Result<f64> {
-        let mut l = InProcessLoop::new(law, b.run_stop, H, substeps)
-            .map_err(|e| anyhow::anyhow!("controller design: {e}"))?;
-        let t0 = std::time::Instant::now();
-        let out = l.run();
-        let wall = t0.elapsed().as_secs_f64();
-        std::hint::black_box(out);
-        Ok(out.steps as f64 * H / wall)
-    })?;
     r.row(
         "in-process Rust loop (no FFI, no logging)",
         pm(&inproc, "×RT", 0),

@@ -56,6 +56,30 @@ pub fn repeat<E>(
     Ok(Summary::of(&v).expect("at least one finite trial"))
 }
 
+/// `trials` rounds in which every contender runs once, in turn (a b c, a b c, …), after `warmup`
+/// such rounds; one summary per contender. A ratio of two contenders' medians then compares
+/// trials taken at the same moments: a slow phase of a shared, noisy host falls on all of them
+/// alike instead of on whichever happened to be measured during it.
+pub fn interleave<E, const N: usize>(
+    warmup: usize,
+    trials: usize,
+    contenders: [&mut dyn FnMut() -> Result<f64, E>; N],
+) -> Result<[Summary; N], E> {
+    let mut contenders = contenders;
+    for _ in 0..warmup {
+        for c in contenders.iter_mut() {
+            c()?;
+        }
+    }
+    let mut samples: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(trials));
+    for _ in 0..trials {
+        for (c, v) in contenders.iter_mut().zip(samples.iter_mut()) {
+            v.push(c()?);
+        }
+    }
+    Ok(samples.map(|v| Summary::of(&v).expect("at least one finite trial")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -93,5 +117,47 @@ mod tests {
         })
         .unwrap();
         assert_eq!((s.min, s.max), (3.0, 5.0));
+    }
+
+    #[test]
+    fn interleave_runs_the_contenders_in_turn_and_summarizes_each() {
+        let order = std::cell::RefCell::new(Vec::new());
+        let (mut a, mut b) = (0.0, 100.0);
+        let mut fa = || -> Result<f64, ()> {
+            order.borrow_mut().push('a');
+            a += 1.0;
+            Ok(a)
+        };
+        let mut fb = || -> Result<f64, ()> {
+            order.borrow_mut().push('b');
+            b += 1.0;
+            Ok(b)
+        };
+        let [sa, sb] = interleave(1, 3, [&mut fa, &mut fb]).unwrap();
+        assert_eq!(
+            order.into_inner(),
+            vec!['a', 'b', 'a', 'b', 'a', 'b', 'a', 'b']
+        );
+        assert_eq!((sa.min, sa.median, sa.max, sa.n), (2.0, 3.0, 4.0, 3));
+        assert_eq!((sb.min, sb.max), (102.0, 104.0));
+    }
+
+    #[test]
+    fn interleave_stops_at_the_first_error() {
+        let mut calls = 0;
+        let mut ok = || -> Result<f64, &str> { Ok(1.0) };
+        let mut failing = || -> Result<f64, &str> {
+            calls += 1;
+            if calls == 2 {
+                Err("second")
+            } else {
+                Ok(2.0)
+            }
+        };
+        assert_eq!(
+            interleave(0, 5, [&mut ok, &mut failing]).unwrap_err(),
+            "second"
+        );
+        assert_eq!(calls, 2);
     }
 }
