@@ -451,7 +451,7 @@ pub fn execute(
 }
 
 /// Drop loaded FMUs, the distinct files in parallel like [`load_fmus`] (each `dlclose`s its
-/// binary and removes its unpacked directory, ~0.5 ms apiece).
+/// binary and removes its unpacked directory).
 pub fn unload_fmus(fmus: BTreeMap<String, Fmu>) {
     // Instances of one file share its `Fmu`: what is left after the map is one per file.
     let mut distinct: Vec<Fmu> = Vec::new();
@@ -464,15 +464,20 @@ pub fn unload_fmus(fmus: BTreeMap<String, Fmu>) {
 }
 
 /// `f` applied to each item, in parallel on at most one thread per core (the first share on the
-/// calling thread, the others on scoped threads started for the call); the results in the
-/// items' order. A panic in `f` is re-raised here.
+/// calling thread, the others on scoped threads started for the call, or on the calling thread
+/// too if no thread can be started); the results in the items' order. A panic in `f` is
+/// re-raised here.
 ///
 /// For the few, millisecond-long tasks of loading and unloading FMUs, not rayon's global pool:
 /// once its workers have gone to sleep (during any run longer than a few milliseconds), handing
 /// them work woke them later than the work took. On the bench VM two 1 ms tasks after 100 ms of
 /// other work took 2.1 ms through `rayon::join` (no overlap at all) and 1.2 ms with a scoped
-/// thread, and `load_fmus` of the paper's two FMUs 4.7–4.9 ms instead of 3.1–3.3 ms.
+/// thread, and `load_fmus` of the paper's two FMUs after 100 ms of spinning 3.8 ms instead of
+/// 4.7–4.9 ms (right after a run, 5.2–5.5 ms either way: docs/performance.md, "Session 8").
 fn on_own_threads<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    if items.len() < 2 {
+        return items.into_iter().map(f).collect();
+    }
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(items.len());
@@ -480,23 +485,37 @@ fn on_own_threads<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync) ->
         return items.into_iter().map(f).collect();
     }
     let share = items.len().div_ceil(threads);
-    let mut shares: Vec<Vec<T>> = Vec::with_capacity(threads);
+    let mut shares: Vec<Mutex<Option<Vec<T>>>> = Vec::with_capacity(threads);
     let mut rest = items;
     while rest.len() > share {
         let tail = rest.split_off(share);
-        shares.push(std::mem::replace(&mut rest, tail));
+        shares.push(Mutex::new(Some(std::mem::replace(&mut rest, tail))));
     }
-    shares.push(rest);
-    let f = &f;
+    shares.push(Mutex::new(Some(rest)));
+    let (f, shares) = (&f, &shares);
+    // Share `i`, taken once by whichever thread runs it.
+    let run = move |i: usize| -> Vec<R> {
+        let share = shares[i]
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take()
+            .unwrap_or_default();
+        share.into_iter().map(f).collect()
+    };
     std::thread::scope(|s| {
-        let mut shares = shares.into_iter();
-        let first = shares.next().expect("at least two shares");
-        let others: Vec<_> = shares
-            .map(|sh| s.spawn(move || sh.into_iter().map(f).collect::<Vec<R>>()))
+        let others: Vec<_> = (1..shares.len())
+            .map(|i| {
+                std::thread::Builder::new()
+                    .spawn_scoped(s, move || run(i))
+                    .ok()
+            })
             .collect();
-        let mut out: Vec<R> = first.into_iter().map(f).collect();
-        for h in others {
-            out.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        let mut out = run(0);
+        for (i, thread) in (1..shares.len()).zip(others) {
+            out.extend(match thread {
+                Some(t) => t.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
+                None => run(i), // no thread to be had (a process limit): here, in turn
+            });
         }
         out
     })
