@@ -123,7 +123,8 @@ fn runner_vs_inprocess(dir: &std::path::Path, stop: f64, trials: usize) -> Resul
             drop(Fmu::open(&dir.join(f))?);
         }
         open_each.push(t0.elapsed().as_secs_f64());
-        // The same execute in its three parts: load, the runs, dropping the FMUs.
+        // The same execute in its three parts, as `execute` does them: load_fmus, the runs,
+        // unload_fmus.
         let t0 = std::time::Instant::now();
         let fmus = dipc_runner::exec::load_fmus(&plan)?;
         let t1 = std::time::Instant::now();
@@ -133,7 +134,7 @@ fn runner_vs_inprocess(dir: &std::path::Path, stop: f64, trials: usize) -> Resul
         };
         dipc_runner::exec::execute_loaded(&plan, &fmus, &opts, None, None)?;
         let t2 = std::time::Instant::now();
-        drop(fmus);
+        dipc_runner::exec::unload_fmus(fmus);
         let t3 = std::time::Instant::now();
         split.push([
             (t1 - t0).as_secs_f64(),

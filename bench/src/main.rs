@@ -492,17 +492,16 @@ fn closed_loop(
     // Warm-up (page cache of the FMUs, first dlopen), then the timed trials.
     exp::time_execute(&plans::with_stop(plan.clone(), 1.0), 1, Some(scratch))?;
     // The three runs the goal ratios compare (full MCAP, `log none`, the in-process loop) are
-    // timed interleaved, one of each per round, so that their ratios compare the same moments of
-    // a noisy host (`stats::interleave`).
+    // timed interleaved, one of each per round in a rotating order, so that their ratios compare
+    // trials of the same rounds of a noisy host (`stats::interleave`).
     let bare_plan = plans::log_none(plan.clone());
     let substeps = fmu_step::plant_substeps(&Fmu::open(plant_path)?, H)?;
     let law = direct::law_of(plans::LAW_FLQR);
-    let mut runner: Vec<ExecTiming> = Vec::new();
+    let mut mcap_bytes = 0;
     let mut with_mcap = || -> Result<f64> {
         let t = timed_run(&plan, Some(scratch))?;
-        let rt = t.realtime_factor();
-        runner.push(t);
-        Ok(rt)
+        mcap_bytes = t.mcap_bytes; // the same plan every time: the same file
+        Ok(t.realtime_factor())
     };
     let mut without_mcap = || -> Result<f64> { Ok(timed_run(&bare_plan, None)?.realtime_factor()) };
     let mut in_process = || -> Result<f64> {
@@ -527,7 +526,7 @@ fn closed_loop(
         pm(&rt, "×RT", 0),
         format!(
             "{:.1} MB MCAP (ROS 1 messages), load + run + metrics + write",
-            runner[0].mcap_bytes as f64 / 1e6
+            mcap_bytes as f64 / 1e6
         ),
     );
     for (label, mcap) in [

@@ -56,25 +56,25 @@ pub fn repeat<E>(
     Ok(Summary::of(&v).expect("at least one finite trial"))
 }
 
-/// `trials` rounds in which every contender runs once, in turn (a b c, a b c, …), after `warmup`
-/// such rounds; one summary per contender. A ratio of two contenders' medians then compares
-/// trials taken at the same moments: a slow phase of a shared, noisy host falls on all of them
-/// alike instead of on whichever happened to be measured during it.
+/// `trials` rounds in which every contender runs once, after `warmup` such rounds; one summary
+/// per contender. Each round starts one contender later than the one before (a b c, b c a,
+/// c a b, …), so that no contender always runs right after the same other one (what a run
+/// leaves behind — cold caches, an idle second CPU — shifts the next one's time). A ratio of two
+/// contenders' medians then compares trials taken in the same rounds: a slow phase of a shared,
+/// noisy host falls on all of them alike instead of on whichever was measured during it.
 pub fn interleave<E, const N: usize>(
     warmup: usize,
     trials: usize,
     contenders: [&mut dyn FnMut() -> Result<f64, E>; N],
 ) -> Result<[Summary; N], E> {
-    let mut contenders = contenders;
-    for _ in 0..warmup {
-        for c in contenders.iter_mut() {
-            c()?;
-        }
-    }
     let mut samples: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(trials));
-    for _ in 0..trials {
-        for (c, v) in contenders.iter_mut().zip(samples.iter_mut()) {
-            v.push(c()?);
+    for round in 0..warmup + trials {
+        for j in 0..N {
+            let i = (round + j) % N;
+            let x = contenders[i]()?;
+            if round >= warmup {
+                samples[i].push(x);
+            }
         }
     }
     Ok(samples.map(|v| Summary::of(&v).expect("at least one finite trial")))
@@ -120,7 +120,7 @@ mod tests {
     }
 
     #[test]
-    fn interleave_runs_the_contenders_in_turn_and_summarizes_each() {
+    fn interleave_rotates_the_contenders_and_summarizes_each() {
         let order = std::cell::RefCell::new(Vec::new());
         let (mut a, mut b) = (0.0, 100.0);
         let mut fa = || -> Result<f64, ()> {
@@ -134,9 +134,10 @@ mod tests {
             Ok(b)
         };
         let [sa, sb] = interleave(1, 3, [&mut fa, &mut fb]).unwrap();
+        // One warm-up round, then three; each round starts one contender later.
         assert_eq!(
             order.into_inner(),
-            vec!['a', 'b', 'a', 'b', 'a', 'b', 'a', 'b']
+            vec!['a', 'b', 'b', 'a', 'a', 'b', 'b', 'a']
         );
         assert_eq!((sa.min, sa.median, sa.max, sa.n), (2.0, 3.0, 4.0, 3));
         assert_eq!((sb.min, sb.max), (102.0, 104.0));
