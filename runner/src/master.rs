@@ -1220,6 +1220,26 @@ fn initialize_instances(
     Ok(())
 }
 
+/// [`step_instance`], keeping a termination request in `ended` (the first one counts) and
+/// returning one whose step stopped short of `t + h`: the run then ends at `t` at once.
+#[inline(always)]
+fn step_keeping_end(
+    inst: &mut Instance,
+    i: usize,
+    t: f64,
+    h: f64,
+    warnings: &mut StepWarnings,
+    ended: &mut Option<Termination>,
+) -> Result<Option<Termination>, RunFailure> {
+    if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
+        if !e.step_completed {
+            return Ok(Some(e));
+        }
+        ended.get_or_insert(e);
+    }
+    Ok(None)
+}
+
 /// The steps from the start to the stop time, Gauss–Seidel (`JACOBI = false`: each instance
 /// sees the outputs its predecessors just computed) or Jacobi (all inputs set from the previous
 /// point, then every instance steps).
@@ -1254,11 +1274,8 @@ fn step_loop<const JACOBI: bool>(
                 p.set_inputs(i, inst, true, false)?;
             }
             for (i, inst) in insts.iter_mut().enumerate() {
-                if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
-                    if !e.step_completed {
-                        return Ok(Some(e));
-                    }
-                    ended.get_or_insert(e);
+                if let Some(e) = step_keeping_end(inst, i, t, h, warnings, &mut ended)? {
+                    return Ok(Some(e));
                 }
             }
             for (i, inst) in insts.iter_mut().enumerate() {
@@ -1267,11 +1284,8 @@ fn step_loop<const JACOBI: bool>(
         } else {
             for (i, inst) in insts.iter_mut().enumerate() {
                 p.set_inputs(i, inst, true, false)?;
-                if let Stepped::Ended(e) = step_instance(inst, i, t, h, warnings)? {
-                    if !e.step_completed {
-                        return Ok(Some(e));
-                    }
-                    ended.get_or_insert(e);
+                if let Some(e) = step_keeping_end(inst, i, t, h, warnings, &mut ended)? {
+                    return Ok(Some(e));
                 }
                 p.read_outputs(i, inst, t, t_next)?;
             }
