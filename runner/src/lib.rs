@@ -9,7 +9,7 @@
 //! [`column::StringColumn`]s), which [`mcap_log`]'s writer thread encodes (ROS 1 or JSON messages) into an MCAP file while the loop
 //! runs — rings it releases as it writes when nobody keeps the trace ([`column::Retention`]), so a
 //! run's memory does not depend on its length. [`metrics`] evaluates the plan's metrics as
-//! streaming accumulators fed at every point; [`exec`] runs all runs of a
+//! streaming accumulators fed every point's sample (in blocks of points); [`exec`] runs all runs of a
 //! plan in parallel and merges their results into `dipc_plan::results::Results` (the
 //! `<plan>.metrics.json` contract). Readers of the run files (`dipc-report`) use only the public
 //! APIs [`runfiles::event_times`] (the event markers, by the master's own schedule) and

@@ -12,7 +12,9 @@
 //! [`Termination`] (the FMU asked to end: the run ends cleanly) or a [`RunFailure`], and turns
 //! what the loop only counted (warnings, cut Strings) into `/log` records after the run;
 //! `recycle` is the hook through which instances outlive a run (reuse across a sweep); `fast`
-//! holds the loop's table of plain Real connections (set without the general per-target path).
+//! holds the loop's table of plain Real connections (set without the general per-target path);
+//! `metric_block` keeps the metrics' signals of the last points and hands them to the
+//! accumulators a block at a time.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -32,6 +34,7 @@ mod capacity;
 mod events;
 mod fast;
 mod io;
+mod metric_block;
 mod recycle;
 mod steps;
 mod timing;
@@ -39,6 +42,7 @@ use capacity::{trace_memory_limit, TraceCapacity};
 pub use capacity::{STRING_LOG_BYTES, STRING_LOG_ENTRIES, TRACE_MEMORY_LIMIT};
 use io::IoBuf;
 pub use io::STRING_CAPACITY;
+use metric_block::MetricBlock;
 pub use recycle::Recycle;
 pub use steps::Termination;
 use steps::{step_instance, string_notes, StepWarnings, Stepped};
@@ -207,21 +211,23 @@ impl LoggedInstance {
 }
 
 /// One metric of the plan, evaluated while the run goes on from its signal's full-rate values at
-/// points `0 ..= completed` (in bounded memory: [`Accumulator`]).
+/// points `0 ..= completed` (in bounded memory: [`Accumulator`]; fed a block of points at a time,
+/// complete when the run has ended).
 #[derive(Debug, Clone)]
 pub struct MetricTrace {
     pub var: VarRef,
     pub accumulator: Accumulator,
     /// A `recovered` metric's further signals (`Metric::recovery_bounds`), in plan order.
     pub bounds: Vec<BoundTrace>,
-    slot: Slot,
+    /// Its signal in the [`MetricBlock`].
+    signal: usize,
 }
 
 /// One further signal of a `recovered` metric, with the accumulator of its own verdict.
 #[derive(Debug, Clone)]
 pub struct BoundTrace {
     pub accumulator: Accumulator,
-    slot: Slot,
+    signal: usize,
 }
 
 /// The exact samples applied to one input target, points `0 .. completed`.
@@ -424,6 +430,8 @@ struct Prepared {
     /// slots, so that a row is pushed in one [`Column::push_row`].
     log_real_slots: Vec<Option<Box<[usize]>>>,
     trace_capacity: TraceCapacity,
+    /// The metrics' signals of the points not yet handed to their accumulators.
+    metric_block: MetricBlock,
     /// Whether logged rows are recorded at all: not when the trace keeps nothing
     /// ([`Retention::Discard`]: a run without MCAP or trace) and no String is logged (a String
     /// log can still run out of room and say so), so that such a run does not spend its steps
@@ -639,16 +647,16 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         });
         log_slots.push(slots);
     }
-    // Metrics, fed at full rate.
+    // Metrics, fed at full rate (a block of points at a time: `metric_block`).
     let mut metrics: Vec<MetricTrace> = Vec::new();
+    let mut metric_block = MetricBlock::new();
     let points = usize::try_from(n_steps)
         .unwrap_or(usize::MAX)
         .saturating_add(1);
     for m in &plan.metrics {
         let (i, sv) = resolve(&m.signal)?;
         binding::metric_signal(&m.signal, sv)?;
-        let kind = Kind::Real;
-        let idx = outs[i].slot(kind, sv.value_reference);
+        let idx = outs[i].slot(Kind::Real, sv.value_reference);
         // `recovered` also bounds further signals: one accumulator each, the verdict their min.
         let mut bounds = Vec::new();
         for (bound_var, bound_metric) in m.recovery_bounds() {
@@ -657,20 +665,17 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             let bidx = outs[bi].slot(Kind::Real, bsv.value_reference);
             bounds.push(BoundTrace {
                 accumulator: Accumulator::new(&bound_metric, points, Some(plan.simulation.step)),
-                slot: Slot {
-                    inst: bi,
-                    kind: Kind::Real,
-                    idx: bidx,
-                },
+                signal: metric_block.signal(bi, bidx),
             });
         }
         metrics.push(MetricTrace {
             var: m.signal.clone(),
             accumulator: Accumulator::new(m, points, Some(plan.simulation.step)),
             bounds,
-            slot: Slot { inst: i, kind, idx },
+            signal: metric_block.signal(i, idx),
         });
     }
+    metric_block.allocate();
     let trace_capacity = TraceCapacity {
         n_steps,
         n_rows: n_rows as u64,
@@ -723,6 +728,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             .collect(),
         log_slots,
         trace_capacity,
+        metric_block,
         record_rows: true,
         step_targets: Default::default(),
     })
@@ -950,14 +956,8 @@ impl Prepared {
 
     fn record_point(&mut self, k: u64) {
         let t = self.trace.time(k);
-        for m in &mut self.trace.metrics {
-            m.accumulator
-                .push(t, self.outs[m.slot.inst].get(m.slot.kind, m.slot.idx));
-            for b in &mut m.bounds {
-                b.accumulator
-                    .push(t, self.outs[b.slot.inst].get(b.slot.kind, b.slot.idx));
-            }
-        }
+        self.metric_block
+            .record(t, &self.outs, &mut self.trace.metrics);
         if self.record_rows && k.is_multiple_of(self.trace.decimation as u64) {
             for (i, li) in self.trace.instances.iter().enumerate() {
                 if let Some(slots) = &self.log_real_slots[i] {
@@ -1101,6 +1101,8 @@ pub fn simulate_recycling(
         recycle.as_deref_mut(),
     );
     let loop_span = loop_start.map(|s| s..Instant::now());
+    // The metrics' last points, however the run ended.
+    p.metric_block.flush(&mut p.trace.metrics);
     match outcome {
         Ok(t) => terminated = t,
         Err(e) => failure = Some(e),

@@ -117,9 +117,7 @@ pub fn compute(metric: &Metric, t: &[f64], y: &[f64]) -> Result<f64, MetricError
         });
     }
     let mut acc = Accumulator::new(metric, t.len(), None);
-    for (&t, &y) in t.iter().zip(y) {
-        acc.push(t, y);
-    }
+    acc.push_block(t, y);
     acc.finish()
 }
 
@@ -127,8 +125,9 @@ pub fn compute(metric: &Metric, t: &[f64], y: &[f64]) -> Result<f64, MetricError
 pub const SETTLING_CANDIDATES: usize = 8192;
 
 /// One metric evaluated sample by sample, in memory that does not grow with the run: the master
-/// pushes `(t_k, y_k)` at every communication point ([`Accumulator::push`], no allocation) and
-/// asks for the value at the end ([`Accumulator::finish`]). The result is bit for bit that of
+/// pushes `(t_k, y_k)` of every communication point, a block of points at a time
+/// ([`Accumulator::push_block`], no allocation), and asks for the value at the end
+/// ([`Accumulator::finish`]). The result is bit for bit that of
 /// evaluating the definitions of `docs/metrics.md` on the whole history (sums in sample order,
 /// the same operations), errors included and in the same precedence (`oracle`, in the tests).
 ///
@@ -289,67 +288,35 @@ impl Accumulator {
     }
 
     /// The next sample `y` at time `t` (times strictly increasing).
-    #[inline(always)]
+    #[inline]
     pub fn push(&mut self, t: f64, y: f64) {
-        let index = self.len;
-        self.len += 1;
-        if !t.is_finite() && self.bad_time.is_none() {
-            self.bad_time = Some((index, t));
-        }
-        if index == 0 {
-            self.first_t = t;
-        } else if t <= self.last_t && self.unordered.is_none() {
-            self.unordered = Some((index, self.last_t, t));
-        }
-        self.last_t = t;
-        if let Some((from, to)) = self.window {
-            if !(t >= from - WINDOW_TOLERANCE && t <= to + WINDOW_TOLERANCE) {
-                return;
-            }
-        }
-        self.n += 1;
-        // A recovery verdict reads a non-finite value as a fall; every other kind refuses it.
-        if !y.is_finite() && !matches!(self.kind, KindState::Recovered { .. }) {
-            self.bad_value.get_or_insert((index, y));
-        }
-        if self.bad_value.is_some() {
-            return; // the result is that error
-        }
-        let e = y - self.reference;
-        self.peak = self.peak.max(e.abs());
-        self.last_y = y;
-        match &mut self.kind {
+        self.push_block(&[t], &[y]);
+    }
+
+    /// The samples `ys` at the times `ts`, in order: exactly as [`Accumulator::push`] of each
+    /// in turn. Why blocks: the master hands each metric the samples of a few hundred points
+    /// at once, so the kind is matched once per block and the checks that every sample passes
+    /// (times finite and increasing, inside the window, values finite) are made over the whole
+    /// block at once; pushed point by point, six metrics cost ~90 instructions each per point
+    /// (callgrind), about as much as the controller's Kalman filter.
+    ///
+    /// # Panics
+    /// If `ts` and `ys` differ in length.
+    pub fn push_block(&mut self, ts: &[f64], ys: &[f64]) {
+        assert_eq!(ts.len(), ys.len(), "one value per time");
+        let window = self.window;
+        // Taken out for the block (a move, no allocation) so that `feed` can update the shared
+        // state beside it.
+        let mut kind = std::mem::replace(&mut self.kind, KindState::Final);
+        match &mut kind {
             KindState::Settling {
                 band,
                 stack,
                 top_is_newest,
-            } => {
-                if *top_is_newest {
-                    if let Some(top) = stack.last_mut() {
-                        top.next = Some((t, e));
-                    }
-                }
-                // The band of the peak so far: the final band is at least this wide, so a
-                // sample inside it can never be the last one outside.
-                let b = match *band {
-                    Band::Absolute(a) => a,
-                    Band::PercentOfPeak(p) => p / 100.0 * self.peak,
-                };
-                let a = e.abs();
-                // A fixed band needs only the newest sample outside it.
-                let replaces_all = matches!(band, Band::Absolute(_)) && a > b;
-                while stack
-                    .last()
-                    .is_some_and(|c| replaces_all || c.e.abs() <= a || c.e.abs() <= b)
-                {
-                    stack.pop();
-                }
-                *top_is_newest = a > b;
-                if a > b {
-                    stack.push(Candidate { t, e, next: None });
-                }
-            }
-            KindState::Overshoot | KindState::Final => {}
+            } => self.feed(ts, ys, false, |t, _, e, peak| {
+                settling_push(band, stack, top_is_newest, peak, t, e)
+            }),
+            KindState::Overshoot | KindState::Final => self.feed(ts, ys, false, |_, _, _, _| {}),
             KindState::SteadyStateError {
                 tail,
                 sum,
@@ -357,7 +324,7 @@ impl Accumulator {
                 ring,
                 ring_cap,
                 ring_next,
-            } => match self.window {
+            } => self.feed(ts, ys, false, |t, _, e, _| match window {
                 Some((_, to)) => {
                     if t >= to - *tail - WINDOW_TOLERANCE {
                         *sum += e.abs();
@@ -372,12 +339,127 @@ impl Accumulator {
                         *ring_next = (*ring_next + 1) % *ring_cap;
                     }
                 }
-            },
-            KindState::Rmse { sum } => *sum += e * e,
-            KindState::MaxAbs { max } => *max = max.max(y.abs()),
-            KindState::FirstCrossing { crossing, .. } => crossing.push(t, y),
-            KindState::Recovered { verdict, .. } => verdict.push(t, y),
+            }),
+            KindState::Rmse { sum } => self.feed(ts, ys, false, |_, _, e, _| *sum += e * e),
+            KindState::MaxAbs { max } => {
+                self.feed(ts, ys, false, |_, y, _, _| *max = max.max(y.abs()))
+            }
+            KindState::FirstCrossing { crossing, .. } => {
+                self.feed(ts, ys, false, |t, y, _, _| crossing.push(t, y))
+            }
+            // A recovery verdict reads a non-finite value as a fall; every other kind refuses it.
+            KindState::Recovered { verdict, .. } => {
+                self.feed(ts, ys, true, |t, y, _, _| verdict.push(t, y))
+            }
         }
+        self.kind = kind;
+    }
+
+    /// The shared part of [`Accumulator::push_block`]: `take(t, y, e, peak)` for each sample
+    /// that reaches the kind (see `admit`), with `e = y − reference` and `peak` the largest |e|
+    /// so far, this sample's included.
+    ///
+    /// The usual block — times finite and after the last one, no value refused before, the
+    /// window's values finite (or `nonfinite_ok`) — has its time bookkeeping done once for the
+    /// block and its window samples found by bisection (times increase); any other block goes
+    /// sample by sample through `admit`, which finds and records what is wrong.
+    #[inline(always)]
+    fn feed(
+        &mut self,
+        ts: &[f64],
+        ys: &[f64],
+        nonfinite_ok: bool,
+        mut take: impl FnMut(f64, f64, f64, f64),
+    ) {
+        let (Some(&first), Some(&last)) = (ts.first(), ts.last()) else {
+            return;
+        };
+        // Branch-free folds (they vectorize): every block passes them but the odd one.
+        let finite = ts.iter().fold(true, |ok, t| ok & t.is_finite());
+        let increasing = ts
+            .iter()
+            .zip(&ts[1..])
+            .fold(true, |ok, (a, b)| ok & (a < b));
+        let after_last = self.len == 0 || first > self.last_t;
+        let usual_times = finite & increasing & after_last;
+        let (lo, hi) = match (usual_times, self.window) {
+            (false, _) => (0, 0),
+            (true, None) => (0, ts.len()),
+            (true, Some((from, to))) => {
+                // `!(t >= …)`, the negation of `admit`'s test, not `t < …`: with a NaN edge no
+                // sample is in the window there, nor here.
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let lo = ts.partition_point(|&t| !(t >= from - WINDOW_TOLERANCE));
+                let hi = lo + ts[lo..].partition_point(|&t| t <= to + WINDOW_TOLERANCE);
+                (lo, hi)
+            }
+        };
+        let values_ok = nonfinite_ok
+            || self.bad_value.is_some()
+            || ys[lo..hi].iter().fold(true, |ok, y| ok & y.is_finite());
+        if !(usual_times && values_ok) {
+            for (&t, &y) in ts.iter().zip(ys) {
+                if let Some(e) = self.admit(t, y, nonfinite_ok) {
+                    take(t, y, e, self.peak);
+                }
+            }
+            return;
+        }
+        if self.len == 0 {
+            self.first_t = first;
+        }
+        self.len += ts.len();
+        self.last_t = last;
+        self.n += hi - lo;
+        if self.bad_value.is_some() || lo == hi {
+            return; // the result is that error, or nothing of the block is in the window
+        }
+        let mut peak = self.peak;
+        for (&t, &y) in ts[lo..hi].iter().zip(&ys[lo..hi]) {
+            let e = y - self.reference;
+            // As `f64::max`, NaN (a fall of a recovery verdict) included: it never wins.
+            let a = e.abs();
+            if a > peak {
+                peak = a;
+            }
+            take(t, y, e, peak);
+        }
+        self.peak = peak;
+        self.last_y = ys[hi - 1];
+    }
+
+    /// What every kind does with a sample: count it, check its time (finite, increasing) and its
+    /// value (finite, unless `nonfinite_ok`), and, when it is in the window and no value was
+    /// refused so far, update the peak and the last value and return its error `y − reference`.
+    #[inline(always)]
+    fn admit(&mut self, t: f64, y: f64, nonfinite_ok: bool) -> Option<f64> {
+        let index = self.len;
+        self.len += 1;
+        if !t.is_finite() && self.bad_time.is_none() {
+            self.bad_time = Some((index, t));
+        }
+        if index == 0 {
+            self.first_t = t;
+        } else if t <= self.last_t && self.unordered.is_none() {
+            self.unordered = Some((index, self.last_t, t));
+        }
+        self.last_t = t;
+        if let Some((from, to)) = self.window {
+            if !(t >= from - WINDOW_TOLERANCE && t <= to + WINDOW_TOLERANCE) {
+                return None;
+            }
+        }
+        self.n += 1;
+        if !y.is_finite() && !nonfinite_ok {
+            self.bad_value.get_or_insert((index, y));
+        }
+        if self.bad_value.is_some() {
+            return None; // the result is that error
+        }
+        let e = y - self.reference;
+        self.peak = self.peak.max(e.abs());
+        self.last_y = y;
+        Some(e)
     }
 
     /// The metric over everything pushed (checks first, in the order of `docs/metrics.md`).
@@ -564,6 +646,43 @@ impl Accumulator {
                 }
             }
         })
+    }
+}
+
+/// The settling-time candidates after the window sample `(t, e)`, with `peak` the largest |e|
+/// so far (this sample's included): see [`Accumulator`].
+#[inline(always)]
+fn settling_push(
+    band: &Band,
+    stack: &mut Vec<Candidate>,
+    top_is_newest: &mut bool,
+    peak: f64,
+    t: f64,
+    e: f64,
+) {
+    if *top_is_newest {
+        if let Some(top) = stack.last_mut() {
+            top.next = Some((t, e));
+        }
+    }
+    // The band of the peak so far: the final band is at least this wide, so a sample inside it
+    // can never be the last one outside.
+    let b = match *band {
+        Band::Absolute(a) => a,
+        Band::PercentOfPeak(p) => p / 100.0 * peak,
+    };
+    let a = e.abs();
+    // A fixed band needs only the newest sample outside it.
+    let replaces_all = matches!(band, Band::Absolute(_)) && a > b;
+    while stack
+        .last()
+        .is_some_and(|c| replaces_all || c.e.abs() <= a || c.e.abs() <= b)
+    {
+        stack.pop();
+    }
+    *top_is_newest = a > b;
+    if a > b {
+        stack.push(Candidate { t, e, next: None });
     }
 }
 
@@ -966,9 +1085,11 @@ mod tests {
     }
 
     /// Every kind, window, band and reference on random signals (decays, noise, sign changes,
-    /// NaNs past the window, windows outside or between samples): the streaming accumulator —
-    /// over slices and as the master feeds it, with the grid step bounding what it keeps —
-    /// gives the very bits and errors of the whole-history implementation it replaced.
+    /// NaNs past the window and inside it, a repeated, decreasing or non-finite time now and
+    /// then, windows outside or between samples): the streaming accumulator — over slices,
+    /// point by point, and in blocks of random lengths as the master feeds it, with the grid
+    /// step bounding what it keeps — gives the very bits and errors of the whole-history
+    /// implementation it replaced.
     #[test]
     fn the_accumulator_equals_the_whole_history_implementation_bit_for_bit() {
         use rand_chacha::rand_core::{Rng, SeedableRng};
@@ -989,8 +1110,21 @@ mod tests {
                     v
                 })
                 .collect();
+            let mut t = t;
             if case % 13 == 0 {
                 y[n - 1] = f64::NAN;
+            }
+            // Faults in the middle of the run: a non-finite value, a time that does not
+            // increase or is not finite (blocks around them take the sample-by-sample path).
+            let mid = (unit() * n as f64) as usize;
+            if n > 2 && mid > 0 {
+                match case % 23 {
+                    0 => y[mid] = [f64::NAN, f64::INFINITY][case % 2],
+                    1 => t[mid] = t[mid - 1],
+                    2 => t[mid] = t[mid - 1] - dt,
+                    3 => t[mid] = f64::NAN,
+                    _ => {}
+                }
             }
             let (t_first, t_last) = (t[0], t[n - 1]);
             let window = match case % 6 {
@@ -1029,7 +1163,18 @@ mod tests {
             for (&t, &y) in t.iter().zip(&y) {
                 stream.push(t, y);
             }
-            for (how, got) in [("slices", compute(&m, &t, &y)), ("stream", stream.finish())] {
+            let mut blocks = Accumulator::new(&m, n, Some(dt));
+            let mut at = 0;
+            while at < n {
+                let len = (1 + (unit() * 300.0) as usize).min(n - at);
+                blocks.push_block(&t[at..at + len], &y[at..at + len]);
+                at += len;
+            }
+            for (how, got) in [
+                ("slices", compute(&m, &t, &y)),
+                ("stream", stream.finish()),
+                ("blocks", blocks.finish()),
+            ] {
                 match (&want, &got) {
                     (Ok(a), Ok(b)) => {
                         values += 1;

@@ -205,3 +205,40 @@ fn under_jacobi_a_full_step_termination_still_completes_the_point_for_every_inst
         vec![0.0, 1.0, 2.0, 3.0]
     );
 }
+
+/// The master hands the metrics' samples to their accumulators a block of points at a time
+/// (`master/metric_block.rs`): a run that ends early after some full blocks and part of the
+/// next still has metrics over every point that ran. RMSE, max |y| and the final value of the
+/// probe's `time`, against sums over the logged full-rate values.
+#[test]
+fn metrics_cover_every_point_of_a_run_that_ends_early_past_several_blocks() {
+    let mut plan = probe_plan(&["p"], 100.0, 0.1);
+    // A termination request after the step from 61.2: points 0 ..= 613 ran.
+    plan.parameters = vec![int("p", "mode", 2), real("p", "at", 61.2)];
+    let metric = |name: &str, kind| Metric {
+        name: name.into(),
+        signal: var("p", "time"),
+        kind,
+        reference: 0.0,
+        window: None,
+    };
+    plan.metrics = vec![
+        metric("rmse", MetricKind::Rmse),
+        metric("max", MetricKind::MaxAbs),
+        metric("final", MetricKind::Final),
+    ];
+    let (report, _dir) = run(&plan);
+    let r = &report.runs[0];
+    assert_eq!(r.status.label(), "terminated");
+    let trace = r.trace.as_ref().unwrap();
+    assert_eq!(trace.completed, Some(613));
+    let y = trace.logged("p", "time").unwrap();
+    assert_eq!(y.len(), 614);
+    let rmse = (y.iter().map(|v| v * v).sum::<f64>() / y.len() as f64).sqrt();
+    let max = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let last = *y.last().unwrap();
+    assert!((last - 61.3).abs() < 1e-9, "{last}");
+    assert!((r.metric("rmse").unwrap() - rmse).abs() < 1e-12 * rmse);
+    assert_eq!(r.metric("max").unwrap(), max);
+    assert_eq!(r.metric("final").unwrap(), last);
+}
