@@ -19,9 +19,9 @@ pub(super) struct MetricBlock {
     signals: Vec<(usize, usize)>,
     /// Points in the block.
     len: usize,
-    t: Box<[f64]>,
-    /// Signal-major: the value of signal `s` at the block's point `j` is `y[s * BLOCK + j]`.
-    y: Box<[f64]>,
+    t: Box<[f64; BLOCK]>,
+    /// Per signal, its values at the block's points.
+    y: Vec<[f64; BLOCK]>,
 }
 
 impl MetricBlock {
@@ -29,14 +29,14 @@ impl MetricBlock {
         MetricBlock {
             signals: Vec::new(),
             len: 0,
-            t: Box::default(),
-            y: Box::default(),
+            t: Box::new([0.0; BLOCK]),
+            y: Vec::new(),
         }
     }
 
     /// The index of the signal at (instance, `r_val` slot), added if new. Before the first point.
     pub(super) fn signal(&mut self, inst: usize, idx: usize) -> usize {
-        debug_assert!(self.t.is_empty(), "signals are added before the run");
+        debug_assert!(self.y.is_empty(), "signals are added before the run");
         match self.signals.iter().position(|&s| s == (inst, idx)) {
             Some(s) => s,
             None => {
@@ -48,10 +48,7 @@ impl MetricBlock {
 
     /// Allocate the block, once every signal is known.
     pub(super) fn allocate(&mut self) {
-        if !self.signals.is_empty() {
-            self.t = vec![0.0; BLOCK].into_boxed_slice();
-            self.y = vec![0.0; BLOCK * self.signals.len()].into_boxed_slice();
-        }
+        self.y = vec![[0.0; BLOCK]; self.signals.len()];
     }
 
     /// Keep the metrics' signals at time `t` from `outs`; a full block goes to `metrics`.
@@ -60,10 +57,11 @@ impl MetricBlock {
         if self.signals.is_empty() {
             return;
         }
-        let j = self.len;
+        // (`% BLOCK`: no bounds check; `len` is below BLOCK here.)
+        let j = self.len % BLOCK;
         self.t[j] = t;
-        for (s, &(inst, idx)) in self.signals.iter().enumerate() {
-            self.y[s * BLOCK + j] = outs[inst].r_val[idx];
+        for (y, &(inst, idx)) in self.y.iter_mut().zip(&self.signals) {
+            y[j] = outs[inst].r_val[idx];
         }
         self.len = j + 1;
         if self.len == BLOCK {
@@ -80,7 +78,7 @@ impl MetricBlock {
             return;
         }
         let t = &self.t[..n];
-        let y = |s: usize| &self.y[s * BLOCK..s * BLOCK + n];
+        let y = |s: usize| &self.y[s][..n];
         for m in metrics {
             m.accumulator.push_block(t, y(m.signal));
             for b in &mut m.bounds {
