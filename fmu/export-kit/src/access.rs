@@ -99,19 +99,34 @@ impl RealAccess {
 
 /// Is every Real of the store finite? Every Real, not only those the model's step computes: a
 /// model may write any value reference, and a NaN it leaves in an input or a parameter must
-/// not get past the check either. Integer arithmetic on the bits, no branch, so that the
-/// compiler vectorizes it (every step passes; a float sum would be one long dependency chain,
-/// a short-circuiting scan a compare and a branch per value): a value is non-finite exactly when
-/// its exponent bits are all ones, and then adding one to the lowest exponent bit carries into
-/// the sign bit.
+/// not get past the check either.
+///
+/// Every step passes, so the common answer comes from a plain sum in eight independent lanes
+/// (the compiler keeps them in four SSE registers: one load and one add per two values, where
+/// a test of the exponent bits took an and, an add and an or besides the load). A NaN or an
+/// infinity anywhere makes the sum a NaN or an infinity, so a finite sum proves every value
+/// finite; a non-finite sum may also come from finite values that overflow, so only then
+/// [`all_finite_exact`] decides. The answer is exactly that of a scan, only its cost differs.
 #[inline(always)]
 pub(crate) fn all_finite(reals: &[f64]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    const CARRY: u64 = 1 << 52;
-    let carried = reals
-        .iter()
-        .fold(0u64, |acc, x| acc | ((x.to_bits() & EXPONENT) + CARRY));
-    carried >> 63 == 0
+    let mut lanes = [0.0f64; 8];
+    let mut chunks = reals.chunks_exact(8);
+    for c in &mut chunks {
+        for (l, x) in lanes.iter_mut().zip(c) {
+            *l += *x;
+        }
+    }
+    for (l, x) in lanes.iter_mut().zip(chunks.remainder()) {
+        *l += *x;
+    }
+    lanes.iter().sum::<f64>().is_finite() || all_finite_exact(reals)
+}
+
+/// [`all_finite`] value by value: after a sum that overflowed, or when a value is not finite.
+#[cold]
+#[inline(never)]
+fn all_finite_exact(reals: &[f64]) -> bool {
+    reals.iter().all(|x| x.is_finite())
 }
 
 #[cfg(test)]
@@ -120,6 +135,18 @@ mod tests {
 
     #[test]
     fn all_finite_refuses_a_nan_or_an_infinity_anywhere() {
+        // Lengths on both sides of the lane count, every position.
+        for n in [1, 7, 8, 9, 16, 25, 69] {
+            let base: Vec<f64> = (0..n).map(|i| i as f64 - 3.5).collect();
+            assert!(all_finite(&base), "{n}");
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for i in 0..n {
+                    let mut v = base.clone();
+                    v[i] = bad;
+                    assert!(!all_finite(&v), "{bad} at {i} of {n}");
+                }
+            }
+        }
         let base = [0.0, -0.0, 5e-324, 7.0, -1e308, 1e308];
         assert!(all_finite(&base));
         assert!(all_finite(&[]));
@@ -130,5 +157,19 @@ mod tests {
                 assert!(!all_finite(&v), "{bad} at {i}");
             }
         }
+    }
+
+    #[test]
+    fn all_finite_accepts_finite_values_whose_sum_overflows() {
+        // The lanes' sum is infinite (or NaN, ∞ - ∞) here: the exact scan must still say yes.
+        let big = [f64::MAX; 20];
+        assert!(all_finite(&big));
+        let mixed: Vec<f64> = (0..20)
+            .map(|i| if i % 3 == 0 { -f64::MAX } else { f64::MAX })
+            .collect();
+        assert!(all_finite(&mixed));
+        let mut v = big.to_vec();
+        v[13] = f64::NAN;
+        assert!(!all_finite(&v));
     }
 }

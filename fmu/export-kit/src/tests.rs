@@ -516,6 +516,14 @@ fn a_nan_a_step_leaves_in_a_parameter_discards_the_step_and_names_it() {
 }
 
 #[test]
+fn a_step_whose_finite_reals_sum_past_the_largest_double_succeeds() {
+    // u and y near f64::MAX: the finite check's quick sum overflows, its exact scan decides.
+    let t = Toyi::new().init();
+    assert_eq!(t.set(&[vr::U], &[1e308]), fmi2OK);
+    assert_eq!(t.step(0.0, 0.1), fmi2OK, "{:?}", t.log.messages());
+}
+
+#[test]
 fn an_output_that_becomes_non_finite_in_a_step_discards_it_and_names_the_output() {
     let t = Toyi::new().init();
     assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
