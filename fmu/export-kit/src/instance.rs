@@ -875,8 +875,18 @@ impl<M: Model> Instance<M> {
             self.last_step_status = fmi2Status::fmi2Error;
             return self.fail(F, format!("the step from t={t} failed: {e}"));
         }
-        // The message names the first non-finite Real.
-        if !crate::access::all_finite(&self.values.reals) {
+        // The message names the first non-finite Real. The store has the definition's number of
+        // Reals (every constructor and decoder sizes it so); as a slice of that constant length
+        // the check compiles to straight-line code without a loop. Any other length, never seen,
+        // would still be checked whole.
+        let n = const { M::DEFINITION.space_sizes()[0] };
+        let reals = &self.values.reals;
+        let finite = if reals.len() == n {
+            crate::access::all_finite(&reals[..n])
+        } else {
+            crate::access::all_finite(reals)
+        };
+        if !finite {
             let name = self.first_non_finite().unwrap_or("(unknown)");
             self.state = State::StepFailed;
             self.last_step_status = fmi2Status::fmi2Discard;

@@ -415,10 +415,14 @@ impl ModelDef {
             .chain(own.iter().map(|c| (c.name, c.description)))
     }
     /// Number of value references in each space: (real, integer, boolean, string).
-    pub fn space_sizes(&self) -> [usize; 4] {
+    /// A `const fn` (a `while` loop), so that the instance can know its number of Reals at
+    /// compile time.
+    pub const fn space_sizes(&self) -> [usize; 4] {
         let mut n = [0; 4];
-        for v in self.variables {
-            n[space_index(v.kind.space())] += 1;
+        let mut i = 0;
+        while i < self.variables.len() {
+            n[space_index(self.variables[i].kind.space())] += 1;
+            i += 1;
         }
         n
     }
@@ -611,7 +615,7 @@ impl ModelDef {
     }
 }
 
-pub(crate) fn space_index(s: Space) -> usize {
+pub(crate) const fn space_index(s: Space) -> usize {
     match s {
         Space::Real => 0,
         Space::Integer => 1,
