@@ -172,6 +172,10 @@ pub struct Instance<M: Model> {
     env: *mut c_void,
     categories: Vec<CString>,
     enabled: Vec<bool>,
+    /// `category_on(CAT_CALLS)`, kept by the two places that change `enabled` (`new`,
+    /// `set_debug_logging`): every FMI function asks it, the per-step ones at every step, and
+    /// one field test is cheaper than two bounds-checked lookups.
+    calls_on: bool,
     pub(crate) state: State,
     values: Values,
     model: Option<M>,
@@ -240,13 +244,14 @@ impl<M: Model> Instance<M> {
         for (i, v) in def.variables.iter().enumerate() {
             by_vr[space_index(v.kind.space())][v.vr as usize] = i;
         }
-        Instance {
+        let mut inst = Instance {
             tag: Tag::live::<M>(INSTANCE_MAGIC),
             name,
             logger,
             env,
             categories,
             enabled,
+            calls_on: false,
             state: State::Instantiated,
             values: Values::from_start(def),
             model: None,
@@ -260,7 +265,9 @@ impl<M: Model> Instance<M> {
             reals: RealAccess::of(def),
             interface_hash: interface_hash(def),
             snapshots: Vec::new(),
-        }
+        };
+        inst.calls_on = inst.category_on(CAT_CALLS);
+        inst
     }
 
     pub fn state(&self) -> State {
@@ -270,6 +277,12 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn category_on(&self, cat: usize) -> bool {
         self.enabled.get(cat).copied().unwrap_or(false) || self.enabled[CAT_ALL]
+    }
+
+    /// Is `logCalls` on (itself or through `logAll`)?
+    #[inline]
+    fn calls_on(&self) -> bool {
+        self.calls_on
     }
 
     /// Send one message to the importer's logger: format `"%s"`, the text as the argument.
@@ -310,7 +323,7 @@ impl<M: Model> Instance<M> {
     /// test: `args` is a `format_args!`, formatted (and a message allocated) only when logged.
     #[inline]
     pub(crate) fn log_call(&self, func: &str, args: std::fmt::Arguments) {
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             self.log_call_text(func, args);
         }
     }
@@ -331,7 +344,7 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         vals: Option<&[T]>,
     ) {
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             self.log_access_text(func, space, vrs, vals);
         }
     }
@@ -387,8 +400,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let status = self.apply_debug_logging(on, names);
+        self.calls_on = self.category_on(CAT_CALLS);
         // Logged after the change, so that turning logCalls on logs this call too.
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             let mut list = String::new();
             for (k, n) in names.iter().enumerate() {
                 let sep = if k > 0 { ", " } else { "" };
@@ -632,7 +646,7 @@ impl<M: Model> Instance<M> {
         for (o, vr) in out.iter_mut().zip(vrs) {
             *o = self.values.bools[*vr as usize] as fmi2Boolean;
         }
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             let shown: Vec<bool> = out.iter().map(|b| *b != fmi2False).collect();
             self.log_access("fmi2GetBoolean", Space::Boolean, vrs, Some(&shown));
         }
@@ -648,7 +662,7 @@ impl<M: Model> Instance<M> {
         for (o, vr) in out.iter_mut().zip(vrs) {
             *o = self.values.strings[*vr as usize].as_ptr();
         }
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             let shown: Vec<Quoted> = vrs
                 .iter()
                 .map(|vr| {
@@ -791,7 +805,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn set_boolean(&mut self, vrs: &[u32], vals: &[fmi2Boolean]) -> fmi2Status {
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             let shown: Vec<bool> = vals.iter().map(|b| *b != fmi2False).collect();
             self.log_access("fmi2SetBoolean", Space::Boolean, vrs, Some(&shown));
         }
@@ -806,7 +820,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub(crate) fn set_string(&mut self, vrs: &[u32], vals: &[Option<&CStr>]) -> fmi2Status {
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             let shown: Vec<Quoted> = vals
                 .iter()
                 .map(|x| Quoted(x.map_or("NULL".into(), |c| c.to_string_lossy().into_owned())))
@@ -834,7 +848,7 @@ impl<M: Model> Instance<M> {
         const F: &str = "fmi2DoStep";
         // `log_call` by hand: through the call, the `format_args!` is built at every step even
         // with the category off (+9 instructions per plant step, callgrind); here only when on.
-        if self.category_on(CAT_CALLS) {
+        if self.calls_on() {
             self.log_call_text(
                 F,
                 format_args!("currentCommunicationPoint={t}, communicationStepSize={h}"),

@@ -516,6 +516,43 @@ fn a_nan_a_step_leaves_in_a_parameter_discards_the_step_and_names_it() {
 }
 
 #[test]
+fn call_logging_follows_log_calls_and_log_all_in_the_per_step_functions() {
+    let t = Toyi::new().init();
+    let debug = |on: bool, cats: &[&CStr]| {
+        let p: Vec<*const c_char> = cats.iter().map(|c| c.as_ptr()).collect();
+        unsafe { abi::set_debug_logging::<Toy>(t.c, on as fmi2Boolean, p.len(), p.as_ptr()) }
+    };
+    let time = std::cell::Cell::new(0.0);
+    // One closed-loop step; which of its three calls were logged in logCalls.
+    let logged_step = || {
+        t.log.take();
+        assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
+        assert_eq!(t.step(time.get(), 0.1), fmi2OK);
+        time.set(time.get() + 0.1);
+        t.get(vr::X);
+        let m = t.log.take();
+        ["fmi2SetReal(u=1)", "fmi2DoStep(", "fmi2GetReal(x="].map(|f| {
+            m.iter()
+                .any(|m| m.category == "logCalls" && m.text.contains(f))
+        })
+    };
+    assert_eq!(logged_step(), [false; 3], "off by default");
+    let unknown = c"logNoSuchThing";
+    for (on, cats, status, want) in [
+        (true, &[c"logAll"][..], fmi2OK, true),
+        (false, &[c"logAll"][..], fmi2OK, false),
+        (true, &[c"logCalls"][..], fmi2OK, true),
+        // An unknown category refuses the whole call: logCalls stays on.
+        (false, &[c"logCalls", unknown][..], fmi2Error, true),
+        (false, &[][..], fmi2OK, false),
+        (true, &[][..], fmi2OK, true),
+    ] {
+        assert_eq!(debug(on, cats), status);
+        assert_eq!(logged_step(), [want; 3], "after on={on} {cats:?}");
+    }
+}
+
+#[test]
 fn a_step_whose_finite_reals_sum_past_the_largest_double_succeeds() {
     // u and y near f64::MAX: the finite check's quick sum overflows, its exact scan decides.
     let t = Toyi::new().init();
