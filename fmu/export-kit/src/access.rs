@@ -20,7 +20,10 @@ struct RealRule {
     /// States (bit mask of [`State`]) in which `fmi2SetReal` may set it; 0: never (or no such
     /// value reference).
     settable_in: u8,
-    /// Declared range; ±∞ when open.
+    /// Declared range, within the finite doubles: ±`f64::MAX` when open (or declared as ±∞).
+    /// Then the range test also refuses ±∞ (and NaN fails every comparison), so a value within
+    /// it is finite and the fast path needs no separate finite test; for a finite value the
+    /// clamped bound decides as the declared one does.
     min: f64,
     max: f64,
 }
@@ -56,8 +59,10 @@ impl RealAccess {
             known[i] = true;
             rules[i] = RealRule {
                 settable_in: allowed::settable_in(v.causality, v.variability),
-                min: min.unwrap_or(f64::NEG_INFINITY),
-                max: max.unwrap_or(f64::INFINITY),
+                // `f64::max`/`min` also turn a NaN bound, which refuses no finite value in the
+                // general check, into the open one.
+                min: min.unwrap_or(f64::NEG_INFINITY).max(-f64::MAX),
+                max: max.unwrap_or(f64::INFINITY).min(f64::MAX),
             };
         }
         let dense_below = known.iter().position(|k| !k).unwrap_or(known.len()) as u32;
@@ -77,8 +82,8 @@ impl RealAccess {
         let mut ok = true;
         for (vr, x) in vrs.iter().zip(vals) {
             let r = self.rules.get(*vr as usize).unwrap_or(&UNKNOWN);
-            // NaN fails both comparisons; ±∞ passes an open bound, hence is_finite.
-            ok &= (r.settable_in & s != 0) & x.is_finite() & (*x >= r.min) & (*x <= r.max);
+            // Finite bounds: the range test is the finite test too (see `RealRule::min`).
+            ok &= (r.settable_in & s != 0) & (*x >= r.min) & (*x <= r.max);
         }
         ok
     }
@@ -171,5 +176,88 @@ mod tests {
         let mut v = big.to_vec();
         v[13] = f64::NAN;
         assert!(!all_finite(&v));
+    }
+
+    #[test]
+    fn set_ok_is_the_general_finite_and_range_rule_for_every_kind_of_bound() {
+        use crate::model::{Capabilities, DefaultExperimentDef, Var};
+        const INF: f64 = f64::INFINITY;
+        // (min, max) as declared: open, finite, infinite, NaN.
+        const BOUNDS: [(Option<f64>, Option<f64>); 6] = [
+            (None, None),
+            (Some(-1.0), Some(2.0)),
+            (Some(-INF), Some(INF)),
+            (Some(-INF), Some(0.5)),
+            (Some(f64::NAN), Some(f64::NAN)),
+            (Some(f64::MAX), None),
+        ];
+        const fn input(name: &'static str, vr: u32, (min, max): (Option<f64>, Option<f64>)) -> Var {
+            let v = Var::real(name, vr).input();
+            Var {
+                kind: Kind::Real {
+                    start: Some(0.0),
+                    unit: None,
+                    min,
+                    max,
+                },
+                ..v
+            }
+        }
+        static VARS: [Var; 6] = [
+            input("a", 0, BOUNDS[0]),
+            input("b", 1, BOUNDS[1]),
+            input("c", 2, BOUNDS[2]),
+            input("d", 3, BOUNDS[3]),
+            input("e", 4, BOUNDS[4]),
+            input("f", 5, BOUNDS[5]),
+        ];
+        static DEF: ModelDef = ModelDef {
+            model_name: "Bounds",
+            model_identifier: "Bounds",
+            description: "",
+            author: "",
+            version: "1",
+            variables: &VARS,
+            units: &[],
+            enumerations: &[],
+            log_categories: &[],
+            default_experiment: DefaultExperimentDef {
+                start_time: 0.0,
+                stop_time: 1.0,
+                step_size: 0.1,
+                tolerance: None,
+            },
+            capabilities: Capabilities {
+                can_handle_variable_communication_step_size: true,
+                can_get_and_set_fmu_state: false,
+                can_serialize_fmu_state: false,
+            },
+            documentation_html: "",
+        };
+        let access = RealAccess::of(&DEF);
+        let xs = [
+            0.0,
+            -0.0,
+            0.5,
+            -1.0,
+            2.0,
+            3.0,
+            -7.0,
+            f64::MAX,
+            -f64::MAX,
+            5e-324,
+            INF,
+            -INF,
+            f64::NAN,
+        ];
+        for (vr, (min, max)) in BOUNDS.iter().enumerate() {
+            for x in xs {
+                // What the instance's general check accepts (`Instance::set_real`).
+                let general =
+                    x.is_finite() && !min.is_some_and(|m| x < m) && !max.is_some_and(|m| x > m);
+                let fast = access.set_ok(State::StepComplete, &[vr as u32], &[x]);
+                assert_eq!(fast, general, "x = {x} in [{min:?}, {max:?}]");
+            }
+        }
     }
 }

@@ -608,6 +608,12 @@ fn set_real_accepts_exactly_the_settable_finite_in_range_values_in_every_state()
         3.0,
         -1.0,
         11.0,
+        // k's bounds themselves, and the largest finite values (the fast path's open bounds)
+        0.0,
+        -0.0,
+        10.0,
+        f64::MAX,
+        -f64::MAX,
         f64::NAN,
         f64::INFINITY,
         f64::NEG_INFINITY,
