@@ -365,7 +365,7 @@ pub struct FlqgController {
 
 fn measurement(v: &Values) -> Measurement {
     Measurement {
-        y: std::array::from_fn(|i| v.real(vr::Y + i as u32)),
+        y: v.real_block(vr::Y),
         ref_theta0: v.real(vr::REF_THETA0),
     }
 }
@@ -379,9 +379,7 @@ impl FlqgController {
     fn write_outputs(&self, v: &mut Values) {
         let o = self.ctl.last_output();
         v.set_real(vr::U, o.u);
-        for (i, x) in o.xhat.iter().enumerate() {
-            v.set_real(vr::XHAT + i as u32, *x);
-        }
+        v.set_real_block(vr::XHAT, &o.xhat);
         v.set_real(vr::FUZZY_E, o.fuzzy_e);
         v.set_real(vr::FUZZY_EC, o.fuzzy_ec);
     }

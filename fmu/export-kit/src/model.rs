@@ -701,6 +701,22 @@ impl Values {
     pub fn set_real(&mut self, vr: u32, value: f64) {
         self.reals[vr as usize] = value;
     }
+    /// The `N` Reals with value references `first..first + N` (a model's vector input): one
+    /// bounds check for all of them, where `N` calls of [`Values::real`] check each.
+    #[inline]
+    pub fn real_block<const N: usize>(&self, first: u32) -> [f64; N] {
+        let f = first as usize;
+        let mut out = [0.0; N];
+        out.copy_from_slice(&self.reals[f..f + N]);
+        out
+    }
+    /// Set the Reals with value references `first..first + values.len()` (a model's vector
+    /// output), with one bounds check.
+    #[inline]
+    pub fn set_real_block(&mut self, first: u32, values: &[f64]) {
+        let f = first as usize;
+        self.reals[f..f + values.len()].copy_from_slice(values);
+    }
     /// Whether the importer has set this Real (`fmi2SetReal`) since instantiation or the last
     /// `fmi2Reset`. In [`Model::initialize`] this says whether an input was set before
     /// initialization ended or still holds its start value.

@@ -234,9 +234,7 @@ impl DipcPlant {
     }
 
     fn write_outputs(&self, v: &mut Values) {
-        for i in 0..6 {
-            v.set_real(vr::STATE + i as u32, self.x[i]);
-        }
+        v.set_real_block(vr::STATE, self.x.as_slice());
         v.set_real(
             vr::ENERGY,
             energy_from(&self.b, self.g, &self.x, &self.trig),
