@@ -42,46 +42,68 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 /// Run `f` on the instance behind `c`, with NULL/tag checks and panic containment. Inlined into
 /// each function's body (each call site has its own closure, so this duplicates nothing): a call
 /// less per `fmi2SetReal`, `fmi2DoStep` and `fmi2GetReal`, ~85 instructions per closed-loop step.
+/// What happens after a failed check or a panic is out of line ([`refuse_instance`],
+/// [`contain_panic`]): inlined, its formatting kept `func` in a stack slot written on entry to
+/// every call.
 #[inline(always)]
 unsafe fn with<M: Model>(
     c: fmi2Component,
     func: &'static str,
     f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
-    if c.is_null() {
-        stderr_line(&format!("{func}: NULL instance"));
-        return fmi2Error;
+    // SAFETY (tag): the importer promises `c` came from an fmi2Instantiate; the tag catches
+    // (best effort) freed instances and instances of another kit FMU in the same process.
+    if c.is_null() || !unsafe { Tag::check::<M>(c, INSTANCE_MAGIC) } {
+        return refuse_instance::<M>(c, func);
     }
     let inst = c as *mut Instance<M>;
-    // SAFETY: the importer promises `c` came from an fmi2Instantiate; the tag catches (best
-    // effort) freed instances and instances of another kit FMU in the same process.
-    if !unsafe { Tag::check::<M>(c, INSTANCE_MAGIC) } {
+    match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst }))) {
+        Ok(s) => s,
+        Err(p) => unsafe { contain_panic(inst, func, p) },
+    }
+}
+
+/// [`with`] on a NULL or foreign `c`: a line on stderr (there is no logger to use), `fmi2Error`.
+#[cold]
+#[inline(never)]
+fn refuse_instance<M: Model>(c: fmi2Component, func: &'static str) -> fmi2Status {
+    if c.is_null() {
+        stderr_line(&format!("{func}: NULL instance"));
+    } else {
         stderr_line(&format!(
             "{func}: not a live {} instance",
             M::DEFINITION.model_identifier
         ));
-        return fmi2Error;
     }
-    let r = catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst })));
-    match r {
-        Ok(s) => s,
-        Err(p) => {
-            let msg = panic_text(&*p);
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                let inst = unsafe { &mut *inst };
-                inst.state = crate::instance::State::Fatal;
-                inst.log(
-                    fmi2Fatal,
-                    CAT_FATAL,
-                    &format!(
-                        "instance `{}`: {func}: internal panic: {msg}",
-                        inst.name().to_string_lossy()
-                    ),
-                );
-            }));
-            fmi2Fatal
-        }
-    }
+    fmi2Error
+}
+
+/// [`with`] after `func` panicked on `inst`: the instance moves to the fatal state and the
+/// message goes to its logger (itself inside `catch_unwind`); `fmi2Fatal`.
+///
+/// # Safety
+/// `inst` is the live instance `func` was called on.
+#[cold]
+#[inline(never)]
+unsafe fn contain_panic<M: Model>(
+    inst: *mut Instance<M>,
+    func: &'static str,
+    p: Box<dyn std::any::Any + Send>,
+) -> fmi2Status {
+    let msg = panic_text(&*p);
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let inst = unsafe { &mut *inst };
+        inst.state = crate::instance::State::Fatal;
+        inst.log(
+            fmi2Fatal,
+            CAT_FATAL,
+            &format!(
+                "instance `{}`: {func}: internal panic: {msg}",
+                inst.name().to_string_lossy()
+            ),
+        );
+    }));
+    fmi2Fatal
 }
 
 /// A slice from a C array; `None` if the pointer is NULL while `n > 0`.
