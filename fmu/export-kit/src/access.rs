@@ -114,7 +114,8 @@ impl RealAccess {
 /// [`all_finite_exact`] decides. The answer is exactly that of a scan, only its cost differs.
 #[inline(always)]
 pub(crate) fn all_finite(reals: &[f64]) -> bool {
-    let mut lanes = [0.0f64; 8];
+    // -0.0, not 0.0: `-0.0 + x` is `x` for every x, so the compiler drops the first adds.
+    let mut lanes = [-0.0f64; 8];
     let mut chunks = reals.chunks_exact(8);
     for c in &mut chunks {
         for (l, x) in lanes.iter_mut().zip(c) {
@@ -124,7 +125,11 @@ pub(crate) fn all_finite(reals: &[f64]) -> bool {
     for (l, x) in lanes.iter_mut().zip(chunks.remainder()) {
         *l += *x;
     }
-    lanes.iter().sum::<f64>().is_finite() || all_finite_exact(reals)
+    // Lane k with lane k + 4, then k + 2: three vector adds and one scalar, where a sum in
+    // lane order took eight scalar adds and four shuffles.
+    let q: [f64; 4] = std::array::from_fn(|k| lanes[k] + lanes[k + 4]);
+    let p = [q[0] + q[2], q[1] + q[3]];
+    (p[0] + p[1]).is_finite() || all_finite_exact(reals)
 }
 
 /// [`all_finite`] value by value: after a sum that overflowed, or when a value is not finite.
