@@ -857,9 +857,10 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.sequence(F, allowed::DO_STEP) {
             return s;
         }
-        // 0 < h < ∞ (NaN fails both): two comparisons, where `h.is_finite()` compiled to a
-        // dozen bit operations.
-        if !(h > 0.0 && h < f64::INFINITY) {
+        // 0 < h < ∞ as h > 0 (NaN fails) and h · 0 == 0 (NaN for ±∞): two float compares.
+        // Written as `h > 0.0 && h < f64::INFINITY` (or with `is_finite`) the compiler turns
+        // it into a class test on the bits, a dozen integer operations.
+        if !((h > 0.0) & (h * 0.0 == 0.0)) {
             return self.fail(
                 F,
                 format!("communicationStepSize must be finite and > 0, got {h}"),

@@ -553,6 +553,34 @@ fn call_logging_follows_log_calls_and_log_all_in_the_per_step_functions() {
 }
 
 #[test]
+fn a_step_size_that_is_not_finite_and_positive_is_refused_with_its_value() {
+    let t = Toyi::new().init();
+    for h in [
+        0.0,
+        -0.0,
+        -0.1,
+        f64::NAN,
+        -f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ] {
+        t.log.take();
+        assert_eq!(t.step(0.0, h), fmi2Error, "h = {h}");
+        let want = format!("communicationStepSize must be finite and > 0, got {h}");
+        assert!(has(&t.log, &want), "h = {h}: {:?}", t.log.messages());
+    }
+    // The largest and the smallest positive doubles pass this check (the toy refuses the one).
+    t.log.take();
+    assert_eq!(t.step(0.0, f64::MAX), fmi2Error);
+    assert!(
+        has(&t.log, "toy steps are at most 0.5"),
+        "{:?}",
+        t.log.messages()
+    );
+    assert_eq!(t.step(0.0, 5e-324), fmi2OK);
+}
+
+#[test]
 fn a_step_whose_finite_reals_sum_past_the_largest_double_succeeds() {
     // u and y near f64::MAX: the finite check's quick sum overflows, its exact scan decides.
     let t = Toyi::new().init();
