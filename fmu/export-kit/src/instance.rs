@@ -756,9 +756,13 @@ impl<M: Model> Instance<M> {
         if matches!(self.state, State::Instantiated | State::InitializationMode) {
             self.dirty = true;
         }
+        // Both stores cut to one length (they have the same): one bounds check per value.
+        let n = self.values.reals.len().min(self.values.reals_set.len());
+        let reals = &mut self.values.reals[..n];
+        let set = &mut self.values.reals_set[..n];
         for (vr, x) in vrs.iter().zip(vals) {
-            self.values.reals[*vr as usize] = *x;
-            self.values.reals_set[*vr as usize] = true;
+            reals[*vr as usize] = *x;
+            set[*vr as usize] = true;
         }
     }
 
