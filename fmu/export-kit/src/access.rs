@@ -14,31 +14,31 @@
 use crate::instance::{allowed, State};
 use crate::model::{Kind, ModelDef};
 
-/// What may be done with one Real value reference.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct RealRule {
-    /// States (bit mask of [`State`]) in which `fmi2SetReal` may set it; 0: never (or no such
-    /// value reference).
-    settable_in: u8,
-    /// Declared range, within the finite doubles: ±`f64::MAX` when open (or declared as ±∞).
-    /// Then the range test also refuses ±∞ (and NaN fails every comparison), so a value within
-    /// it is finite and the fast path needs no separate finite test; for a finite value the
-    /// clamped bound decides as the declared one does.
-    min: f64,
-    max: f64,
-}
+/// The settable range of one Real in one state, within the finite doubles: ±`f64::MAX` when
+/// open (or declared as ±∞), so that the range test also refuses ±∞ (and NaN fails every
+/// comparison) and the fast path needs no separate finite test; for a finite value the clamped
+/// bound decides as the declared one does. NaN bounds ([`NOT_SETTABLE`]) refuse every value.
+type Range = [f64; 2];
 
-const UNKNOWN: RealRule = RealRule {
-    settable_in: 0,
-    min: f64::NAN,
-    max: f64::NAN,
-};
+/// The range of a Real that cannot be set in a state (or of no Real at all).
+const NOT_SETTABLE: Range = [f64::NAN, f64::NAN];
+
+/// The states in which `fmi2SetReal` may be called ([`allowed::SET`]), in the order of
+/// [`RealAccess::settable`].
+const SET_STATES: [State; 3] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+];
 
 /// The precomputed tables of one model's Reals.
 #[derive(Debug, Clone)]
 pub(crate) struct RealAccess {
-    /// Per value reference.
-    rules: Vec<RealRule>,
+    /// Per state of [`SET_STATES`], per value reference: the range of values `fmi2SetReal` may
+    /// set it to in that state. One table per state, so that the fast path tests a value with
+    /// two comparisons and no state test (the state masks of `allowed::settable_in` are
+    /// folded in as [`NOT_SETTABLE`]).
+    settable: [Vec<Range>; 3],
     /// Per value reference: is there a Real with it?
     known: Vec<bool>,
     /// Every value reference below this one is a Real (the usual dense numbering): checking a
@@ -49,7 +49,7 @@ pub(crate) struct RealAccess {
 impl RealAccess {
     pub(crate) fn of(def: &ModelDef) -> RealAccess {
         let n = def.space_sizes()[0];
-        let mut rules = vec![UNKNOWN; n];
+        let mut settable: [Vec<Range>; 3] = std::array::from_fn(|_| vec![NOT_SETTABLE; n]);
         let mut known = vec![false; n];
         for v in def.variables {
             let Kind::Real { min, max, .. } = v.kind else {
@@ -57,33 +57,45 @@ impl RealAccess {
             };
             let i = v.vr as usize;
             known[i] = true;
-            rules[i] = RealRule {
-                settable_in: allowed::settable_in(v.causality, v.variability),
-                // `f64::max`/`min` also turn a NaN bound, which refuses no finite value in the
-                // general check, into the open one.
-                min: min.unwrap_or(f64::NEG_INFINITY).max(-f64::MAX),
-                max: max.unwrap_or(f64::INFINITY).min(f64::MAX),
-            };
+            // `f64::max`/`min` also turn a NaN bound, which refuses no finite value in the
+            // general check, into the open one.
+            let range = [
+                min.unwrap_or(f64::NEG_INFINITY).max(-f64::MAX),
+                max.unwrap_or(f64::INFINITY).min(f64::MAX),
+            ];
+            let mask = allowed::settable_in(v.causality, v.variability);
+            for (table, state) in settable.iter_mut().zip(SET_STATES) {
+                if mask & state as u8 != 0 {
+                    table[i] = range;
+                }
+            }
         }
         let dense_below = known.iter().position(|k| !k).unwrap_or(known.len()) as u32;
         RealAccess {
-            rules,
+            settable,
             known,
             dense_below,
         }
     }
 
     /// Would `fmi2SetReal(vrs, vals)` in `state` certainly succeed: every value reference a
-    /// Real settable in this state, every value finite and within its declared range? (The
-    /// rules' state masks lie within [`allowed::SET`], so this includes the call-sequence check.)
+    /// Real settable in this state, every value finite and within its declared range? (A state
+    /// outside [`allowed::SET`] has no table, so this includes the call-sequence check.)
     #[inline]
     pub(crate) fn set_ok(&self, state: State, vrs: &[u32], vals: &[f64]) -> bool {
-        let s = state as u8;
+        let table: &[Range] = match state {
+            State::Instantiated => &self.settable[0],
+            State::InitializationMode => &self.settable[1],
+            State::StepComplete => &self.settable[2],
+            _ => return false,
+        };
         let mut ok = true;
         for (vr, x) in vrs.iter().zip(vals) {
-            let r = self.rules.get(*vr as usize).unwrap_or(&UNKNOWN);
-            // Finite bounds: the range test is the finite test too (see `RealRule::min`).
-            ok &= (r.settable_in & s != 0) & (*x >= r.min) & (*x <= r.max);
+            let Some([min, max]) = table.get(*vr as usize) else {
+                return false;
+            };
+            // Finite bounds: the range test is the finite test too (see `Range`).
+            ok &= (*x >= *min) & (*x <= *max);
         }
         ok
     }
@@ -263,6 +275,73 @@ mod tests {
                 let fast = access.set_ok(State::StepComplete, &[vr as u32], &[x]);
                 assert_eq!(fast, general, "x = {x} in [{min:?}, {max:?}]");
             }
+        }
+    }
+
+    #[test]
+    fn set_ok_follows_the_settable_states_of_every_causality_and_variability() {
+        use crate::model::{Capabilities, DefaultExperimentDef, Var};
+        use fmi2_md::{Causality as C, Variability as V};
+        static VARS: [Var; 5] = [
+            Var::real("input", 0).input(),
+            Var::real("fixed", 1).parameter(),
+            Var::real("tunable", 2).parameter().tunable(),
+            Var::real("output", 3).output(),
+            Var {
+                causality: C::Output,
+                variability: V::Constant,
+                ..Var::real("constant", 4).start(1.0)
+            },
+        ];
+        static DEF: ModelDef = ModelDef {
+            model_name: "States",
+            model_identifier: "States",
+            description: "",
+            author: "",
+            version: "1",
+            variables: &VARS,
+            units: &[],
+            enumerations: &[],
+            log_categories: &[],
+            default_experiment: DefaultExperimentDef {
+                start_time: 0.0,
+                stop_time: 1.0,
+                step_size: 0.1,
+                tolerance: None,
+            },
+            capabilities: Capabilities {
+                can_handle_variable_communication_step_size: true,
+                can_get_and_set_fmu_state: false,
+                can_serialize_fmu_state: false,
+            },
+            documentation_html: "",
+        };
+        let access = RealAccess::of(&DEF);
+        for v in &VARS {
+            let mask = allowed::settable_in(v.causality, v.variability);
+            assert_eq!(
+                mask != 0,
+                matches!(
+                    (v.causality, v.variability),
+                    (C::Input, _) | (C::Parameter, V::Fixed | V::Tunable)
+                ),
+                "{}",
+                v.name
+            );
+            for state in State::ALL {
+                let want = mask & state as u8 != 0;
+                assert_eq!(
+                    access.set_ok(state, &[v.vr], &[0.5]),
+                    want,
+                    "{} in {state:?}",
+                    v.name
+                );
+            }
+        }
+        // No such value reference, in any state.
+        for state in State::ALL {
+            assert!(!access.set_ok(state, &[5], &[0.5]));
+            assert!(!access.set_ok(state, &[0, u32::MAX], &[0.5, 0.5]));
         }
     }
 }
