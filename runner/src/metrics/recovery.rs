@@ -184,12 +184,28 @@ mod tests {
                 v = 0.9 * v + (next() - 0.5) * 0.2;
                 y.push(v);
             }
+            // Now and then a NaN (a fall) somewhere in the run.
+            if next() < 0.15 {
+                let last = y.len() - 1;
+                let at = (next() * y.len() as f64) as usize;
+                y[at.min(last)] = f64::NAN;
+            }
             let limit = (next() < 0.8).then(|| 0.3 + next());
             let band = 0.02 + 0.2 * next();
             let tail = next() * 3.0;
             let want = reference(&t, &y, limit, band, tail);
-            let got = evaluate(&metric(limit, band, tail, vec![]), &t, |_| &y).unwrap();
+            let m = metric(limit, band, tail, vec![]);
+            let got = evaluate(&m, &t, |_| &y).unwrap();
             assert_eq!(got, want, "limit {limit:?} band {band} tail {tail}");
+            // Fed in blocks of random lengths, as the master does.
+            let mut acc = crate::metrics::Accumulator::new(&m, t.len(), Some(0.05));
+            let mut at = 0;
+            while at < t.len() {
+                let len = (1 + (next() * 120.0) as usize).min(t.len() - at);
+                acc.push_block(&t[at..at + len], &y[at..at + len]);
+                at += len;
+            }
+            assert_eq!(acc.finish().unwrap(), want, "in blocks");
             ones += got as usize;
         }
         assert!(ones > 20 && ones < 380, "both verdicts exercised: {ones}");
