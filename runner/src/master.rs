@@ -1100,9 +1100,10 @@ pub fn simulate_recycling(
         &mut loop_start,
         recycle.as_deref_mut(),
     );
-    let loop_span = loop_start.map(|s| s..Instant::now());
-    // The metrics' last points, however the run ended.
+    // The metrics' last points, however the run ended (inside the loop's span: it is the
+    // loop's work, deferred).
     p.metric_block.flush(&mut p.trace.metrics);
+    let loop_span = loop_start.map(|s| s..Instant::now());
     match outcome {
         Ok(t) => terminated = t,
         Err(e) => failure = Some(e),
