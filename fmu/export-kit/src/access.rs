@@ -155,34 +155,6 @@ fn all_finite_exact(reals: &[f64]) -> bool {
 mod tests {
     use super::*;
 
-    /// A model of just `variables`, for the tables' tests.
-    const fn test_model(name: &'static str, variables: &'static [crate::model::Var]) -> ModelDef {
-        use crate::model::{Capabilities, DefaultExperimentDef};
-        ModelDef {
-            model_name: name,
-            model_identifier: name,
-            description: "",
-            author: "",
-            version: "1",
-            variables,
-            units: &[],
-            enumerations: &[],
-            log_categories: &[],
-            default_experiment: DefaultExperimentDef {
-                start_time: 0.0,
-                stop_time: 1.0,
-                step_size: 0.1,
-                tolerance: None,
-            },
-            capabilities: Capabilities {
-                can_handle_variable_communication_step_size: true,
-                can_get_and_set_fmu_state: false,
-                can_serialize_fmu_state: false,
-            },
-            documentation_html: "",
-        }
-    }
-
     #[test]
     fn all_finite_refuses_a_nan_or_an_infinity_anywhere() {
         // Lengths on both sides of the lane count, every position.
@@ -256,7 +228,7 @@ mod tests {
             input("e", 4, BOUNDS[4]),
             input("f", 5, BOUNDS[5]),
         ];
-        static DEF: ModelDef = test_model("Bounds", &VARS);
+        static DEF: ModelDef = crate::tests::test_model("Bounds", &VARS);
         let access = RealAccess::of(&DEF);
         let xs = [
             0.0,
@@ -299,7 +271,7 @@ mod tests {
                 ..Var::real("constant", 4).start(1.0)
             },
         ];
-        static DEF: ModelDef = test_model("States", &VARS);
+        static DEF: ModelDef = crate::tests::test_model("States", &VARS);
         let access = RealAccess::of(&DEF);
         for v in &VARS {
             let mask = allowed::settable_in(v.causality, v.variability);

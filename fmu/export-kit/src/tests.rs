@@ -53,12 +53,7 @@ static TOY_VARS: &[Var] = &[
 ];
 
 static TOY: ModelDef = ModelDef {
-    model_name: "Toy",
-    model_identifier: "Toy",
     description: "x' = u - k x",
-    author: "",
-    version: "1",
-    variables: TOY_VARS,
     units: &[UnitDef::si("1/s", 0, 0, -1, 0)],
     enumerations: &[EnumDef {
         name: "Mode",
@@ -69,19 +64,42 @@ static TOY: ModelDef = ModelDef {
         name: "logToy",
         description: "toy messages",
     }],
-    default_experiment: DefaultExperimentDef {
-        start_time: 0.0,
-        stop_time: 1.0,
-        step_size: 0.1,
-        tolerance: None,
-    },
     capabilities: Capabilities {
         can_handle_variable_communication_step_size: true,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
     },
     documentation_html: "<p>toy</p>",
+    ..test_model("Toy", TOY_VARS)
 };
+
+/// A model of just `variables` (no units, enumerations or log categories of its own, no FMU
+/// state): the toy's base, and the access tables' tests' models.
+pub(crate) const fn test_model(name: &'static str, variables: &'static [Var]) -> ModelDef {
+    ModelDef {
+        model_name: name,
+        model_identifier: name,
+        description: "",
+        author: "",
+        version: "1",
+        variables,
+        units: &[],
+        enumerations: &[],
+        log_categories: &[],
+        default_experiment: DefaultExperimentDef {
+            start_time: 0.0,
+            stop_time: 1.0,
+            step_size: 0.1,
+            tolerance: None,
+        },
+        capabilities: Capabilities {
+            can_handle_variable_communication_step_size: true,
+            can_get_and_set_fmu_state: false,
+            can_serialize_fmu_state: false,
+        },
+        documentation_html: "",
+    }
+}
 
 impl Model for Toy {
     const DEFINITION: &'static ModelDef = &TOY;
