@@ -20,22 +20,16 @@ fn plan(output: LogOutput) -> Plan {
         },
         mode: StimulusMode::Set,
     }];
-    let metric = |name: &str, kind| Metric {
-        name: name.into(),
-        signal: var("lag", "y"),
-        kind,
-        reference: 0.0,
-        window: None,
-    };
+    let of_y = |name: &str, kind| metric(name, var("lag", "y"), kind);
     p.metrics = vec![
-        metric("rmse", MetricKind::Rmse),
-        metric(
+        of_y("rmse", MetricKind::Rmse),
+        of_y(
             "ts",
             MetricKind::SettlingTime {
                 band: Band::PercentOfPeak(2.0),
             },
         ),
-        metric(
+        of_y(
             "rec",
             MetricKind::Recovered {
                 limit: Some(5.0),
@@ -44,7 +38,7 @@ fn plan(output: LogOutput) -> Plan {
                 also: vec![],
             },
         ),
-        metric(
+        of_y(
             "cross",
             MetricKind::FirstCrossing {
                 level: 0.3,

@@ -215,17 +215,11 @@ fn metrics_cover_every_point_of_a_run_that_ends_early_past_several_blocks() {
     let mut plan = probe_plan(&["p"], 100.0, 0.1);
     // A termination request after the step from 61.2: points 0 ..= 613 ran.
     plan.parameters = vec![int("p", "mode", 2), real("p", "at", 61.2)];
-    let metric = |name: &str, kind| Metric {
-        name: name.into(),
-        signal: var("p", "time"),
-        kind,
-        reference: 0.0,
-        window: None,
-    };
+    let of_time = |name: &str, kind| metric(name, var("p", "time"), kind);
     plan.metrics = vec![
-        metric("rmse", MetricKind::Rmse),
-        metric("max", MetricKind::MaxAbs),
-        metric("final", MetricKind::Final),
+        of_time("rmse", MetricKind::Rmse),
+        of_time("max", MetricKind::MaxAbs),
+        of_time("final", MetricKind::Final),
     ];
     let (report, _dir) = run(&plan);
     let r = &report.runs[0];

@@ -117,6 +117,17 @@ pub fn var(instance: &str, variable: &str) -> VarRef {
     }
 }
 
+/// Metric `name` of `kind` on `signal`, against reference 0 over the whole run.
+pub fn metric(name: &str, signal: VarRef, kind: MetricKind) -> Metric {
+    Metric {
+        name: name.into(),
+        signal,
+        kind,
+        reference: 0.0,
+        window: None,
+    }
+}
+
 pub fn real(instance: &str, variable: &str, x: f64) -> Assignment {
     Assignment {
         target: var(instance, variable),
@@ -296,12 +307,10 @@ pub fn plant_step_plan(stop: f64) -> Plan {
         },
         mode: StimulusMode::Set,
     }];
-    p.metrics = vec![Metric {
-        name: "theta1_max".into(),
-        signal: var("plant", "theta1"),
-        kind: MetricKind::MaxAbs,
-        reference: 0.0,
-        window: None,
-    }];
+    p.metrics = vec![metric(
+        "theta1_max",
+        var("plant", "theta1"),
+        MetricKind::MaxAbs,
+    )];
     p
 }
