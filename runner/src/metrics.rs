@@ -692,7 +692,7 @@ mod oracle;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dipc_plan::{VarRef, Window};
+    use dipc_plan::{CrossingDirection, VarRef, Window};
 
     fn metric(kind: MetricKind, reference: f64, window: Option<(f64, f64)>) -> Metric {
         Metric {
@@ -1190,6 +1190,80 @@ mod tests {
             }
         }
         assert!(values > 3000, "mostly values, not errors: {values}");
+    }
+
+    /// The first crossing has no whole-history oracle (it came after the accumulator), so its
+    /// blocks are checked against its own sample-by-sample path: random decays and growths
+    /// through the level, both directions, windows, a NaN or a bad time mid-run, blocks of
+    /// random lengths — the same bits or the same error.
+    #[test]
+    fn the_first_crossing_in_blocks_equals_the_first_crossing_point_by_point() {
+        use rand_chacha::rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let (mut crossed, mut never, mut errors) = (0, 0, 0);
+        for case in 0..2000 {
+            let n = 1 + (unit() * 700.0) as usize;
+            let dt = [0.001, 0.01][case % 2];
+            let mut t = grid(0.5, dt, n - 1);
+            let rate = (2.0 * unit() - 1.0) * 5.0 / (n as f64 * dt);
+            let start = 2.0 * unit() - 1.0;
+            let mut y: Vec<f64> = t.iter().map(|&x| start * (rate * x).exp()).collect();
+            let mid = (unit() * n as f64) as usize;
+            if n > 2 && mid > 0 {
+                match case % 17 {
+                    0 => y[mid] = f64::NAN,
+                    1 => t[mid] = t[mid - 1],
+                    2 => t[mid] = f64::INFINITY,
+                    _ => {}
+                }
+            }
+            let (t_first, t_last) = (t[0], t[n - 1]);
+            let window = match case % 3 {
+                0 => None,
+                1 => {
+                    let a = t_first + unit() * (t_last - t_first);
+                    Some((a, a + unit() * (t_last - a)))
+                }
+                _ => Some((t_first + 0.5 * (t_last - t_first), t_last)),
+            };
+            let direction = [CrossingDirection::Exceeds, CrossingDirection::Enters][case / 2 % 2];
+            let kind = MetricKind::FirstCrossing {
+                level: 0.05 + unit(),
+                direction,
+            };
+            let m = metric(kind, 0.1 * (unit() - 0.5), window);
+            let mut stream = Accumulator::new(&m, n, Some(dt));
+            for (&t, &y) in t.iter().zip(&y) {
+                stream.push(t, y);
+            }
+            let mut blocks = Accumulator::new(&m, n, Some(dt));
+            let mut at = 0;
+            while at < n {
+                let len = (1 + (unit() * 300.0) as usize).min(n - at);
+                blocks.push_block(&t[at..at + len], &y[at..at + len]);
+                at += len;
+            }
+            match (stream.finish(), blocks.finish()) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a.to_bits(), b.to_bits(), "case {case} {m:?}: {a} vs {b}");
+                    if a.is_finite() {
+                        crossed += 1
+                    } else {
+                        never += 1
+                    }
+                }
+                (a, b) => {
+                    assert_eq!(format!("{a:?}"), format!("{b:?}"), "case {case}");
+                    errors += 1;
+                }
+            }
+        }
+        // The signals cross, miss and fail often enough that each outcome is compared.
+        assert!(
+            crossed > 300 && never > 300 && errors > 50,
+            "{crossed} crossed, {never} never, {errors} errors"
+        );
     }
 
     #[test]
