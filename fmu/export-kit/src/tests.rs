@@ -197,6 +197,10 @@ struct Toyi {
 
 impl Toyi {
     fn new() -> Toyi {
+        Toyi::instantiate(false)
+    }
+    /// `fmi2Instantiate` with `loggingOn` as given (`new`: off).
+    fn instantiate(logging_on: bool) -> Toyi {
         let log = Box::<Log>::default();
         let cb = Box::new(fmi2CallbackFunctions {
             logger: Some(fmi2_test_logger),
@@ -214,7 +218,7 @@ impl Toyi {
                 std::ptr::null(),
                 &*cb,
                 0,
-                0,
+                logging_on as fmi2Boolean,
             )
         };
         assert!(!c.is_null());
@@ -533,15 +537,52 @@ fn a_nan_a_step_leaves_in_a_parameter_discards_the_step_and_names_it() {
     );
 }
 
+/// A `fmi2SetDebugLogging` call: loggingOn, the categories, the status it returns, and whether
+/// the per-step calls are logged in `logCalls` afterwards.
+type LoggingChange<'a> = (bool, &'a [&'a CStr], fmi2Status, bool);
+
 #[test]
 fn call_logging_follows_log_calls_and_log_all_in_the_per_step_functions() {
-    let t = Toyi::new().init();
+    let unknown = c"logNoSuchThing";
+    calls_logged_after(
+        Toyi::new().init(),
+        false,
+        &[
+            (true, &[c"logAll"], fmi2OK, true),
+            (false, &[c"logAll"], fmi2OK, false),
+            (true, &[c"logCalls"], fmi2OK, true),
+            // An unknown category refuses the whole call: logCalls stays on.
+            (false, &[c"logCalls", unknown], fmi2Error, true),
+            (false, &[], fmi2OK, false),
+            (true, &[], fmi2OK, true),
+        ],
+    );
+}
+
+#[test]
+fn call_logging_is_on_from_an_instantiation_with_logging_on() {
+    // loggingOn = fmi2True turns every category on, logCalls and logAll each in its own right:
+    // logCalls stays on while either is.
+    calls_logged_after(
+        Toyi::instantiate(true).init(),
+        true,
+        &[
+            (false, &[c"logCalls"], fmi2OK, true),
+            (false, &[c"logAll"], fmi2OK, false),
+            (true, &[c"logCalls"], fmi2OK, true),
+            (false, &[], fmi2OK, false),
+        ],
+    );
+}
+
+/// Whether one closed-loop step's three calls are logged in `logCalls`, first as instantiated
+/// (`initially`), then after each change.
+fn calls_logged_after(t: Toyi, initially: bool, changes: &[LoggingChange]) {
     let debug = |on: bool, cats: &[&CStr]| {
         let p: Vec<*const c_char> = cats.iter().map(|c| c.as_ptr()).collect();
         unsafe { abi::set_debug_logging::<Toy>(t.c, on as fmi2Boolean, p.len(), p.as_ptr()) }
     };
     let time = std::cell::Cell::new(0.0);
-    // One closed-loop step; which of its three calls were logged in logCalls.
     let logged_step = || {
         t.log.take();
         assert_eq!(t.set(&[vr::U], &[1.0]), fmi2OK);
@@ -554,17 +595,8 @@ fn call_logging_follows_log_calls_and_log_all_in_the_per_step_functions() {
                 .any(|m| m.category == "logCalls" && m.text.contains(f))
         })
     };
-    assert_eq!(logged_step(), [false; 3], "off by default");
-    let unknown = c"logNoSuchThing";
-    for (on, cats, status, want) in [
-        (true, &[c"logAll"][..], fmi2OK, true),
-        (false, &[c"logAll"][..], fmi2OK, false),
-        (true, &[c"logCalls"][..], fmi2OK, true),
-        // An unknown category refuses the whole call: logCalls stays on.
-        (false, &[c"logCalls", unknown][..], fmi2Error, true),
-        (false, &[][..], fmi2OK, false),
-        (true, &[][..], fmi2OK, true),
-    ] {
+    assert_eq!(logged_step(), [initially; 3], "as instantiated");
+    for &(on, cats, status, want) in changes {
         assert_eq!(debug(on, cats), status);
         assert_eq!(logged_step(), [want; 3], "after on={on} {cats:?}");
     }
