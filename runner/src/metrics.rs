@@ -716,6 +716,30 @@ mod tests {
         compute(&metric(kind, 0.0, None), t, y).unwrap()
     }
 
+    /// Accumulators of `m` over (t, y) fed point by point, and in blocks of random lengths
+    /// (1–300 points, drawn from `unit`) as the master feeds them.
+    fn point_by_point_and_in_blocks(
+        m: &Metric,
+        t: &[f64],
+        y: &[f64],
+        dt: f64,
+        unit: &mut impl FnMut() -> f64,
+    ) -> (Accumulator, Accumulator) {
+        let n = t.len();
+        let mut stream = Accumulator::new(m, n, Some(dt));
+        for (&t, &y) in t.iter().zip(y) {
+            stream.push(t, y);
+        }
+        let mut blocks = Accumulator::new(m, n, Some(dt));
+        let mut at = 0;
+        while at < n {
+            let len = (1 + (unit() * 300.0) as usize).min(n - at);
+            blocks.push_block(&t[at..at + len], &y[at..at + len]);
+            at += len;
+        }
+        (stream, blocks)
+    }
+
     fn settling(band: Band) -> MetricKind {
         MetricKind::SettlingTime { band }
     }
@@ -1159,17 +1183,7 @@ mod tests {
             let reference = if case % 4 == 0 { 0.0 } else { unit() - 0.5 };
             let m = metric(kind, reference, window);
             let want = oracle::compute_slices(&m, &t, &y);
-            let mut stream = Accumulator::new(&m, n, Some(dt));
-            for (&t, &y) in t.iter().zip(&y) {
-                stream.push(t, y);
-            }
-            let mut blocks = Accumulator::new(&m, n, Some(dt));
-            let mut at = 0;
-            while at < n {
-                let len = (1 + (unit() * 300.0) as usize).min(n - at);
-                blocks.push_block(&t[at..at + len], &y[at..at + len]);
-                at += len;
-            }
+            let (stream, blocks) = point_by_point_and_in_blocks(&m, &t, &y, dt, &mut unit);
             for (how, got) in [
                 ("slices", compute(&m, &t, &y)),
                 ("stream", stream.finish()),
@@ -1233,17 +1247,7 @@ mod tests {
                 direction,
             };
             let m = metric(kind, 0.1 * (unit() - 0.5), window);
-            let mut stream = Accumulator::new(&m, n, Some(dt));
-            for (&t, &y) in t.iter().zip(&y) {
-                stream.push(t, y);
-            }
-            let mut blocks = Accumulator::new(&m, n, Some(dt));
-            let mut at = 0;
-            while at < n {
-                let len = (1 + (unit() * 300.0) as usize).min(n - at);
-                blocks.push_block(&t[at..at + len], &y[at..at + len]);
-                at += len;
-            }
+            let (stream, blocks) = point_by_point_and_in_blocks(&m, &t, &y, dt, &mut unit);
             match (stream.finish(), blocks.finish()) {
                 (Ok(a), Ok(b)) => {
                     assert_eq!(a.to_bits(), b.to_bits(), "case {case} {m:?}: {a} vs {b}");
