@@ -716,8 +716,8 @@ mod tests {
         compute(&metric(kind, 0.0, None), t, y).unwrap()
     }
 
-    /// Accumulators of `m` over (t, y) fed point by point, and in blocks of random lengths
-    /// (1–300 points, drawn from `unit`) as the master feeds them.
+    /// Accumulators of `m` over (t, y) fed one point at a time ([`Accumulator::push`]), and in
+    /// blocks of random lengths (1–300 points, drawn from `unit`) as the master feeds them.
     fn point_by_point_and_in_blocks(
         m: &Metric,
         t: &[f64],
@@ -1206,12 +1206,14 @@ mod tests {
         assert!(values > 3000, "mostly values, not errors: {values}");
     }
 
-    /// The first crossing has no whole-history oracle (it came after the accumulator), so its
-    /// blocks are checked against its own sample-by-sample path: random decays and growths
-    /// through the level, both directions, windows, a NaN or a bad time mid-run, blocks of
-    /// random lengths — the same bits or the same error.
+    /// The first crossing has no whole-history oracle (it came after the accumulator), so the
+    /// reference here is its definition on the whole history: the window's samples (with the
+    /// tolerance) handed straight to a [`CrossingAccumulator`], none of the block handling
+    /// between. Random decays and growths through the level, both directions, windows, a NaN or
+    /// a bad time mid-run; fed one point at a time and in blocks of random lengths — the same
+    /// bits, or an error (the same one both ways) where a time or a window value is bad.
     #[test]
-    fn the_first_crossing_in_blocks_equals_the_first_crossing_point_by_point() {
+    fn the_first_crossing_in_blocks_equals_its_definition() {
         use rand_chacha::rand_core::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
         let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
@@ -1242,23 +1244,42 @@ mod tests {
                 _ => Some((t_first + 0.5 * (t_last - t_first), t_last)),
             };
             let direction = [CrossingDirection::Exceeds, CrossingDirection::Enters][case / 2 % 2];
-            let kind = MetricKind::FirstCrossing {
-                level: 0.05 + unit(),
-                direction,
-            };
-            let m = metric(kind, 0.1 * (unit() - 0.5), window);
+            let level = 0.05 + unit();
+            let reference = 0.1 * (unit() - 0.5);
+            let kind = MetricKind::FirstCrossing { level, direction };
+            let m = metric(kind, reference, window);
             let (stream, blocks) = point_by_point_and_in_blocks(&m, &t, &y, dt, &mut unit);
-            match (stream.finish(), blocks.finish()) {
-                (Ok(a), Ok(b)) => {
-                    assert_eq!(a.to_bits(), b.to_bits(), "case {case} {m:?}: {a} vs {b}");
-                    if a.is_finite() {
+            // The definition: a value when the times are finite and increasing and the window
+            // holds samples, all finite.
+            let times_ok = t.iter().all(|x| x.is_finite()) && t.windows(2).all(|w| w[0] < w[1]);
+            let (from, to) = window.unwrap_or((t_first, t_last));
+            let inside: Vec<usize> = (0..n)
+                .filter(|&k| t[k] >= from - WINDOW_TOLERANCE && t[k] <= to + WINDOW_TOLERANCE)
+                .collect();
+            let want = (times_ok && !inside.is_empty() && inside.iter().all(|&k| y[k].is_finite()))
+                .then(|| {
+                    let mut c = CrossingAccumulator::new(level, reference, direction);
+                    for &k in &inside {
+                        c.push(t[k], y[k]);
+                    }
+                    c.time_from(from)
+                });
+            let (one, many) = (stream.finish(), blocks.finish());
+            match want {
+                Some(v) => {
+                    for (how, got) in [("one at a time", &one), ("in blocks", &many)] {
+                        let got = got.clone().map(f64::to_bits);
+                        assert_eq!(got, Ok(v.to_bits()), "case {case} {how} {m:?}: want {v}");
+                    }
+                    if v.is_finite() {
                         crossed += 1
                     } else {
                         never += 1
                     }
                 }
-                (a, b) => {
-                    assert_eq!(format!("{a:?}"), format!("{b:?}"), "case {case}");
+                None => {
+                    assert!(one.is_err(), "case {case}: {one:?}");
+                    assert_eq!(format!("{one:?}"), format!("{many:?}"), "case {case}");
                     errors += 1;
                 }
             }
