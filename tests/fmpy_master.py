@@ -406,7 +406,8 @@ class PlanMaster:
                 statuses"): True if fmi2LastSuccessfulTime reached t_k + h (the step counts),
                 False if not. None: the step was done normally."""
                 try:
-                    inst.fmu.doStep(t_k, h, True)
+                    # The distance to the next point, not the plan's step (as dipc and fmpy).
+                    inst.fmu.doStep(t_k, (start + (k + 1) * h) - t_k, True)
                     return None
                 except FMICallException as e:
                     if e.status != fmi2Discard or not inst.fmu.getBooleanStatus(fmi2Terminated):

@@ -1264,6 +1264,10 @@ fn step_loop<const JACOBI: bool>(
         }
         let t = start + k as f64 * h;
         let t_next = start + (k + 1) as f64 * h;
+        // The step handed to fmi2DoStep is the distance between the two points, not the plan's
+        // step: t + h_k then lands on t_next exactly (the subtraction of two neighbouring
+        // points is exact), as with fmpy and fmusim, which pass the same difference.
+        let h_k = t_next - t;
         if k > 0 {
             p.draw(t);
             p.apply_events(k);
@@ -1277,7 +1281,7 @@ fn step_loop<const JACOBI: bool>(
                 p.set_inputs(i, inst, true, false)?;
             }
             for (i, inst) in insts.iter_mut().enumerate() {
-                if let Some(e) = step_keeping_end(inst, i, t, h, warnings, &mut ended)? {
+                if let Some(e) = step_keeping_end(inst, i, t, h_k, warnings, &mut ended)? {
                     return Ok(Some(e));
                 }
             }
@@ -1287,7 +1291,7 @@ fn step_loop<const JACOBI: bool>(
         } else {
             for (i, inst) in insts.iter_mut().enumerate() {
                 p.set_inputs(i, inst, true, false)?;
-                if let Some(e) = step_keeping_end(inst, i, t, h, warnings, &mut ended)? {
+                if let Some(e) = step_keeping_end(inst, i, t, h_k, warnings, &mut ended)? {
                     return Ok(Some(e));
                 }
                 p.read_outputs(i, inst, t, t_next)?;

@@ -54,9 +54,11 @@ fn oscillator(alg: Algorithm) -> Plan {
 fn reference(gauss_seidel: bool, n: usize, h: f64) -> (Vec<f64>, Vec<f64>) {
     let (mut xa, mut xb) = (vec![1.0], vec![0.0]);
     for k in 0..n {
-        let a_next = xa[k] + h * (-1.0 * xb[k] + 0.0);
+        // fmi2DoStep gets the distance between the points, t_{k+1} − t_k, not h itself.
+        let h_k = (k + 1) as f64 * h - k as f64 * h;
+        let a_next = xa[k] + h_k * (-1.0 * xb[k] + 0.0);
         let b_in = if gauss_seidel { a_next } else { xa[k] };
-        let b_next = xb[k] + h * (1.0 * b_in + 0.0);
+        let b_next = xb[k] + h_k * (1.0 * b_in + 0.0);
         xa.push(a_next);
         xb.push(b_next);
     }
@@ -139,7 +141,8 @@ fn stimuli_events_and_noise_are_applied_and_recorded() {
         let w = noise.next();
         assert_eq!(st.values.get(k), step + w, "k={k}");
         assert_eq!(st.applied.get(k), step + w, "k={k}");
-        assert_eq!(y[k + 1], y[k] + 0.1 * st.applied.get(k), "k={k}");
+        let h_k = (k + 1) as f64 * 0.1 - t;
+        assert_eq!(y[k + 1], y[k] + h_k * st.applied.get(k), "k={k}");
     }
 
     // Events on a held input: add 2 at t = 0.3, set -1 at t = 0.6.
