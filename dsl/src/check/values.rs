@@ -174,7 +174,7 @@ impl Checker<'_, '_> {
             (Some(BaseType::String), Value::Str(s)) => Ok(plan::Value::String(s.node.clone())),
             (Some(BaseType::String), _) => wrong("a quoted string"),
             // An item by name: a bare word, or a string for names that are not words
-            // (the Reference FMUs' `"Option 1"`).
+            // (an item such as `"Option 1"`).
             (Some(BaseType::Enumeration), Value::Enum(_) | Value::Str(_)) => {
                 let id = match val {
                     Value::Enum(id) => id.clone(),
