@@ -216,3 +216,22 @@ def test_typed_outputs_change_during_the_run(typed_runs):
     assert list(other["echo"][:3]) == ["héllo"] * 3, "the run's override of suffix"
     assert not np.array_equal(other["total"], series["total"])
 
+
+@pytest.mark.parametrize("where", ["event", "held"])
+def test_a_string_longer_than_the_masters_buffer_is_refused_not_cut(where, types_fmu, dipc,
+                                                                     tmp_path):
+    """An event-driven String input lives in a buffer of 4096 bytes (the loop does not
+    allocate): a longer value known before the run is refused with the reason, instead of
+    reaching the FMU cut (as it did)."""
+    plan = types_plan(types_fmu)
+    long = "é" * 3000  # 6000 bytes
+    if where == "event":
+        plan["events"][-1]["value"] = {"string": long}
+    else:
+        plan["parameters"] = [p for p in plan["parameters"] if p["target"] != ref("ty", "word")]
+        plan["parameters"].append({"target": ref("ty", "word"), "value": {"string": long}})
+    proc = dipc.call("run", write_plan(tmp_path / "p.json", plan), "--out", tmp_path / "out",
+                     check=False, env=preload_env())
+    assert proc.returncode == 2, proc.stderr
+    assert "ty.word" in proc.stderr and "6000 bytes" in proc.stderr, proc.stderr
+    assert "4096" in proc.stderr, proc.stderr

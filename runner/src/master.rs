@@ -567,9 +567,13 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         let known = targets.iter().any(|t| t.var == e.target);
         let t = get_target(&e.target, kind, &mut targets, &mut ins)?;
         binding::one_driver(&e.target, Driver::Event, driver_of(&targets[t].drive))?;
+        if let Value::String(s) = &e.value {
+            fits_string_buffer(s, &e.target, "an event's value")?;
+        }
         if kind == Kind::Str && !known {
             let assigned = plan.parameters.iter().chain(&run.overrides);
             let s = events::initial_string(sv, assigned.map(|a| (&a.target, &a.value)), &e.target);
+            fits_string_buffer(s, &e.target, "the value held before its first event")?;
             ins[targets[t].inst].s_val[targets[t].slot].store(s.as_bytes());
         }
         event_target.push(t);
@@ -816,6 +820,20 @@ fn init_order(
         }
     }
     (order, 1)
+}
+
+/// An event-driven String input is held in a buffer of [`STRING_CAPACITY`] bytes allocated
+/// before the run (the loop does not allocate); a longer value known before the run is refused
+/// here rather than cut silently.
+fn fits_string_buffer(s: &str, target: &VarRef, what: &str) -> Result<(), SetupError> {
+    if s.len() <= STRING_CAPACITY {
+        return Ok(());
+    }
+    Err(SetupError::Plan(format!(
+        "`{target}`: {what} is a String of {} bytes; the master holds at most {STRING_CAPACITY} \
+         bytes of an event-driven String input and would cut it: use a shorter value",
+        s.len()
+    )))
 }
 
 fn set_assignment(inst: &mut Instance, vr: u32, value: &Value) -> Result<(), FmiError> {
@@ -1266,7 +1284,7 @@ fn step_loop<const JACOBI: bool>(
         let t_next = start + (k + 1) as f64 * h;
         // The step handed to fmi2DoStep is the distance between the two points, not the plan's
         // step: t + h_k then lands on t_next exactly (the subtraction of two neighbouring
-        // points is exact), as with fmpy and fmusim, which pass the same difference.
+        // points is exact), as with fmpy's simulate_fmu, which passes the same difference.
         let h_k = t_next - t;
         if k > 0 {
             p.draw(t);
