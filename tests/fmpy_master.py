@@ -319,7 +319,7 @@ class PlanMaster:
 
             # 3-4.
             for inst in insts.values():
-                inst.fmu.setupExperiment(tolerance=None, startTime=start, stopTime=stop)
+                inst.fmu.setupExperiment(tolerance=sim.get("tolerance"), startTime=start, stopTime=stop)
             for inst in insts.values():
                 inst.fmu.enterInitializationMode()
 

@@ -454,3 +454,19 @@ def test_calls_out_of_sequence_and_bad_values_are_refused(conformance_fmus, tmp_
     slave.doStep(0.0, 0.1)
     slave.terminate()
     slave.freeInstance()
+
+
+def test_the_plans_tolerance_reaches_fmi2setupexperiment(conformance_fmus, dipc, tmp_path):
+    fmu = conformance_fmus["StiffDecay"]
+    plan = single_plan("StiffDecay", fmu)
+    plan["simulation"]["tolerance"] = 1e-7
+    proc, log, _ = run_dipc(dipc, plan, tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    series = log.fmu["m"]
+    np.testing.assert_array_equal(series["tolerance"], 1e-7)
+    res = fmpy_run("StiffDecay", fmu, plan, relative_tolerance=1e-7)
+    assert_same_numeric_outputs(series, res, ["x1", "x2", "tolerance"], "StiffDecay, tolerance")
+    # Without one, the FMU is told none is defined (it then shows 0).
+    del plan["simulation"]["tolerance"]
+    proc, log, _ = run_dipc(dipc, plan, tmp_path / "none")
+    np.testing.assert_array_equal(log.fmu["m"]["tolerance"], 0.0)

@@ -140,6 +140,7 @@ pub fn paper_realistic(plant_fmu: &Path, ctrl_fmu: &Path, stop: f64, step: f64, 
             stop,
             step,
             algorithm: Algorithm::GaussSeidel,
+            tolerance: None,
         },
         logging: Logging {
             output: dipc_plan::LogOutput::Mcap,

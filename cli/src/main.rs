@@ -731,6 +731,7 @@ mod tests {
                 stop: 2.0,
                 step: 0.001,
                 algorithm: Algorithm::GaussSeidel,
+                tolerance: None,
             },
             logging: Logging {
                 output: dipc_plan::LogOutput::Mcap,

@@ -225,7 +225,8 @@ fn simulate_and_log_lower_and_log_globs_expand() {
             start: 0.0,
             stop: 120.0,
             step: 0.001,
-            algorithm: Algorithm::Jacobi
+            algorithm: Algorithm::Jacobi,
+            tolerance: None,
         }
     );
     let names: Vec<String> = p.logging.variables.iter().map(|v| v.to_string()).collect();

@@ -380,6 +380,10 @@ pub struct Simulation {
     pub step: f64,
     #[serde(default)]
     pub algorithm: Algorithm,
+    /// Relative tolerance for the FMUs' own solvers, passed to `fmi2SetupExperiment`
+    /// (`toleranceDefined` true); `None`: not defined, the FMU chooses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
 }
 
 impl Simulation {
@@ -878,6 +882,11 @@ impl Plan {
             ));
         }
         s.whole_steps().map_err(PlanError::Invalid)?;
+        if let Some(tol) = s.tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return bad(format!("simulation tolerance must be finite and > 0, got {tol}"));
+            }
+        }
         if self.runs.is_empty() {
             return bad("a plan needs at least one run".into());
         }
@@ -992,6 +1001,7 @@ mod tests {
                 stop: 1.0,
                 step: 0.001,
                 algorithm: Algorithm::GaussSeidel,
+                tolerance: None,
             },
             logging: Logging {
                 output: LogOutput::Mcap,
@@ -1160,6 +1170,7 @@ mod tests {
             stop,
             step,
             algorithm: Algorithm::GaussSeidel,
+            tolerance: None,
         }
     }
 

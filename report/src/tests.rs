@@ -102,6 +102,7 @@ fn plan_with_events(n: usize) -> dipc_plan::Plan {
             stop: (n - 1) as f64 * 0.01,
             step: 0.01,
             algorithm: Algorithm::GaussSeidel,
+            tolerance: None,
         },
         logging: Logging {
             output: dipc_plan::LogOutput::Mcap,

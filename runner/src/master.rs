@@ -1214,7 +1214,7 @@ fn initialize_instances(
         set_assignment(&mut insts[*i], *vr, value)?;
     }
     for inst in insts.iter_mut() {
-        inst.setup_experiment(None, start, Some(sim.stop))?;
+        inst.setup_experiment(sim.tolerance, start, Some(sim.stop))?;
     }
     for inst in insts.iter_mut() {
         inst.enter_initialization_mode()?;

@@ -158,6 +158,7 @@ static void to_start(Instance *inst) {
     if (m->n_boolean) memset(inst->b, 0, sizeof(int) * (size_t)m->n_boolean);
     inst->phase = INSTANTIATED;
     inst->time = 0.0;
+    inst->tolerance = 0.0;
     inst->first_step = 0.0;
     inst->stepped = 0;
     inst->terminate_requested = 0;
@@ -262,10 +263,11 @@ FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranc
                                            fmi2Real tolerance, fmi2Real startTime,
                                            fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     Instance *inst = c;
-    (void)toleranceDefined;
-    (void)tolerance; /* the models integrate with fixed internal steps */
     if (inst == NULL) return fmi2Error;
     if (!allowed(inst, "fmi2SetupExperiment", IN(INSTANTIATED))) return fmi2Error;
+    if (toleranceDefined && !(tolerance > 0.0 && isfinite(tolerance)))
+        return fail(inst, "fmi2SetupExperiment: tolerance %.17g must be finite and > 0", tolerance);
+    inst->tolerance = toleranceDefined ? tolerance : 0.0;
     if (!isfinite(startTime)) return fail(inst, "fmi2SetupExperiment: startTime is not finite");
     if (stopTimeDefined && !(stopTime >= startTime))
         return fail(inst, "fmi2SetupExperiment: stopTime %.17g is before startTime %.17g",

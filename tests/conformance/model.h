@@ -62,6 +62,7 @@ struct Instance {
     int log_events; /* the "logEvents" category */
     int phase;      /* the state of FMI 2.0 §4.2.4, an enum of fmi2_cosim.c */
     double time;    /* the end of the last completed step (the start time before the first) */
+    double tolerance; /* fmi2SetupExperiment's, 0 when the importer defined none */
     double first_step;
     int stepped;
     int terminate_requested;

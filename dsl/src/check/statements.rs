@@ -72,6 +72,7 @@ impl Checker<'_, '_> {
                             stop,
                             step,
                             algorithm: plan::Algorithm::GaussSeidel,
+                            tolerance: None,
                         });
                     }
                     // Say what is missing rather than that nothing is there.
@@ -174,6 +175,7 @@ impl Checker<'_, '_> {
                 stop,
                 step,
                 algorithm,
+                tolerance: None,
             };
             if sim.whole_steps().is_err() {
                 let n = ((stop - start) / step).round().max(1.0);

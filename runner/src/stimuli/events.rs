@@ -58,6 +58,7 @@ impl EventSchedule {
             stop: start + n_steps as f64 * step,
             step,
             algorithm: Algorithm::GaussSeidel,
+            tolerance: None,
         };
         // Sized once (a count first), so that setup allocates the same whatever the run's length.
         let mut count = 0usize;

@@ -161,6 +161,7 @@ pub fn lag_plan(names: &[&str], stop: f64, step: f64) -> Plan {
             stop,
             step,
             algorithm: Algorithm::GaussSeidel,
+            tolerance: None,
         },
         logging: Logging {
             output: dipc_plan::LogOutput::Mcap,

@@ -1,15 +1,16 @@
 /* StiffDecay: a stiff linear ODE, x1' = −k_fast·(x1 − x2), x2' = −k_slow·x2, with eigenvalues
  * −k_fast and −k_slow (1000 and 1 by default, so a step of 4 ms is 4 time constants of the
  * fast mode: explicit Euler would diverge). Integrated with `substeps` backward-Euler steps per
- * communication step, solved in closed form (the matrix is triangular), stable for any h. */
+ * communication step, solved in closed form (the matrix is triangular), stable for any h. The
+ * output `tolerance` shows the one fmi2SetupExperiment passed (0 when none was defined). */
 #include <math.h>
 
 #include "../model.h"
 
-enum { R_X1, R_X2, R_K_FAST, R_K_SLOW, N_REAL };
+enum { R_X1, R_X2, R_K_FAST, R_K_SLOW, R_TOLERANCE, N_REAL };
 enum { I_SUBSTEPS, N_INTEGER };
 
-static const Settable REAL_SET[N_REAL] = {SET_FIXED, SET_FIXED, SET_FIXED, SET_FIXED};
+static const Settable REAL_SET[N_REAL] = {SET_FIXED, SET_FIXED, SET_FIXED, SET_FIXED, SET_NEVER};
 static const Settable INTEGER_SET[N_INTEGER] = {SET_FIXED};
 
 static void start(Instance *m) {
@@ -27,6 +28,7 @@ static fmi2Status initialize(Instance *m) {
                   m->r[R_K_SLOW], m->i[I_SUBSTEPS]);
         return fmi2Error;
     }
+    m->r[R_TOLERANCE] = m->tolerance;
     return fmi2OK;
 }
 

@@ -27,11 +27,16 @@
     <!-- 3 --><ScalarVariable name="k_fast" valueReference="2" causality="parameter" variability="fixed"><Real start="1000" unit="1/s"/></ScalarVariable>
     <!-- 4 --><ScalarVariable name="k_slow" valueReference="3" causality="parameter" variability="fixed"><Real start="1" unit="1/s"/></ScalarVariable>
     <!-- 5 --><ScalarVariable name="substeps" valueReference="0" causality="parameter" variability="fixed" description="Backward-Euler steps per communication step"><Integer start="2" min="1"/></ScalarVariable>
+    <!-- 6 --><ScalarVariable name="tolerance" valueReference="4" causality="output" variability="discrete" description="The tolerance of fmi2SetupExperiment, 0 when none was defined"><Real/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
       <Unknown index="1" dependencies=""/>
       <Unknown index="2" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
     </Outputs>
+    <InitialUnknowns>
+      <Unknown index="6" dependencies=""/>
+    </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
