@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import math
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass, field
 
@@ -27,6 +28,21 @@ from noise_ref import plan_noise
 # Same edge tolerance as documented for step and pulse signals: a communication point within 1e-9 s
 # of an edge counts as being on or after it.
 EDGE = 1e-9
+
+
+def grid(start: float, stop: float, h: float) -> tuple[int, float]:
+    """(n, t_n) of docs/master-algorithm.md "Time grid": n whole steps when start + n·h is
+    stop within 1e-9·h plus 8 ulps of the largest time; otherwise the whole steps that end
+    before stop (by more than that) and one shorter step to t_n = stop."""
+    steps = (stop - start) / h
+    n = round(steps)
+    tol = 1e-9 * h + 8.0 * sys.float_info.epsilon * max(abs(start), abs(stop))
+    if n >= 1 and abs(start + n * h - stop) <= tol:
+        return n, start + n * h
+    whole = max(math.floor(steps), 0)
+    while whole > 0 and start + whole * h >= stop - tol:
+        whole -= 1
+    return whole + 1, stop
 
 
 def signal_value(sig: dict, t: float) -> float:
@@ -62,7 +78,10 @@ def signal_value(sig: dict, t: float) -> float:
         if i == len(times) - 1 or t <= times[0] or sig.get("interpolation", "linear") == "hold":
             return values[i]
         t0, t1, v0, v1 = times[i], times[i + 1], values[i], values[i + 1]
-        return v0 if t <= t0 else v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+        if t <= t0:
+            return v0
+        w0 = (t1 - t) / (t1 - t0)
+        return w0 * v0 + (1.0 - w0) * v1
     raise ValueError(f"signal kind {kind!r} has no deterministic value")
 
 
@@ -75,7 +94,10 @@ def _table(path: str, column: str) -> tuple[list[float], list[float]]:
         with open(path, newline="") as f:
             rows = [[c.strip() for c in r] for r in csv.reader(f)]
         j = rows[0].index(column, 1)
-        _TABLES[(path, column)] = ([float(r[0]) for r in rows[1:]], [float(r[j]) for r in rows[1:]])
+        cell = {"true": 1.0, "false": 0.0}  # docs/stimuli.md: Boolean cells, any case
+        _TABLES[(path, column)] = ([float(r[0]) for r in rows[1:]],
+                                   [cell[r[j].lower()] if r[j].lower() in cell else float(r[j])
+                                    for r in rows[1:]])
     return _TABLES[(path, column)]
 
 
@@ -213,7 +235,10 @@ class PlanMaster:
         plan, run = self.plan, self.run
         sim = plan["simulation"]
         start, stop, h = sim["start"], sim["stop"], sim["step"]
-        n = int(math.floor((stop - start) / h + 0.5))
+        n, t_last = grid(start, stop, h)
+
+        def point(k: int) -> float:
+            return t_last if k >= n else start + k * h
         algorithm = sim.get("algorithm", "gauss_seidel")
         conns = plan.get("connections", [])
         stimuli = plan.get("stimuli", [])
@@ -332,7 +357,7 @@ class PlanMaster:
             sample_log = {key: np.full(n, np.nan) for key in stimulated}
 
             def draw(k: int):
-                t = start + k * h
+                t = point(k)
                 for ei in due.get(k, []):
                     ev = events[ei]
                     key = (ev["target"]["instance"], ev["target"]["variable"])
@@ -407,19 +432,19 @@ class PlanMaster:
                 False if not. None: the step was done normally."""
                 try:
                     # The distance to the next point, not the plan's step (as dipc and fmpy).
-                    inst.fmu.doStep(t_k, (start + (k + 1) * h) - t_k, True)
+                    inst.fmu.doStep(t_k, point(k + 1) - t_k, True)
                     return None
                 except FMICallException as e:
                     if e.status != fmi2Discard or not inst.fmu.getBooleanStatus(fmi2Terminated):
                         raise
-                    t_last = inst.fmu.getRealStatus(fmi2LastSuccessfulTime)
-                    return abs(t_last - (start + (k + 1) * h)) <= 1e-6 * h
+                    t_fmu = inst.fmu.getRealStatus(fmi2LastSuccessfulTime)
+                    return abs(t_fmu - point(k + 1)) <= 1e-6 * h
 
             last = n
             for k in range(n):
                 if k >= 1:
                     draw(k)
-                t_k = start + k * h
+                t_k = point(k)
                 ended = None
                 if algorithm == "jacobi":
                     for inst in insts.values():
@@ -452,7 +477,7 @@ class PlanMaster:
             for inst in insts.values():
                 inst.fmu.terminate()
             # A termination request ends the run at point `last` (n when none came).
-            t = start + np.arange(last + 1) * h
+            t = np.array([point(k) for k in range(last + 1)])
             values = {key: v[:last + 1] for key, v in values.items()}
             applied = {key: v[:last + 1] for key, v in applied_log.items()}
             samples = {key: v[:last + 1] for key, v in sample_log.items()}

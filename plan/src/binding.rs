@@ -10,8 +10,8 @@
 //! about FMI causality, variability and base types, which is exactly what `fmi2-md` models, and
 //! both users already hold `ScalarVariable`s.
 
-use crate::{Connection, EventAction, Value, VarRef};
-use fmi2_md::{BaseType, Causality, ScalarVariable, Variability};
+use crate::{Connection, EventAction, Interpolation, Signal, StimulusMode, Value, VarRef};
+use fmi2_md::{BaseType, Causality, Initial, ScalarVariable, Variability};
 
 /// What drives an input: a connection, a stimulus (an `=`/`set` one for the one-driver rule),
 /// or an event.
@@ -77,6 +77,12 @@ pub enum BindingError {
     OptionsOnNonReal { from: VarRef, ty: String },
     #[error("{} drives Real inputs; `{var}` is {ty}", .by.with_article())]
     NotRealInput { var: VarRef, by: Driver, ty: String },
+    #[error("a table drives `{var}`, {ty}, with {need}")]
+    DiscreteTable {
+        var: VarRef,
+        ty: String,
+        need: &'static str,
+    },
     #[error("`+=` adds to Real and Integer inputs; `{var}` is {ty} (set it with `=`)")]
     AddToNonNumber { var: VarRef, ty: String },
     #[error("metrics need a Real signal; `{var}` is {ty}")]
@@ -149,14 +155,26 @@ pub fn base_type(var: &VarRef, sv: &ScalarVariable) -> Result<BaseType, BindingE
         .ok_or_else(|| BindingError::Untyped { var: var.clone() })
 }
 
-/// Whether a plan may assign the variable (a parameter or an input that is not a constant).
+/// Whether a plan may assign the variable: a parameter or an input that is not a constant, or
+/// an output or a local (a state, say) whose start the modelDescription declares
+/// `initial="exact"` or `"approx"`, which FMI 2.0 (§2.2.7) lets an importer set before
+/// initialization — as fmpy's start values and the master's assignments are.
 pub fn is_settable(sv: &ScalarVariable) -> bool {
-    matches!(sv.causality(), Causality::Parameter | Causality::Input)
-        && sv.variability() != Variability::Constant
+    if sv.variability() == Variability::Constant {
+        return false;
+    }
+    match sv.causality() {
+        Causality::Parameter | Causality::Input => true,
+        Causality::Output | Causality::Local => {
+            matches!(sv.initial, Some(Initial::Exact | Initial::Approx))
+        }
+        _ => false,
+    }
 }
 
 /// A parameter assignment (`set`, a variant override, a sweep axis) may target only a
-/// parameter or an input, and never a constant.
+/// parameter, an input or a variable with a settable start ([`is_settable`]), never a
+/// constant.
 pub fn settable(var: &VarRef, sv: &ScalarVariable) -> Result<(), BindingError> {
     if is_settable(sv) {
         return Ok(());
@@ -290,6 +308,54 @@ pub fn drivable(var: &VarRef, sv: &ScalarVariable, by: Driver) -> Result<(), Bin
     }
 }
 
+/// The rule for a stimulus with its signal: Real inputs take any signal; a table (a column of a
+/// file, `interpolation hold`, no `unit`, set with `=`) also drives Integer, Enumeration and
+/// Boolean inputs, whose values change only at its rows. Returns the input's base type.
+pub fn stimulus_drivable(
+    var: &VarRef,
+    sv: &ScalarVariable,
+    signal: &Signal,
+    mode: StimulusMode,
+) -> Result<BaseType, BindingError> {
+    driven_input(var, sv, Driver::Stimulus)?;
+    let ty = base_type(var, sv)?;
+    let discrete = matches!(
+        ty,
+        BaseType::Integer | BaseType::Enumeration | BaseType::Boolean
+    );
+    match signal {
+        _ if ty == BaseType::Real => Ok(ty),
+        Signal::Table {
+            interpolation,
+            unit,
+            ..
+        } if discrete => {
+            let why = if *interpolation != Interpolation::Hold {
+                Some("`interpolation hold` (its values change only at the rows)")
+            } else if unit.is_some() {
+                Some("no `unit` (the cells are the values)")
+            } else if mode != StimulusMode::Set {
+                Some("`=` (a table cannot be added to it)")
+            } else {
+                None
+            };
+            match why {
+                None => Ok(ty),
+                Some(need) => Err(BindingError::DiscreteTable {
+                    var: var.clone(),
+                    ty: type_phrase(sv),
+                    need,
+                }),
+            }
+        }
+        _ => Err(BindingError::NotRealInput {
+            var: var.clone(),
+            by: Driver::Stimulus,
+            ty: type_phrase(sv),
+        }),
+    }
+}
+
 /// The value an event sets or adds, in the input's base type: an event drives an input of any
 /// base type with a value of that type ([`assigned_value`]'s rule: an Integer widens to a Real,
 /// an enumeration takes an Integer, the item's value), and `add` is arithmetic, so it applies
@@ -374,7 +440,7 @@ pub fn metric_signal(var: &VarRef, sv: &ScalarVariable) -> Result<(), BindingErr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi2_md::{BooleanVar, IntegerVar, RealVar, StringVar};
+    use fmi2_md::{BooleanVar, EnumerationVar, IntegerVar, RealVar, StringVar};
 
     fn vr(v: &str) -> VarRef {
         VarRef {
@@ -395,7 +461,7 @@ mod tests {
             BaseType::Integer => s.integer = Some(IntegerVar::default()),
             BaseType::Boolean => s.boolean = Some(BooleanVar::default()),
             BaseType::String => s.string = Some(StringVar::default()),
-            BaseType::Enumeration => unreachable!("not used by these tests"),
+            BaseType::Enumeration => s.enumeration = Some(EnumerationVar::default()),
         }
         s
     }
@@ -417,6 +483,26 @@ mod tests {
             offset,
             noise: None,
         }
+    }
+
+    #[test]
+    fn outputs_and_locals_with_an_exact_or_approximate_start_are_settable() {
+        let mut state = real(Causality::Local);
+        assert!(
+            settable(&vr("x"), &state).is_err(),
+            "no initial: calculated"
+        );
+        for initial in [Initial::Exact, Initial::Approx] {
+            state.initial = Some(initial);
+            assert_eq!(settable(&vr("x"), &state), Ok(()));
+        }
+        state.initial = Some(Initial::Calculated);
+        assert!(settable(&vr("x"), &state).is_err());
+        let mut h = real(Causality::Output);
+        h.initial = Some(Initial::Exact);
+        assert_eq!(settable(&vr("h"), &h), Ok(()));
+        h.variability = Some(Variability::Constant);
+        assert!(settable(&vr("h"), &h).is_err(), "a constant never");
     }
 
     #[test]
@@ -533,6 +619,53 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "a stimulus drives Real inputs; `m.b` is a Boolean"
+        );
+    }
+
+    #[test]
+    fn tables_held_between_rows_drive_integer_enumeration_and_boolean_inputs() {
+        let disc = |t| sv(Causality::Input, Variability::Discrete, t);
+        let table = |interpolation, unit: Option<crate::TableUnit>| Signal::Table {
+            file: "in.csv".into(),
+            column: "b".into(),
+            interpolation,
+            unit,
+        };
+        let (hold, set) = (table(Interpolation::Hold, None), StimulusMode::Set);
+        for ty in [BaseType::Integer, BaseType::Enumeration, BaseType::Boolean] {
+            assert_eq!(stimulus_drivable(&vr("b"), &disc(ty), &hold, set), Ok(ty));
+        }
+        let b = disc(BaseType::Boolean);
+        let linear = table(Interpolation::Linear, None);
+        let e = stimulus_drivable(&vr("b"), &b, &linear, set).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a table drives `m.b`, a Boolean, with `interpolation hold` (its values change only \
+             at the rows)"
+        );
+        let e = stimulus_drivable(&vr("b"), &b, &hold, StimulusMode::Add).unwrap_err();
+        assert!(e.to_string().contains("`=`"), "{e}");
+        let scaled = table(
+            Interpolation::Hold,
+            Some(crate::TableUnit {
+                name: "k".into(),
+                scale: 1e3,
+                offset: 0.0,
+            }),
+        );
+        assert!(stimulus_drivable(&vr("b"), &b, &scaled, set).is_err());
+        // Other signals still drive Real inputs only; Strings take no stimulus at all.
+        let e = stimulus_drivable(&vr("b"), &b, &Signal::Constant { value: 1.0 }, set).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a stimulus drives Real inputs; `m.b` is a Boolean"
+        );
+        let text = disc(BaseType::String);
+        assert!(stimulus_drivable(&vr("s"), &text, &hold, set).is_err());
+        let r = real(Causality::Input);
+        assert_eq!(
+            stimulus_drivable(&vr("u"), &r, &linear, StimulusMode::Add),
+            Ok(BaseType::Real)
         );
     }
 

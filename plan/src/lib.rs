@@ -374,9 +374,9 @@ pub enum EventTimes {
 pub struct Simulation {
     pub start: f64,
     pub stop: f64,
-    /// Communication step; `stop - start` must be a whole number n of steps (checked by
-    /// [`Simulation::whole_steps`]), times are `start + k * step` computed from the integer k (no
-    /// accumulated drift).
+    /// Communication step. Times are `start + k * step`, computed from the integer k (no
+    /// accumulated drift); when `stop - start` is not a whole number of steps, one shorter final
+    /// step ends the run at `stop` ([`Simulation::grid`]).
     pub step: f64,
     #[serde(default)]
     pub algorithm: Algorithm,
@@ -455,33 +455,99 @@ impl std::fmt::Display for GridError {
     }
 }
 
-impl Simulation {
-    /// The number n of communication steps (rounded; exact once [`Simulation::whole_steps`] holds).
-    pub fn step_count(&self) -> u64 {
-        ((self.stop - self.start) / self.step).round() as u64
+/// The communication points of a run: `t_k = start + k·step` for k < n, and `t_n = last`,
+/// which is `start + n·step` when the span is a whole number of steps and `stop` when the final
+/// step is shorter (as fmpy and fmusim end such a run). Computed once, `Copy`, so the loop and the
+/// writers ask it for a time without dividing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    pub start: f64,
+    pub step: f64,
+    /// The number n of communication steps, the shorter final one included.
+    pub n: u64,
+    /// `t_n`.
+    pub last: f64,
+    /// Whether the final step is shorter than `step`.
+    pub short_final_step: bool,
+}
+
+impl Grid {
+    /// Time of communication point k (0..=n).
+    #[inline]
+    pub fn point(&self, k: u64) -> f64 {
+        if k >= self.n {
+            self.last
+        } else {
+            self.start + k as f64 * self.step
+        }
     }
 
-    /// Time of communication point k, `start + k·step` (computed from k: no accumulated drift).
+    /// Whether an FMU is handed two step sizes (whole steps and a shorter final one), which
+    /// needs `canHandleVariableCommunicationStepSize`. A run of one shorter step uses one size.
+    pub fn needs_variable_step(&self) -> bool {
+        self.short_final_step && self.n > 1
+    }
+}
+
+impl Simulation {
+    /// The grid of communication points: whole steps while they fit (within the tolerance of
+    /// [`Simulation::whole_steps`]), then, when the span is not a whole number of steps, one
+    /// shorter step to `stop`.
+    pub fn grid(&self) -> Grid {
+        let (start, stop, h) = (self.start, self.stop, self.step);
+        let steps = (stop - start) / h;
+        let n = steps.round();
+        let tol = 1e-9 * h + 8.0 * f64::EPSILON * start.abs().max(stop.abs());
+        if n >= 1.0 && (start + n * h - stop).abs() <= tol {
+            return Grid {
+                start,
+                step: h,
+                n: n as u64,
+                last: start + n * h,
+                short_final_step: false,
+            };
+        }
+        // Whole steps that end before stop (by more than the tolerance), then the short one.
+        let mut whole = steps.floor().max(0.0);
+        while whole > 0.0 && start + whole * h >= stop - tol {
+            whole -= 1.0;
+        }
+        Grid {
+            start,
+            step: h,
+            n: whole as u64 + 1,
+            last: stop,
+            short_final_step: true,
+        }
+    }
+
+    /// The number n of communication steps, a shorter final one included ([`Simulation::grid`]).
+    pub fn step_count(&self) -> u64 {
+        self.grid().n
+    }
+
+    /// Time of communication point k ([`Grid::point`]).
     pub fn point(&self, k: u64) -> f64 {
-        self.start + k as f64 * self.step
+        self.grid().point(k)
     }
 
     /// The index k (0..=n) of the communication point at `time`, within
     /// [`GRID_TOLERANCE`]`·step`. This is the rule the runner applies to event times.
     pub fn grid_index(&self, time: f64) -> Result<u64, GridError> {
-        let (start, step, n) = (self.start, self.step, self.step_count());
+        let g = self.grid();
+        let (start, step, n) = (self.start, self.step, g.n);
         let tol = GRID_TOLERANCE * step;
-        let stop = self.point(n);
+        let stop = g.point(n);
         if !(time.is_finite() && time >= start - tol && time <= stop + tol) {
             return Err(GridError::Outside { time, start, stop });
         }
         let k = ((time - start) / step).round().clamp(0.0, n as f64) as u64;
-        if (self.point(k) - time).abs() > tol {
-            let below = ((time - start) / step).floor();
+        if (g.point(k) - time).abs() > tol {
+            let below = ((time - start) / step).floor().clamp(0.0, n as f64) as u64;
             return Err(GridError::OffGrid {
                 time,
-                below: start + below * step,
-                above: start + (below + 1.0) * step,
+                below: g.point(below),
+                above: g.point((below + 1).min(n)),
             });
         }
         Ok(k)
@@ -881,10 +947,19 @@ impl Plan {
                 s.stop, s.start
             ));
         }
-        s.whole_steps().map_err(PlanError::Invalid)?;
+        let steps = (s.stop - s.start) / s.step;
+        if !(steps.is_finite() && steps < 1.8e19) {
+            return bad(format!(
+                "simulation span {} s over step {} s gives {steps} steps (too many)",
+                s.stop - s.start,
+                s.step
+            ));
+        }
         if let Some(tol) = s.tolerance {
             if !(tol.is_finite() && tol > 0.0) {
-                return bad(format!("simulation tolerance must be finite and > 0, got {tol}"));
+                return bad(format!(
+                    "simulation tolerance must be finite and > 0, got {tol}"
+                ));
             }
         }
         if self.runs.is_empty() {
@@ -972,8 +1047,7 @@ impl Plan {
         Ok(())
     }
 
-    /// Number of communication steps n, counted in integers. [`Plan::check`] guarantees that
-    /// `stop - start` is n steps (see [`Simulation::whole_steps`]).
+    /// Number of communication steps n, a shorter final one included ([`Simulation::grid`]).
     pub fn step_count(&self) -> u64 {
         self.simulation.step_count()
     }
@@ -1096,20 +1170,34 @@ mod tests {
     }
 
     #[test]
-    fn a_fractional_step_count_is_rejected_with_the_nearest_stop_times() {
+    fn a_fractional_step_count_ends_with_one_shorter_step_at_stop() {
         let mut p = minimal();
-        p.simulation.stop = 1.0005;
-        let err = p.check().unwrap_err().to_string();
+        // 20-sim's 4π stop over 0.1 s: 125 whole steps, then one of 0.0663706143592 s.
+        p.simulation.stop = 12.5663706143592;
+        p.simulation.step = 0.1;
+        p.check().unwrap();
+        let g = p.simulation.grid();
+        assert_eq!((g.n, g.short_final_step), (126, true));
+        assert!(g.needs_variable_step());
+        assert_eq!(g.point(125), 125.0 * 0.1);
+        assert_eq!(g.point(126), 12.5663706143592);
+        assert_eq!(p.simulation.grid_index(12.5663706143592), Ok(126));
+        assert!(matches!(
+            p.simulation.grid_index(12.55),
+            Err(GridError::OffGrid { below, above, .. }) if below == 12.5 && above == 12.5663706143592
+        ));
+        // whole_steps still names the nearest whole stop times (the message of a refusal)
+        let err = p.simulation.whole_steps().unwrap_err();
         assert!(err.contains("not a whole number of steps"), "{err}");
-        assert!(err.contains("stop = 1 or 1.001"), "{err}");
-        assert!(
-            !err.contains("  "),
-            "no runs of spaces in the message: {err}"
-        );
-        // a step larger than the span is not one step
-        p.simulation.stop = 0.0004;
-        let err = p.check().unwrap_err().to_string();
-        assert!(err.contains("stop = 0.001"), "{err}");
+        assert!(err.contains("stop = 12.5 or 12.600000000000001"), "{err}");
+        // a step larger than the span: one short step, one step size
+        p.simulation.stop = 0.05;
+        let g = p.simulation.grid();
+        assert_eq!((g.n, g.last, g.needs_variable_step()), (1, 0.05, false));
+        // within the tolerance, a span is whole: the last point is start + n·step as before
+        p.simulation.stop = 1.0 + 1e-12;
+        let g = p.simulation.grid();
+        assert_eq!((g.n, g.short_final_step, g.last), (10, false, 10.0 * 0.1));
     }
 
     #[test]

@@ -22,11 +22,12 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use dipc_plan::binding::{self, BindingError, Driver};
-use dipc_plan::{Algorithm, NoiseSourceId, Plan, Run, StimulusMode, Value, VarRef};
+use dipc_plan::{Algorithm, Grid, NoiseSourceId, Plan, Run, StimulusMode, Value, VarRef};
 use fmi2_md::{BaseType, Causality, Initial, ModelDescription, ScalarVariable};
 
 use crate::column::{Column, Retention, StringColumn};
 use crate::metrics::{Accumulator, MetricError};
+use crate::stimuli::table::Cells;
 use crate::stimuli::{EventSchedule, NoiseSource, SignalSource, StimulusError};
 use fmi2_import::{FmiError, Fmu, Instance, InstantiateOptions, LogRecord};
 
@@ -246,6 +247,8 @@ pub struct Trace {
     pub start: f64,
     pub step: f64,
     pub n_steps: u64,
+    /// The times of the communication points (a shorter final step ends at stop).
+    pub grid: Grid,
     /// Index of the last communication point whose outputs were read (`None`: initialization
     /// did not complete).
     pub completed: Option<u64>,
@@ -263,7 +266,7 @@ pub struct Trace {
 impl Trace {
     /// `t_k` exactly as the master computes it.
     pub fn time(&self, k: u64) -> f64 {
-        self.start + k as f64 * self.step
+        self.grid.point(k)
     }
     /// Full-rate times `t_0 ..= t_completed`.
     pub fn times(&self) -> Vec<f64> {
@@ -454,6 +457,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
                 .description(),
         );
     }
+    fixed_step_fmus_fit(plan, &names, &mds)?;
     let resolve = |v: &VarRef| -> Result<(usize, &ScalarVariable), SetupError> {
         let i = index_of(&v.instance).ok_or_else(|| {
             SetupError::Plan(format!("`{v}` names an instance that is not declared"))
@@ -548,9 +552,16 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
     }
     let mut stim_sources = Vec::new();
     for s in &plan.stimuli {
-        binding::drivable(&s.target, resolve(&s.target)?.1, Driver::Stimulus)?;
-        let t = get_target(&s.target, Kind::Real, &mut targets, &mut ins)?;
-        stim_sources.push(SignalSource::new(&s.signal, &s.target, run.seed_offset)?);
+        let sv = resolve(&s.target)?.1;
+        let bt = binding::stimulus_drivable(&s.target, sv, &s.signal, s.mode)?;
+        let (kind, cells) = match bt {
+            BaseType::Real => (Kind::Real, Cells::Real),
+            BaseType::Boolean => (Kind::Bool, Cells::Boolean),
+            _ => (Kind::Int, Cells::Integer),
+        };
+        let t = get_target(&s.target, kind, &mut targets, &mut ins)?;
+        let source = SignalSource::for_input(&s.signal, &s.target, run.seed_offset, cells)?;
+        stim_sources.push(source);
         let si = stim_sources.len() - 1;
         match s.mode {
             StimulusMode::Add => targets[t].adds.push(si),
@@ -578,12 +589,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
         }
         event_target.push(t);
     }
-    let schedule = EventSchedule::new(
-        &plan.events,
-        plan.simulation.start,
-        plan.simulation.step,
-        n_steps,
-    )?;
+    let schedule = EventSchedule::on(&plan.events, &plan.simulation)?;
     let mut targets_of: Vec<Vec<usize>> = names.iter().map(|_| Vec::new()).collect();
     for (ti, t) in targets.iter().enumerate() {
         targets_of[t.inst].push(ti);
@@ -713,6 +719,7 @@ fn prepare(plan: &Plan, run: &Run, fmus: &BTreeMap<String, Fmu>) -> Result<Prepa
             start: plan.simulation.start,
             step: plan.simulation.step,
             n_steps,
+            grid: plan.simulation.grid(),
             completed: None,
             decimation,
             logged_k: Default::default(),
@@ -820,6 +827,42 @@ fn init_order(
         }
     }
     (order, 1)
+}
+
+/// A run whose span is not a whole number of steps ends with a shorter step, which hands every
+/// FMU a second step size: refused, naming the capability and the stop times that would fit,
+/// when an FMU says it cannot change its communication step (the attribute absent means false).
+fn fixed_step_fmus_fit(
+    plan: &Plan,
+    names: &[String],
+    mds: &[&ModelDescription],
+) -> Result<(), SetupError> {
+    if !plan.simulation.grid().needs_variable_step() {
+        return Ok(());
+    }
+    let fixed: Vec<&str> = names
+        .iter()
+        .zip(mds)
+        .filter(|(_, md)| {
+            let cs = md.co_simulation.as_ref();
+            !cs.and_then(|c| c.can_handle_variable_communication_step_size)
+                .unwrap_or(false)
+        })
+        .map(|(n, _)| n.as_str())
+        .collect();
+    if fixed.is_empty() {
+        return Ok(());
+    }
+    let why = plan.simulation.whole_steps().err().unwrap_or_default();
+    Err(SetupError::Plan(format!(
+        "{why}: the run would end with a shorter step, and {} cannot change its communication \
+         step (canHandleVariableCommunicationStepSize is not true in its modelDescription)",
+        fixed
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )))
 }
 
 /// An event-driven String input is held in a buffer of [`STRING_CAPACITY`] bytes allocated
@@ -1186,8 +1229,8 @@ fn run_instances(
     // The step loop: no allocation, no lock (see tests/no_alloc.rs).
     *loop_start = Some(Instant::now());
     match plan.simulation.algorithm {
-        Algorithm::GaussSeidel => step_loop::<false>(plan, ctx, p, insts, warnings, interrupted),
-        Algorithm::Jacobi => step_loop::<true>(plan, ctx, p, insts, warnings, interrupted),
+        Algorithm::GaussSeidel => step_loop::<false>(ctx, p, insts, warnings, interrupted),
+        Algorithm::Jacobi => step_loop::<true>(ctx, p, insts, warnings, interrupted),
     }
 }
 
@@ -1266,22 +1309,20 @@ fn step_keeping_end(
 /// point, then every instance steps).
 #[inline(never)]
 fn step_loop<const JACOBI: bool>(
-    plan: &Plan,
     ctx: &RunContext<'_>,
     p: &mut Prepared,
     insts: &mut [Instance],
     warnings: &mut StepWarnings,
     interrupted: &mut bool,
 ) -> Result<Option<Termination>, RunFailure> {
-    let sim = &plan.simulation;
-    let (start, h, n) = (sim.start, sim.step, p.trace.n_steps);
+    let (grid, n) = (p.trace.grid, p.trace.n_steps);
     for k in 0..n {
         if ctx.interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             *interrupted = true;
             break;
         }
-        let t = start + k as f64 * h;
-        let t_next = start + (k + 1) as f64 * h;
+        let t = grid.point(k);
+        let t_next = grid.point(k + 1);
         // The step handed to fmi2DoStep is the distance between the two points, not the plan's
         // step: t + h_k then lands on t_next exactly (the subtraction of two neighbouring
         // points is exact), as with fmpy's simulate_fmu, which passes the same difference.

@@ -263,8 +263,7 @@ pub struct McapStream {
     buf: Vec<u8>,
     /// One String value being encoded.
     text: Vec<u8>,
-    start: f64,
-    step: f64,
+    grid: dipc_plan::Grid,
     logged_k: Arc<Column>,
     instances: Vec<InstanceChannel>,
     stimuli: Vec<StimulusGroup>,
@@ -360,8 +359,7 @@ impl McapStream {
             encoding,
             buf: Vec::with_capacity(4096),
             text: Vec::new(),
-            start: trace.start,
-            step: trace.step,
+            grid: trace.grid,
             logged_k: Arc::clone(&trace.logged_k),
             instances,
             stimuli,
@@ -385,7 +383,7 @@ impl McapStream {
     }
 
     fn time(&self, k: u64) -> f64 {
-        self.start + k as f64 * self.step
+        self.grid.point(k)
     }
 
     /// Write what the loop has published since the last call, in communication-point order;
@@ -1001,6 +999,13 @@ mod tests {
             start: 1.0,
             step: 0.5,
             n_steps: rows as u64 - 1,
+            grid: dipc_plan::Grid {
+                start: 1.0,
+                step: 0.5,
+                n: rows as u64 - 1,
+                last: 1.0 + (rows - 1) as f64 * 0.5,
+                short_final_step: false,
+            },
             completed: None,
             decimation: 1,
             logged_k: Arc::new(column(rows)),

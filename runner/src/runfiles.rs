@@ -27,7 +27,7 @@ pub mod ros1 {
 pub fn event_times(plan: &dipc_plan::Plan) -> Vec<(f64, String)> {
     let sim = &plan.simulation;
     let n = plan.step_count();
-    let Ok(schedule) = EventSchedule::new(&plan.events, sim.start, sim.step, n) else {
+    let Ok(schedule) = EventSchedule::on(&plan.events, sim) else {
         return Vec::new();
     };
     schedule

@@ -261,6 +261,17 @@ impl SignalSource {
     /// Validates the signal's parameters; `target` (the stimulus's input, which names a noise
     /// source: [`NoiseSourceId::stimulus`]) and `seed_offset` only matter for noise.
     pub fn new(signal: &Signal, target: &VarRef, seed_offset: u64) -> Result<Self, StimulusError> {
+        SignalSource::for_input(signal, target, seed_offset, table::Cells::Real)
+    }
+
+    /// [`SignalSource::new`] for an input whose base type makes a table's cells `cells` (only
+    /// tables drive non-Real inputs: `dipc_plan::binding::stimulus_drivable`).
+    pub fn for_input(
+        signal: &Signal,
+        target: &VarRef,
+        seed_offset: u64,
+        cells: table::Cells,
+    ) -> Result<Self, StimulusError> {
         let kind = match *signal {
             Signal::Constant { value } => {
                 finite("constant signal", "value", value)?;
@@ -369,7 +380,8 @@ impl SignalSource {
                 interpolation,
                 ref unit,
             } => {
-                let rows = table::Table::load(std::path::Path::new(file), column, interpolation)?;
+                let path = std::path::Path::new(file);
+                let rows = table::Table::load(path, column, interpolation, cells)?;
                 Kind::Table(match unit {
                     Some(u) => rows.converted(file, u)?,
                     None => rows,

@@ -50,9 +50,6 @@ impl EventSchedule {
         step: f64,
         n_steps: u64,
     ) -> Result<Self, StimulusError> {
-        if !(start.is_finite() && step.is_finite() && step > 0.0) {
-            return Err(StimulusError::InvalidGrid { start, step });
-        }
         let sim = Simulation {
             start,
             stop: start + n_steps as f64 * step,
@@ -60,6 +57,15 @@ impl EventSchedule {
             algorithm: Algorithm::GaussSeidel,
             tolerance: None,
         };
+        EventSchedule::on(events, &sim)
+    }
+
+    /// The same on the grid of `sim` itself, a shorter final step included.
+    pub fn on(events: &[Event], sim: &Simulation) -> Result<Self, StimulusError> {
+        let (start, step) = (sim.start, sim.step);
+        if !(start.is_finite() && step.is_finite() && step > 0.0) {
+            return Err(StimulusError::InvalidGrid { start, step });
+        }
         // Sized once (a count first), so that setup allocates the same whatever the run's length.
         let mut count = 0usize;
         for ev in events {

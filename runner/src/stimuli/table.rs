@@ -3,16 +3,30 @@
 //! ([`Table::sample`], a cursor that moves forward with the master's increasing times).
 //!
 //! The file (`docs/stimuli.md`, "Tables"): a header row naming the columns, then one row per
-//! time; the first column is the time in s and must strictly increase; cells are decimal numbers
-//! (surrounding spaces allowed), finite. Before the first and after the last time the end values
-//! hold. Errors name the file, the line and the column (both from 1) of the bad cell. Parsing is
-//! the `csv` crate's (RFC 4180 quoting; every row as long as the header).
+//! time; the first column is the time in s and must not decrease, and a time given on two rows
+//! in a row is a jump (the FMI Cross-Check and fmpy convention: the first row's value is
+//! approached up to that time, the second holds from it); cells are decimal numbers (surrounding
+//! spaces allowed), finite, or `true`/`false` (1/0). The cells of an Integer or Enumeration
+//! input must be integers in the i32 range, those of a Boolean input 0 or 1 ([`Cells`]). Before
+//! the first and after the last time the end values hold. Errors name the file, the line and the
+//! column (both from 1) of the bad cell. Parsing is the `csv` crate's (RFC 4180 quoting; every
+//! row as long as the header).
 
 use std::path::Path;
 
 use dipc_plan::{Interpolation, TableUnit};
 
 use super::{StimulusError, EDGE_TOLERANCE};
+
+/// What the cells of a column must be: the base type of the input it drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cells {
+    Real,
+    /// Integer or Enumeration: integers in the i32 range.
+    Integer,
+    /// 0 or 1 (`true`/`false` read as 1/0).
+    Boolean,
+}
 
 /// The rows of one column, ready to sample.
 #[derive(Debug, Clone)]
@@ -25,18 +39,19 @@ pub struct Table {
 }
 
 impl Table {
-    /// Read `column` of the CSV file at `path`.
+    /// Read `column` of the CSV file at `path`, its cells of the kind `cells`.
     pub fn load(
         path: &Path,
         column: &str,
         interpolation: Interpolation,
+        cells: Cells,
     ) -> Result<Table, StimulusError> {
         let name = path.display().to_string();
         let file = std::fs::File::open(path).map_err(|e| StimulusError::Table {
             place: name.clone(),
             message: format!("cannot read the table: {e}"),
         })?;
-        Table::from_reader(&name, file, column, interpolation)
+        Table::from_reader(&name, file, column, interpolation, cells)
     }
 
     /// [`Table::load`] from any reader; `name` is the file name the errors give.
@@ -45,6 +60,7 @@ impl Table {
         reader: impl std::io::Read,
         column: &str,
         interpolation: Interpolation,
+        cells: Cells,
     ) -> Result<Table, StimulusError> {
         let err = |place: String, message: String| StimulusError::Table { place, message };
         let at = |line: u64| format!("{name}:{line}");
@@ -101,32 +117,58 @@ impl Table {
         };
         let number =
             |text: &str, line: u64, col: usize, what: &str| -> Result<f64, StimulusError> {
+                let boolean = |word: &str| text.eq_ignore_ascii_case(word);
                 match text.parse::<f64>() {
                     Ok(x) if x.is_finite() => Ok(x),
+                    _ if boolean("true") => Ok(1.0),
+                    _ if boolean("false") => Ok(0.0),
                     _ => Err(err(
                         cell(line, col),
                         format!("{what} `{}` is not a finite number", truncated(text)),
                     )),
                 }
             };
+        let of_kind = |x: f64, text: &str, line: u64| -> Result<f64, StimulusError> {
+            let fits = match cells {
+                Cells::Real => return Ok(x),
+                Cells::Integer => x.fract() == 0.0 && x.abs() <= i32::MAX as f64,
+                Cells::Boolean => x == 0.0 || x == 1.0,
+            };
+            if fits {
+                return Ok(x);
+            }
+            let want = match cells {
+                Cells::Integer => "an integer (the input is an Integer or an Enumeration)",
+                _ => "0, 1, true or false (the input is a Boolean)",
+            };
+            Err(err(
+                cell(line, j),
+                format!("the value `{}` is not {want}", truncated(text)),
+            ))
+        };
         let (mut times, mut values) = (Vec::new(), Vec::new());
         let mut record = csv::StringRecord::new();
         while rd.read_record(&mut record).map_err(csv_err)? {
             let line = record.position().map_or(0, |p| p.line());
             let t = number(&record[0], line, 0, "the time")?;
             if let Some(&prev) = times.last() {
-                if t <= prev {
+                // A repeated time is a jump; a third row at that time would be ambiguous.
+                let jump_before = times.len() >= 2 && times[times.len() - 2] == prev;
+                if t < prev || (t == prev && jump_before) {
+                    let why = if t < prev {
+                        format!("the time {t} s decreases (the row before has {prev} s)")
+                    } else {
+                        format!("the time {t} s is on a third row; a jump is two rows")
+                    };
                     return Err(err(
                         cell(line, 0),
-                        format!(
-                            "the time {t} s does not increase (the row before has {prev} s); \
-                             times must strictly increase"
-                        ),
+                        format!("{why}; times must increase, a time repeated once is a jump"),
                     ));
                 }
             }
             times.push(t);
-            values.push(number(&record[j], line, j, "the value")?);
+            let text = &record[j];
+            values.push(of_kind(number(text, line, j, "the value")?, text, line)?);
         }
         if times.is_empty() {
             return Err(err(at(1), "the table has a header but no rows".into()));
@@ -194,7 +236,11 @@ impl Table {
                 if t <= t0 {
                     return v0;
                 }
-                v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+                // Weights, as fmpy's `Input.interpolate` computes them (so an input file gives
+                // both the same bits), which is also exact at both rows: w0 = 1 gives v0 and
+                // w0 = 0 gives v1 (`v0 + (v1 − v0)·1` need not).
+                let w0 = (t1 - t) / (t1 - t0);
+                w0 * v0 + (1.0 - w0) * v1
             }
         }
     }
@@ -212,7 +258,7 @@ mod tests {
     use super::*;
 
     fn table(text: &str, column: &str, i: Interpolation) -> Result<Table, StimulusError> {
-        Table::from_reader("wind.csv", text.as_bytes(), column, i)
+        Table::from_reader("wind.csv", text.as_bytes(), column, i, Cells::Real)
     }
 
     const WIND: &str = "time,F,G\n0,0,5\n1,10,6\n3,-10,7\n";
@@ -301,14 +347,68 @@ mod tests {
             "wind.csv:3:2: the value `inf` is not a finite number"
         );
         assert_eq!(
-            message("time,F\n0,1\n2,1\n2,3\n", "F"),
-            "wind.csv:4:1: the time 2 s does not increase (the row before has 2 s); times must \
-             strictly increase"
+            message("time,F\n0,1\n2,1\n1,3\n", "F"),
+            "wind.csv:4:1: the time 1 s decreases (the row before has 2 s); times must \
+             increase, a time repeated once is a jump"
+        );
+        assert_eq!(
+            message("time,F\n0,1\n2,1\n2,3\n2,4\n", "F"),
+            "wind.csv:5:1: the time 2 s is on a third row; a jump is two rows; times must \
+             increase, a time repeated once is a jump"
         );
         assert_eq!(
             message("time,F\n0,1\n1\n", "F"),
             "wind.csv:3: the row has 1 fields, the header 2"
         );
+    }
+
+    #[test]
+    fn a_repeated_time_is_a_jump_whose_second_value_holds_from_that_time() {
+        // MapleSim's CoupledClutches input: 0 until 0.9 s, then 1.
+        let text = "time,x\n0,0\n0.9,0\n0.9,1\n2,1\n";
+        let mut lin = table(text, "x", Interpolation::Linear).unwrap();
+        let mut hold = table(text, "x", Interpolation::Hold).unwrap();
+        for (t, want) in [
+            (0.0, 0.0),
+            (0.5, 0.0),
+            (0.9 - 1e-6, 0.0),
+            (0.9, 1.0),
+            (1.5, 1.0),
+        ] {
+            assert_eq!(lin.sample(t), want, "linear at {t}");
+            assert_eq!(hold.sample(t), want, "hold at {t}");
+        }
+        // A ramp up to the jump: the line leads to the first value at that time.
+        let mut ramp = table("t,x\n0,0\n1,2\n1,-5\n3,-5\n", "x", Interpolation::Linear).unwrap();
+        assert_eq!(ramp.sample(0.5), 1.0);
+        assert_eq!(ramp.sample(1.0), -5.0);
+        assert_eq!(ramp.sample(0.25), 0.5, "back in time");
+    }
+
+    fn typed(text: &str, cells: Cells) -> Result<Table, String> {
+        Table::from_reader("in.csv", text.as_bytes(), "b", Interpolation::Hold, cells)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn boolean_and_integer_columns_take_their_own_cells_only() {
+        let mut b = typed("t,b\n0,false\n1,TRUE\n2,0\n3,1\n", Cells::Boolean).unwrap();
+        let got: Vec<f64> = (0..4).map(|t| b.sample(t as f64)).collect();
+        assert_eq!(got, [0.0, 1.0, 0.0, 1.0]);
+        assert_eq!(
+            typed("t,b\n0,0\n1,2\n", Cells::Boolean).unwrap_err(),
+            "in.csv:3:2: the value `2` is not 0, 1, true or false (the input is a Boolean)"
+        );
+        let mut i = typed("t,b\n0,-3\n1,2147483647\n", Cells::Integer).unwrap();
+        assert_eq!((i.sample(0.0), i.sample(1.0)), (-3.0, 2147483647.0));
+        assert_eq!(
+            typed("t,b\n0,1.5\n", Cells::Integer).unwrap_err(),
+            "in.csv:2:2: the value `1.5` is not an integer (the input is an Integer or an \
+             Enumeration)"
+        );
+        assert!(typed("t,b\n0,3e9\n", Cells::Integer).is_err(), "beyond i32");
+        // A Real column takes any finite number, and true/false as 1/0.
+        assert!(typed("t,b\n0,1.5\n1,true\n", Cells::Real).is_ok());
     }
 
     #[test]
@@ -323,7 +423,12 @@ mod tests {
             message("time,F\n", "F"),
             "wind.csv:1: the table has a header but no rows"
         );
-        let e = Table::load(Path::new("/nonexistent/wind.csv"), "F", Interpolation::Hold);
+        let e = Table::load(
+            Path::new("/nonexistent/wind.csv"),
+            "F",
+            Interpolation::Hold,
+            Cells::Real,
+        );
         assert!(e
             .unwrap_err()
             .to_string()
