@@ -33,7 +33,9 @@ pub struct Spanned<T> {
 
 pub type Ident = Spanned<String>;
 
-/// `instance.variable`, or with `*`/`?` wildcards in the variable part for patterns.
+/// `instance.variable`, or with `*`/`?` wildcards in the variable part for patterns. The
+/// variable is the FMI name itself: `m."der(h)"` is unquoted and unescaped to `der(h)`, its span
+/// covering the quotes ([`crate::fmt::variable`] writes it back, quoted when it needs quotes).
 #[derive(Debug, Clone, PartialEq)]
 pub struct VarPath {
     pub instance: Ident,
@@ -83,6 +85,9 @@ pub enum Stmt {
     },
     Stimulus {
         target: VarPath,
+        /// `instance.* = table("file.csv")`: every value column of the file drives the input of
+        /// its name (`target.variable` is then `*`; a quoted `m."*"` names a variable `*`).
+        all_inputs: bool,
         op: AssignOp,
         signal: Call,
     },
@@ -103,6 +108,8 @@ pub enum Stmt {
         from: Option<Quantity>,
         to: Quantity,
         step: Option<Quantity>,
+        /// `tolerance 1e-6`: the FMUs' relative tolerance.
+        tolerance: Option<Quantity>,
         using: Option<Ident>,
     },
     Log {
@@ -146,8 +153,9 @@ pub enum Stmt {
 pub enum RunSel {
     /// The runs of a variant.
     Variant(Ident),
-    /// The runs at a sweep coordinate: label key (`alpha1` or `ctrl.alpha1`) = value as the
-    /// labels write it (`9`, `5deg`).
+    /// The runs at a sweep coordinate: label key (`alpha1` or `ctrl.alpha1`; quoted, `"p 1"` or
+    /// `m."p 1"`, for a name that needs quotes, here unquoted) = value as the labels write it
+    /// (`9`, `5deg`).
     Label { key: Ident, value: Spanned<String> },
     /// One run, by its exact name.
     Name(Spanned<String>),

@@ -49,20 +49,24 @@ fn statement(s: &Stmt) -> String {
         }
         Stmt::Set(set) => o.push_str(&set_stmt(set)),
         Stmt::Connect { from, to, options } => {
-            let _ = write!(o, "connect {} -> {}", path(from), path(to));
+            let _ = write!(o, "connect {} -> {}", pattern(from), pattern(to));
             if !options.is_empty() {
                 let opts: Vec<String> = options.iter().map(conn_option).collect();
                 let _ = write!(o, " with {}", opts.join(", "));
             }
         }
-        Stmt::Stimulus { target, op, signal } => {
-            let _ = write!(
-                o,
-                "stimulus {} {} {}",
-                path(target),
-                assign(*op),
-                call(signal)
-            );
+        Stmt::Stimulus {
+            target,
+            all_inputs,
+            op,
+            signal,
+        } => {
+            let target = if *all_inputs {
+                format!("{}.*", target.instance.node)
+            } else {
+                path(target)
+            };
+            let _ = write!(o, "stimulus {target} {} {}", assign(*op), call(signal));
         }
         Stmt::At {
             times,
@@ -103,6 +107,7 @@ fn statement(s: &Stmt) -> String {
             from,
             to,
             step,
+            tolerance,
             using,
         } => {
             o.push_str("simulate");
@@ -112,6 +117,9 @@ fn statement(s: &Stmt) -> String {
             let _ = write!(o, " to {}", quantity(to));
             if let Some(s) = step {
                 let _ = write!(o, " step {}", quantity(s));
+            }
+            if let Some(t) = tolerance {
+                let _ = write!(o, " tolerance {}", quantity(t));
             }
             if let Some(u) = using {
                 let _ = write!(o, " using {}", u.node);
@@ -131,7 +139,7 @@ fn statement(s: &Stmt) -> String {
                 let _ = write!(o, " to {}", string(&f.node));
             }
             for p in patterns {
-                let _ = write!(o, " {}", path(p));
+                let _ = write!(o, " {}", pattern(p));
             }
             if let Some(n) = every {
                 let _ = write!(o, " every {}", n.node);
@@ -221,7 +229,7 @@ fn statement(s: &Stmt) -> String {
             signals,
             runs,
         } => {
-            let sigs: Vec<String> = signals.iter().map(path).collect();
+            let sigs: Vec<String> = signals.iter().map(pattern).collect();
             let _ = write!(o, "plot {} {}", string(&title.node), sigs.join(", "));
             o.push_str(&for_clause(runs));
         }
@@ -238,7 +246,10 @@ fn for_clause(runs: &[RunSel]) -> String {
         .iter()
         .map(|r| match r {
             RunSel::Variant(v) => v.node.clone(),
-            RunSel::Label { key, value } => format!("{}={}", key.node, value.node),
+            RunSel::Label { key, value } if crate::parse::is_plain_name(&key.node, false) => {
+                format!("{}={}", key.node, value.node)
+            }
+            RunSel::Label { key, value } => format!("{}={}", string(&key.node), value.node),
             RunSel::Name(n) => string(&n.node),
         })
         .collect();
@@ -256,8 +267,30 @@ fn assign(op: AssignOp) -> &'static str {
     }
 }
 
+/// An exact `instance.variable` (`set`, stimuli, events, metrics, sweeps).
 fn path(p: &VarPath) -> String {
-    format!("{}.{}", p.instance.node, p.variable.node)
+    format!("{}.{}", p.instance.node, variable(&p.variable.node, false))
+}
+
+/// `instance.pattern` where patterns are read (`connect`, `log`, `plot`).
+fn pattern(p: &VarPath) -> String {
+    format!("{}.{}", p.instance.node, variable(&p.variable.node, true))
+}
+
+/// The variable part of `instance.variable` as a script writes it: as it is when the unquoted
+/// grammar reads it whole (`theta1`, `a.b[1]`; in a `pattern`, also `theta*`), else quoted with
+/// the escapes of strings (`"der(h)"`, `"a b"`).
+pub fn variable(name: &str, pattern: bool) -> String {
+    if crate::parse::is_plain_name(name, pattern) {
+        name.to_string()
+    } else {
+        string(name)
+    }
+}
+
+/// `s` as a DSL string literal: in double quotes, with `"`, backslash, newline and tab escaped.
+pub fn quoted(s: &str) -> String {
+    string(s)
 }
 
 fn string(s: &str) -> String {

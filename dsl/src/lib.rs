@@ -106,6 +106,15 @@ pub fn parse_str(file: &str, text: &str) -> Result<ast::Script, Diagnostics> {
     parse::parse(&SourceFile::new(file, text))
 }
 
+/// The variable part of `instance.variable` as a script writes it: as it is when the unquoted
+/// form holds it (`theta1`, `a.b[1]`), else quoted with the escapes of strings (`"der(h)"`,
+/// `"flow in"`). For tools that write scripts (`dipc simulate`). Where patterns are read (`log`,
+/// `plot`, `connect`) `*` and `?` glob inside quotes too, so a quoted pattern (`"der(*)"`,
+/// `"**"`) is still a pattern there ([`fmt::variable`] with `pattern` leaves those unquoted).
+pub fn variable_name(name: &str) -> String {
+    fmt::variable(name, false)
+}
+
 /// Canonical pretty-printing (`dipc fmt`). Needs no FMUs; fails only on syntax errors.
 pub fn format_str(file: &str, text: &str) -> Result<String, Diagnostics> {
     Ok(fmt::script(&parse_str(file, text)?))

@@ -36,7 +36,11 @@ pub fn parse(file: &SourceFile) -> Result<Script, Diagnostics> {
             Ok(mut pairs) => {
                 let Some(pair) = pairs.next() else { break };
                 let end = pair.as_span().end();
-                items.push(item(pair, pos));
+                let mut repeated = Vec::new();
+                items.push(item(pair, pos, &mut repeated));
+                for (sp, msg) in repeated {
+                    diags.push(file.error(sp, msg));
+                }
                 if end == 0 {
                     break;
                 }
@@ -209,6 +213,16 @@ fn syntax_error(
         words.clear();
         words.push(STATEMENTS.to_string());
     }
+    // `set m."der(h) = 1`: the string runs to the end of the line.
+    let line_start = file.text[..abs.min(file.text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let unclosed = matches!(found, Found::EndOfLine | Found::EndOfFile)
+        && open_quote(&file.text[line_start..abs.min(file.text.len())]);
+    if unclosed {
+        words.clear();
+        words.push("the closing `\"` of the string".into());
+    }
     let expected = match words.len() {
         0 => "something else".to_string(),
         1 => words[0].clone(),
@@ -223,7 +237,9 @@ fn syntax_error(
         Span::new(abs, abs + len),
         format!("expected {expected}, found {found_text}"),
     );
-    if let Some(h) = syntax_hint(rest, &words) {
+    if unclosed {
+        d = d.with_hint("strings end on the line they start: add the closing `\"`");
+    } else if let Some(h) = quote_hint(&file.text, abs).or_else(|| syntax_hint(rest, &words)) {
         d = d.with_hint(h);
     }
     d
@@ -310,6 +326,90 @@ const OTHER_WORDS: [(&str, &str); 8] = [
     ("sim", "did you mean `simulate`?"),
 ];
 
+/// Whether a line (up to a point) leaves a string open: an odd number of unescaped `"` before
+/// any comment.
+fn open_quote(line: &str) -> bool {
+    let mut open = false;
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '\\' if open => {
+                chars.next();
+            }
+            '"' => open = !open,
+            '#' if !open => return false,
+            _ => {}
+        }
+    }
+    open
+}
+
+/// `m.der(h)`: a variable name that the unquoted form cannot hold stops parsing at `at`, right
+/// after `m.der`; the hint writes the whole name quoted, `m."der(h)"`. The name runs to the next
+/// space, `,`, `=` or unmatched `)` outside brackets (`x[1,2]` keeps its comma).
+fn quote_hint(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    if text[at..].starts_with(":=") {
+        return None;
+    }
+    let before = &text[..at];
+    let path_char = |c: char| c.is_ascii_alphanumeric() || "_.[]*?".contains(c);
+    let start = before
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !path_char(c))
+        .map_or(0, |(i, c)| i + c.len_utf8());
+    let (instance, head) = before[start..].split_once('.')?;
+    let mut first = instance.chars();
+    if !first
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        || !first.all(|c| c.is_ascii_alphanumeric() || c == '_')
+    {
+        return None;
+    }
+    // `m.x[1,2]` stops at the comma, inside the bracket the head opened.
+    let mut depth = head.chars().fold(0usize, |d, c| match c {
+        '(' | '[' => d + 1,
+        ')' | ']' => d.saturating_sub(1),
+        _ => d,
+    });
+    let mut end = at;
+    for (i, c) in text[at..].char_indices() {
+        match c {
+            '(' | '[' => depth += 1,
+            ')' | ']' if depth > 0 => depth -= 1,
+            _ if c == '\n' || c == '\r' => break,
+            ')' | ']' | '"' | '#' | ';' | '{' | '}' => break,
+            _ if depth == 0 && (c.is_whitespace() || c == ',' || c == '=') => break,
+            _ => {}
+        }
+        end = at + i + c.len_utf8();
+    }
+    if end == at {
+        return None;
+    }
+    let name = format!("{head}{}", &text[at..end]);
+    Some(format!(
+        "a variable name with other characters is written in quotes: `{instance}.{}`",
+        crate::fmt::quoted(&name)
+    ))
+}
+
+/// Whether `name` can be written without quotes after `instance.`: the whole of it is what the
+/// grammar's `var_name` (exact names) or `var_glob` (patterns: `log`, `connect`, `plot`) reads.
+pub fn is_plain_name(name: &str, pattern: bool) -> bool {
+    let rule = if pattern {
+        Rule::var_glob
+    } else {
+        Rule::var_name
+    };
+    DslParser::parse(rule, name)
+        .ok()
+        .and_then(|mut p| p.next())
+        .is_some_and(|p| p.as_str().len() == name.len())
+}
+
 fn syntax_hint(rest: &str, words: &[String]) -> Option<String> {
     if words.iter().any(|w| w == STATEMENTS) {
         let word = rest
@@ -357,6 +457,7 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::unit => "a unit",
         Rule::add_op | Rule::mul_op => "an operator",
         Rule::string => "a quoted string",
+        Rule::quoted_var => "a quoted name such as `\"der(h)\"`",
         Rule::value => "a value (number with unit, `true`/`false`, string or enumeration item)",
         Rule::boolean => "`true` or `false`",
         Rule::arrow => "`->`",
@@ -378,11 +479,13 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::sim_to => "`to`",
         Rule::sim_step => "`step`",
         Rule::sim_using => "`using`",
+        Rule::sim_tolerance => "`tolerance`",
+        Rule::all_inputs => "`instance.*`",
         Rule::log_file => "`to`",
         Rule::log_every => "`every`",
         Rule::log_none => "`none`",
         Rule::expect_for | Rule::plot_for => "`for`",
-        Rule::run_sel | Rule::label_sel => {
+        Rule::run_sel | Rule::label_sel | Rule::label_key => {
             "a run selector (a variant, `var=value` of a sweep or a quoted run name)"
         }
         Rule::set_stmt => "`set`",
@@ -418,7 +521,9 @@ fn ident(p: Pair<'_, Rule>, base: usize) -> Ident {
     }
 }
 
-fn item(p: Pair<'_, Rule>, base: usize) -> Item {
+/// `repeated` collects the options a statement gives twice (`simulate … step 1 ms step 2 ms`),
+/// which the grammar accepts in any order.
+fn item(p: Pair<'_, Rule>, base: usize, repeated: &mut Vec<(Span, String)>) -> Item {
     let mut stmt = None;
     let mut comment = None;
     for c in p.into_inner() {
@@ -428,7 +533,7 @@ fn item(p: Pair<'_, Rule>, base: usize) -> Item {
             _ => {
                 stmt = Some(Spanned {
                     span: span(&c, base),
-                    node: statement(c, base),
+                    node: statement(c, base, repeated),
                 })
             }
         }
@@ -463,11 +568,20 @@ fn string(p: Pair<'_, Rule>, base: usize) -> Spanned<String> {
     }
 }
 
+/// `instance.variable`, `instance."any name"` (unescaped) or `instance.*` (`all_inputs`).
 fn var_path(p: Pair<'_, Rule>, base: usize) -> VarPath {
     let sp = span(&p, base);
     let mut inner = p.into_inner();
     let instance = ident(inner.next().expect("grammar: instance"), base);
-    let variable = ident(inner.next().expect("grammar: variable"), base);
+    let variable = match inner.next() {
+        Some(v) if v.as_rule() == Rule::quoted_var => string(v, base),
+        Some(v) => ident(v, base),
+        // `all_inputs`: the `*` is a literal of the rule.
+        None => Spanned {
+            node: "*".into(),
+            span: Span::new(sp.end - 1, sp.end),
+        },
+    };
     VarPath {
         instance,
         variable,
@@ -631,6 +745,7 @@ fn meaningful<'i>(p: Pair<'i, Rule>) -> impl Iterator<Item = Pair<'i, Rule>> {
                 | Rule::kw_to
                 | Rule::kw_step
                 | Rule::kw_using
+                | Rule::kw_tolerance
                 | Rule::kw_simulate
                 | Rule::kw_log
                 | Rule::kw_metric
@@ -654,7 +769,7 @@ fn set_stmt(p: Pair<'_, Rule>, base: usize) -> SetStmt {
     SetStmt { target, value: v }
 }
 
-fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
+fn statement(p: Pair<'_, Rule>, base: usize, repeated: &mut Vec<(Span, String)>) -> Stmt {
     let rule = p.as_rule();
     match rule {
         Rule::include_stmt => {
@@ -679,10 +794,17 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
         }
         Rule::stimulus_stmt => {
             let mut i = meaningful(p);
-            let target = var_path(i.next().expect("grammar: target"), base);
+            let t = i.next().expect("grammar: target");
+            let all_inputs = t.as_rule() == Rule::all_inputs;
+            let target = var_path(t, base);
             let op = assign_op(&i.next().expect("grammar: op"));
             let signal = call(i.next().expect("grammar: signal"), base);
-            Stmt::Stimulus { target, op, signal }
+            Stmt::Stimulus {
+                target,
+                all_inputs,
+                op,
+                signal,
+            }
         }
         Rule::at_stmt => {
             let mut times = Vec::new();
@@ -733,21 +855,33 @@ fn statement(p: Pair<'_, Rule>, base: usize) -> Stmt {
             }
         }
         Rule::simulate_stmt => {
-            let (mut from, mut to, mut step, mut using) = (None, None, None, None);
+            let (mut from, mut to, mut step, mut tolerance, mut using) =
+                (None, None, None, None, None);
             for c in meaningful(p) {
                 let r = c.as_rule();
+                let clause = span(&c, base);
                 let inner = meaningful(c).next().expect("grammar: simulate clause");
-                match r {
-                    Rule::sim_from => from = Some(quantity(inner, base)),
-                    Rule::sim_to => to = Some(quantity(inner, base)),
-                    Rule::sim_step => step = Some(quantity(inner, base)),
-                    _ => using = Some(ident(inner, base)),
+                let twice = match r {
+                    Rule::sim_from => from.replace(quantity(inner, base)).is_some(),
+                    Rule::sim_to => to.replace(quantity(inner, base)).is_some(),
+                    Rule::sim_step => step.replace(quantity(inner, base)).is_some(),
+                    Rule::sim_tolerance => tolerance.replace(quantity(inner, base)).is_some(),
+                    _ => using.replace(ident(inner, base)).is_some(),
+                };
+                if twice {
+                    let word = match r {
+                        Rule::sim_step => "step",
+                        Rule::sim_tolerance => "tolerance",
+                        _ => "using",
+                    };
+                    repeated.push((clause, format!("`simulate` gives `{word}` twice")));
                 }
             }
             Stmt::Simulate {
                 from,
                 to: to.expect("grammar: simulate to"),
                 step,
+                tolerance,
                 using,
             }
         }
@@ -899,7 +1033,20 @@ fn run_sels(p: Pair<'_, Rule>, base: usize) -> Vec<RunSel> {
                 Rule::string => RunSel::Name(string(c, base)),
                 Rule::label_sel => {
                     let mut i = c.into_inner();
-                    let key = ident(i.next().expect("grammar: label key"), base);
+                    let k = i.next().expect("grammar: label key");
+                    let key = if k.as_rule() == Rule::label_key {
+                        // `"p 1"` or `m."p 1"`: the key as the labels write it, `m.p 1`.
+                        let sp = span(&k, base);
+                        let mut parts = k.into_inner();
+                        let first = parts.next().expect("grammar: label key part");
+                        let node = match parts.next() {
+                            Some(q) => format!("{}.{}", first.as_str(), string(q, base).node),
+                            None => string(first, base).node,
+                        };
+                        Spanned { node, span: sp }
+                    } else {
+                        ident(k, base)
+                    };
                     let v = i.next().expect("grammar: label value");
                     RunSel::Label {
                         key,

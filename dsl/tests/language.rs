@@ -545,23 +545,10 @@ fn event_times_outside_the_simulation_are_errors() {
 }
 
 #[test]
-fn a_stop_time_that_is_not_a_whole_number_of_steps_is_refused_at_simulate() {
-    let d = errors("simulate to 1.0005 s step 1 ms\n");
-    assert_eq!(d.items.len(), 1, "{d}");
-    // the `simulate` statement is the first line after the header
-    let line = support::HEADER.lines().count() + 1;
-    assert_eq!(
-        first(&d),
-        format!(
-            "{line}:1: the simulated time (1.0005 s) is not a whole number of steps of 0.001 s \
-             (1000.5 steps)"
-        )
-    );
-    let hint = d.items[0].hint.as_deref().unwrap();
-    assert!(
-        hint.starts_with("use `to 1 s`") || hint.starts_with("use `to 1.001 s`"),
-        "{hint}"
-    );
+fn a_stop_time_that_is_not_a_whole_number_of_steps_is_accepted_at_simulate() {
+    // The run ends with one shorter step (`dipc_plan::Simulation::grid`): no DSL error.
+    let p = compile("simulate to 1.0005 s step 1 ms\n").unwrap();
+    assert_eq!((p.simulation.stop, p.simulation.step), (1.0005, 0.001));
     let p = compile("simulate to 120 s step 1 ms\n").unwrap();
     assert_eq!(p.step_count(), 120_000);
     let p = compile("simulate from 0.1 s to 0.7 s step 100 ms\n").unwrap();

@@ -170,6 +170,13 @@ const VOCAB: &[&str] = &[
     "\u{0}",
     "é",
     "\r\n",
+    "\"der(h)\"",
+    "\"a b\"",
+    "**",
+    "\\\"",
+    " tolerance ",
+    "1e-6",
+    "table(\"wind.csv\")",
 ];
 
 fn mutated_example() -> impl Strategy<Value = String> {

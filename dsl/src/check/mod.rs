@@ -12,6 +12,7 @@
 //! - [`names`]: instances and `instance.variable` paths;
 //! - [`values`]: numbers, units, typed values, call arguments, what `set` may target;
 //! - [`signals`]: stimulus signals, noise, connections, `log` patterns, driver conflicts;
+//! - [`tables`]: table stimuli, and `stimulus m.* = table(…)` expanded over the file's columns;
 //! - [`statements`]: the simulation settings and each statement, event times on the grid;
 //! - [`metrics`]: metrics and expectations;
 //! - [`sweeps`]: sweep axes and the expansion into runs;
@@ -37,6 +38,7 @@ mod report;
 mod signals;
 mod statements;
 mod sweeps;
+mod tables;
 mod values;
 
 /// Limits that keep a typo (`step 1 us` over an hour-long sweep) from exhausting memory.
@@ -392,12 +394,30 @@ fn item_list(items: &[fmi2_md::EnumerationItem]) -> String {
         .join(", ")
 }
 
+/// A variable name as a script writes it after `instance.` (quoted when it needs quotes).
+fn shown(name: &str) -> String {
+    crate::fmt::variable(name, false)
+}
+
+/// [`suggest`] for variable names: the suggestion written as a script writes it (`"der(h)"`).
+fn suggest_var<'k>(
+    d: Diagnostic,
+    name: &str,
+    known: impl IntoIterator<Item = &'k str>,
+    otherwise: impl FnOnce() -> String,
+) -> Diagnostic {
+    match did_you_mean(name, known) {
+        Some(n) => d.with_hint(format!("did you mean `{}`?", shown(n))),
+        None => d.with_hint(otherwise()),
+    }
+}
+
 fn var_list(md: &ModelDescription, keep: impl Fn(&ScalarVariable) -> bool) -> String {
-    let names: Vec<&str> = md
+    let names: Vec<String> = md
         .variables()
         .iter()
         .filter(|v| keep(v))
-        .map(|v| v.name.as_str())
+        .map(|v| shown(&v.name))
         .collect();
     if names.len() > 12 {
         format!("{}, … ({} in all)", names[..12].join(", "), names.len())

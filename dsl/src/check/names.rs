@@ -1,7 +1,7 @@
 //! Instances and variables: declaring an FMU instance (finding and reading its archive's
 //! modelDescription) and resolving `instance.variable` paths, with did-you-mean hints.
 
-use super::{suggest, var_list, Checker, Inst, Var, R};
+use super::{shown, suggest, suggest_var, var_list, Checker, Inst, Var, R};
 use crate::ast::{self, Spanned};
 use crate::diag::truncate;
 use dipc_plan as plan;
@@ -136,11 +136,11 @@ impl Checker<'_, '_> {
                 "`{}` ({}) has no variable `{}`",
                 vp.instance.node,
                 md.model_name,
-                truncate(&vp.variable.node, 60)
+                truncate(&shown(&vp.variable.node), 60)
             ),
         );
         let names = md.variables().iter().map(|v| v.name.as_str());
-        Err(vec![suggest(d, &vp.variable.node, names, || {
+        Err(vec![suggest_var(d, &vp.variable.node, names, || {
             format!("its variables are: {}", var_list(md, |_| true))
         })])
     }

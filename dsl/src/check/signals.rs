@@ -2,14 +2,14 @@
 //! pairwise, units folded into gain and offset), `log` patterns, and the one-driver-per-input
 //! conflicts between connections, stimuli and events.
 
-use super::{var_list, Checker, Errs, Lowered, Target, Var, R};
+use super::{shown, var_list, Checker, Errs, Lowered, Target, Var, R};
 use crate::ast::{self, ConnOption, Span, Spanned};
 use crate::diag::truncate;
 use crate::units::{self, DIMENSIONLESS};
 use dipc_plan as plan;
 use dipc_plan::binding::{self, BindingError, Driver};
 use dipc_plan::pattern::{glob, is_glob};
-use fmi2_md::{BaseType, Causality};
+use fmi2_md::{BaseType, Causality, ScalarVariable};
 use std::collections::BTreeMap;
 
 /// For a pattern with one `*`: the part of `name` the star stands for.
@@ -24,15 +24,9 @@ fn star_capture<'n>(pattern: &str, name: &'n str) -> Option<&'n str> {
 
 impl Checker<'_, '_> {
     /// Stimuli drive Real inputs ([`binding::drivable`]); events use it for its input rule and hint.
-    pub(super) fn check_drivable(
-        &self,
-        file: usize,
-        vp: &ast::VarPath,
-        v: &Var,
-        by: Driver,
-    ) -> R<()> {
+    pub(super) fn check_drivable(&self, file: usize, span: Span, v: &Var, by: Driver) -> R<()> {
         binding::drivable(&v.vref, &v.sv, by).map_err(|e| {
-            let d = self.err(file, vp.span, e.to_string());
+            let d = self.err(file, span, e.to_string());
             vec![match e {
                 BindingError::NotInput { .. } => d.with_hint(format!(
                     "inputs of `{}`: {}",
@@ -44,16 +38,63 @@ impl Checker<'_, '_> {
         })
     }
 
+    /// What a stimulus may target: an input ([`binding::drivable`]'s rule and hint) that is a
+    /// Real, or for a `table` also an Integer, Boolean or enumeration (held between rows; the
+    /// rest of that rule, [`binding::stimulus_drivable`], needs the signal:
+    /// [`Checker::check_stimulus_binding`]). The other signals are Real functions of time.
+    pub(super) fn check_stimulus_target(
+        &self,
+        file: usize,
+        span: Span,
+        v: &Var,
+        table: bool,
+    ) -> R<()> {
+        match binding::drivable(&v.vref, &v.sv, Driver::Stimulus) {
+            Err(BindingError::NotRealInput { .. }) | Ok(()) => {}
+            Err(_) => return self.check_drivable(file, span, v, Driver::Stimulus),
+        }
+        let ty = v.sv.base_type();
+        let discrete = matches!(
+            ty,
+            Some(BaseType::Integer | BaseType::Boolean | BaseType::Enumeration)
+        );
+        if ty == Some(BaseType::Real) || (table && discrete) {
+            return Ok(());
+        }
+        let Some(_) = ty else {
+            let e = BindingError::Untyped {
+                var: v.vref.clone(),
+            };
+            return Err(vec![self.err(file, span, e.to_string())]);
+        };
+        let e = BindingError::NotRealInput {
+            var: v.vref.clone(),
+            by: Driver::Stimulus,
+            ty: binding::type_phrase(&v.sv),
+        };
+        let d = self.err(file, span, e.to_string());
+        Err(vec![if discrete {
+            d.with_hint(
+                "a `table` also drives Integer, Boolean and enumeration inputs (held between \
+                 rows), and events (`at`, `every`) set inputs of every type",
+            )
+        } else {
+            d.with_hint("a String input takes events (`at`, `every`), not stimuli")
+        }])
+    }
+
+    /// A stimulus signal for the input `v` (checked by [`Checker::check_stimulus_target`]).
     pub(super) fn signal(
         &self,
         file: usize,
         call: &ast::Call,
-        t: &Target,
+        v: &Var,
         noise_sources: &mut u64,
     ) -> R<plan::Signal> {
         const SIGNALS: [&str; 7] = [
             "constant", "step", "ramp", "sine", "pulse", "noise", "table",
         ];
+        let t = &self.target_of(v);
         let time = Target::time();
         let per_second = Target {
             dim: t
@@ -73,7 +114,7 @@ impl Checker<'_, '_> {
             "sine" => &["amplitude", "freq", "phase", "offset"],
             "pulse" => &["amplitude", "period", "width", "start"],
             "noise" => &["std", "snr", "power", "seed"],
-            "table" => return self.table(file, call, t),
+            "table" => return self.table(file, call, v),
             other => {
                 return Err(vec![self.unknown_name(
                     file,
@@ -161,107 +202,6 @@ impl Checker<'_, '_> {
         })
     }
 
-    /// `table("file.csv", column "F", interpolation linear|hold, unit "kN")`: the file relative
-    /// to the script's directory, which must exist here; its contents are read and checked when
-    /// a run is set up (`dipc check` does that too), with errors at the file's line and column.
-    /// `unit` names the unit of the column's values when it is not the input's; the plan then
-    /// carries the affine map to the input's unit, which the runner applies to each cell once.
-    fn table(&self, file: usize, call: &ast::Call, t: &Target) -> R<plan::Signal> {
-        let a = self.args(file, call, &["column", "interpolation", "unit"])?;
-        self.no_vars(file, call, &a)?;
-        let usage = "write e.g. `table(\"wind.csv\", column \"F\", interpolation linear)`";
-        let Some(path) = a.texts.first() else {
-            return Err(vec![self
-                .err(
-                    file,
-                    call.span,
-                    "`table` needs the CSV file as its first argument",
-                )
-                .with_hint(usage)]);
-        };
-        if let Some(extra) = a.texts.get(1) {
-            return Err(vec![self
-                .err(file, extra.span, "`table` reads one file")
-                .with_hint(usage)]);
-        }
-        let column = match a.words.get("column") {
-            Some(ast::Value::Str(s)) => s.node.clone(),
-            Some(ast::Value::Enum(w)) => w.node.clone(),
-            Some(other) => {
-                return Err(vec![self
-                    .err(file, other.span(), "`column` names a column of the table")
-                    .with_hint(usage)])
-            }
-            None if a.named.contains_key("column") => {
-                let q = a.named["column"];
-                return Err(vec![self
-                    .err(file, q.span, "`column` names a column: write it in quotes")
-                    .with_hint(usage)]);
-            }
-            None => {
-                return Err(vec![self
-                    .err(file, call.span, "`table` needs `column`")
-                    .with_hint(usage)])
-            }
-        };
-        let interpolation = match a.words.get("interpolation") {
-            None if !a.named.contains_key("interpolation") => plan::Interpolation::Linear,
-            Some(ast::Value::Enum(w)) if w.node == "linear" => plan::Interpolation::Linear,
-            Some(ast::Value::Enum(w)) if w.node == "hold" => plan::Interpolation::Hold,
-            other => {
-                let span = other.map_or(call.span, |v| v.span());
-                let d = self.err(file, span, "`interpolation` is `linear` or `hold`");
-                return Err(vec![d]);
-            }
-        };
-        let unit = match a.words.get("unit") {
-            None if !a.named.contains_key("unit") => None,
-            Some(ast::Value::Str(u)) | Some(ast::Value::Enum(u)) => {
-                let def = self.unit_for(file, u, t)?;
-                let (scale, offset) = match t.dim {
-                    None => (def.factor, 0.0),
-                    // An input unit with an offset (degC-like): cell·f/F − o/F, as a number.
-                    Some(_) if t.offset != 0.0 => (def.factor / t.factor, -t.offset / t.factor),
-                    Some(_) => (def.factor / t.factor, 0.0),
-                };
-                Some(plan::TableUnit {
-                    name: u.node.clone(),
-                    scale,
-                    offset,
-                })
-            }
-            other => {
-                let span = other
-                    .map(|v| v.span())
-                    .or(a.named.get("unit").map(|q| q.span))
-                    .unwrap_or(call.span);
-                let d = self.err(file, span, "`unit` names the unit of the column's values");
-                return Err(vec![d.with_hint("write e.g. `unit kN` or `unit \"m/s\"`")]);
-            }
-        };
-        let full = self.dirs[file].join(&path.node);
-        if !full.is_file() {
-            return Err(vec![self
-                .err(
-                    file,
-                    path.span,
-                    format!(
-                        "no table file `{}` (looked at {})",
-                        path.node,
-                        full.display()
-                    ),
-                )
-                .with_hint("the path is relative to the script's directory")]);
-        }
-        let full = std::fs::canonicalize(&full).unwrap_or(full);
-        Ok(plan::Signal::Table {
-            file: full.to_string_lossy().into_owned(),
-            column,
-            interpolation,
-            unit,
-        })
-    }
-
     pub(super) fn noise_level(
         &self,
         file: usize,
@@ -319,6 +259,10 @@ impl Checker<'_, '_> {
         }
     }
 
+    /// The variables a `log` (or `plot`) entry names: one exact name (any causality), or the
+    /// matches of a pattern, in the FMU's order. A pattern matches inputs and outputs; one with
+    /// `**` matches every variable whatever its causality (locals, derivatives, parameters, …),
+    /// but the independent variable (time, which every logged row has).
     pub(super) fn log_pattern(&self, f: usize, p: &ast::VarPath) -> R<Vec<plan::VarRef>> {
         if !is_glob(&p.variable.node) {
             let v = self.var(f, p)?;
@@ -330,37 +274,74 @@ impl Checker<'_, '_> {
         let Some(md) = &self.instances[inst].md else {
             return Ok(vec![]);
         };
-        let found: Vec<plan::VarRef> = md
-            .variables()
-            .iter()
-            .filter(|v| matches!(v.causality(), Causality::Input | Causality::Output))
-            .filter(|v| binding::is_loggable(v))
-            .filter(|v| glob(&p.variable.node, &v.name))
-            .map(|v| plan::VarRef {
-                instance: p.instance.node.clone(),
-                variable: v.name.clone(),
-            })
-            .collect();
+        let every = p.variable.node.contains("**");
+        let in_out =
+            |v: &ScalarVariable| matches!(v.causality(), Causality::Input | Causality::Output);
+        let any = |v: &ScalarVariable| v.causality() != Causality::Independent;
+        let matching = |keep: &dyn Fn(&ScalarVariable) -> bool| -> Vec<&ScalarVariable> {
+            md.variables()
+                .iter()
+                .filter(|v| keep(v))
+                .filter(|v| binding::is_loggable(v))
+                .filter(|v| glob(&p.variable.node, &v.name))
+                .collect()
+        };
+        let found = matching(if every { &any } else { &in_out });
         if found.is_empty() {
+            let pattern = truncate(&crate::fmt::variable(&p.variable.node, true), 60);
+            if every {
+                return Err(vec![self
+                    .err(
+                        f,
+                        p.variable.span,
+                        format!("no variable of `{}` matches `{pattern}`", p.instance.node),
+                    )
+                    .with_hint(format!("its variables: {}", var_list(md, any)))]);
+            }
+            let mut hint = format!("its inputs and outputs: {}", var_list(md, in_out));
+            // Derivatives and states are locals: say that `**` reaches them.
+            let others = matching(&any);
+            if !others.is_empty() {
+                let names: Vec<String> = others
+                    .iter()
+                    .take(3)
+                    .map(|v| format!("`{}`", shown(&v.name)))
+                    .collect();
+                let more = if others.len() > 3 { ", …" } else { "" };
+                let wider = p.variable.node.replacen('*', "**", 1);
+                let example = if wider.contains("**") {
+                    format!(
+                        "`{}.{}`",
+                        p.instance.node,
+                        crate::fmt::variable(&wider, true)
+                    )
+                } else {
+                    format!("`{}.**`", p.instance.node)
+                };
+                hint.push_str(&format!(
+                    "; it would match {}{more}, of other causalities: a pattern with `**` \
+                     matches every variable whatever its causality, e.g. {example}",
+                    names.join(", ")
+                ));
+            }
             return Err(vec![self
                 .err(
                     f,
                     p.variable.span,
                     format!(
-                        "no input or output of `{}` matches `{}`",
-                        p.instance.node,
-                        truncate(&p.variable.node, 60)
+                        "no input or output of `{}` matches `{pattern}`",
+                        p.instance.node
                     ),
                 )
-                .with_hint(format!(
-                    "its inputs and outputs: {}",
-                    var_list(md, |v| matches!(
-                        v.causality(),
-                        Causality::Input | Causality::Output
-                    ))
-                ))]);
+                .with_hint(hint)]);
         }
-        Ok(found)
+        Ok(found
+            .into_iter()
+            .map(|v| plan::VarRef {
+                instance: p.instance.node.clone(),
+                variable: v.name.clone(),
+            })
+            .collect())
     }
 
     /// A connection statement, patterns expanded pairwise.
@@ -587,7 +568,10 @@ impl Checker<'_, '_> {
                 )),
                 None => missing.push(format!(
                     "`{}.{}` (for `{}.{}`)",
-                    to.instance.node, partner, from.instance.node, sv.name
+                    to.instance.node,
+                    shown(&partner),
+                    from.instance.node,
+                    shown(&sv.name)
                 )),
             }
         }
@@ -610,7 +594,7 @@ impl Checker<'_, '_> {
                     format!(
                         "no output of `{}` matches `{}`",
                         from.instance.node,
-                        truncate(&from.variable.node, 60)
+                        truncate(&crate::fmt::variable(&from.variable.node, true), 60)
                     ),
                 )
                 .with_hint(format!(

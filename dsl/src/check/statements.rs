@@ -7,6 +7,7 @@ use super::{
 };
 use crate::ast::{self, AssignOp, CallArg, ExpectSubject, Span, Stmt};
 use crate::diag::{truncate, Diagnostic};
+use crate::units;
 use dipc_plan as plan;
 use dipc_plan::binding::{self, Driver};
 
@@ -32,7 +33,7 @@ impl Checker<'_, '_> {
         if let Err(e) = binding::event_target(&v.vref, &v.sv, action(op)) {
             if matches!(e, binding::BindingError::NotInput { .. }) {
                 // The message and the hint listing the inputs.
-                self.check_drivable(f, target, v, Driver::Event)?;
+                self.check_drivable(f, target.span, v, Driver::Event)?;
             }
             let d = self.err(f, target.span, e.to_string());
             return Err(vec![match e {
@@ -113,6 +114,7 @@ impl Checker<'_, '_> {
             from,
             to,
             step,
+            tolerance,
             using,
         } = &s.stmt.node
         else {
@@ -170,34 +172,38 @@ impl Checker<'_, '_> {
                     "more than 10^10 communication steps: is the step unit right?",
                 )]);
             }
-            let sim = plan::Simulation {
+            let tolerance = match tolerance {
+                Some(q) => {
+                    let dimensionless = Target::of_dim(units::DIMENSIONLESS, "a tolerance");
+                    let tol = self.number(f, q, &dimensionless)?;
+                    if !(tol > 0.0) {
+                        return Err(vec![self
+                            .err(
+                                f,
+                                q.span,
+                                format!(
+                                    "the tolerance must be finite and > 0, got {}",
+                                    fmt_num(tol)
+                                ),
+                            )
+                            .with_hint(
+                                "it is the FMUs' relative tolerance, a plain number: e.g. \
+                                 `tolerance 1e-6`",
+                            )]);
+                    }
+                    Some(tol)
+                }
+                None => None,
+            };
+            // A span that is not a whole number of steps is fine: the run ends with one shorter
+            // step (`dipc_plan::Simulation::grid`), as other masters end such a run.
+            Ok(plan::Simulation {
                 start,
                 stop,
                 step,
                 algorithm,
-                tolerance: None,
-            };
-            if sim.whole_steps().is_err() {
-                let n = ((stop - start) / step).round().max(1.0);
-                let near = fmt_num(tidy(start + n * step));
-                return Err(vec![self
-                    .err(
-                        f,
-                        s.stmt.span,
-                        format!(
-                            "the simulated time ({} s) is not a whole number of steps of {} s \
-                             ({} steps)",
-                            fmt_num(tidy(stop - start)),
-                            fmt_num(step),
-                            fmt_num(tidy((stop - start) / step))
-                        ),
-                    )
-                    .with_hint(format!(
-                        "use `to {near} s` (the nearest whole number of steps), or a step \
-                         that divides the duration"
-                    ))]);
-            }
-            Ok(sim)
+                tolerance,
+            })
         })();
         match r {
             Ok(sim) => Some(sim),
@@ -228,22 +234,36 @@ impl Checker<'_, '_> {
                     low.connections.push((c, f, s.stmt.span));
                 }
             }
-            Stmt::Stimulus { target, op, signal } => {
+            Stmt::Stimulus {
+                target,
+                all_inputs: true,
+                op,
+                signal,
+            } => {
+                for st in self.all_inputs_table(f, target, *op, signal)? {
+                    low.stimuli.push((st, f, s.stmt.span));
+                }
+            }
+            Stmt::Stimulus {
+                target,
+                all_inputs: false,
+                op,
+                signal,
+            } => {
                 let v = self.var(f, target)?;
-                self.check_drivable(f, target, &v, Driver::Stimulus)?;
-                let sig = self.signal(f, signal, &self.target_of(&v), &mut low.noise_sources)?;
-                low.stimuli.push((
-                    plan::Stimulus {
-                        target: v.vref,
-                        signal: sig,
-                        mode: match op {
-                            AssignOp::Set => plan::StimulusMode::Set,
-                            AssignOp::Add => plan::StimulusMode::Add,
-                        },
+                let table = signal.name.node == "table";
+                self.check_stimulus_target(f, target.span, &v, table)?;
+                let sig = self.signal(f, signal, &v, &mut low.noise_sources)?;
+                let st = plan::Stimulus {
+                    target: v.vref.clone(),
+                    signal: sig,
+                    mode: match op {
+                        AssignOp::Set => plan::StimulusMode::Set,
+                        AssignOp::Add => plan::StimulusMode::Add,
                     },
-                    f,
-                    s.stmt.span,
-                ));
+                };
+                self.check_stimulus_binding(f, target.span, signal, &v, &st)?;
+                low.stimuli.push((st, f, s.stmt.span));
             }
             Stmt::At {
                 times,

@@ -240,7 +240,8 @@ impl Checker<'_, '_> {
             )
         } else {
             format!(
-                "only parameters and inputs can be set; settable variables of `{}`: {}",
+                "only parameters, inputs and variables with an exact or approximate start can be \
+                 set; settable variables of `{}`: {}",
                 v.vref.instance,
                 var_list(md, binding::is_settable)
             )
