@@ -39,8 +39,8 @@ sys.path.insert(0, str(TESTS / "conformance"))
 from build_fmus import MODELS, BuildError, build_all  # noqa: E402
 
 # What each model exercises (docs/validation.md lists the same).
-EXPECTED_MODELS = ["AllTypes", "BouncingBall", "Counter", "Failing", "ResourceTable",
-                   "StiffDecay", "VanDerPol"]
+EXPECTED_MODELS = ["AllTypes", "BouncingBall", "Counter", "Failing", "OddNames",
+                   "ResourceTable", "StiffDecay", "VanDerPol"]
 
 # AllTypes has no DefaultExperiment: its times, start values of every type, and a sine on its
 # continuous Real input (set at every communication point by both masters).

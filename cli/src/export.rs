@@ -26,6 +26,22 @@ fn number(kind: Kind, x: f64) -> String {
 /// The CSV text of `channels`, keeping the variables whose `instance.variable` matches one of
 /// `patterns` (all when empty). Returns the text and the number of value columns.
 pub fn to_csv(channels: &[FmuChannel], patterns: &[String]) -> Result<(String, usize)> {
+    csv_text(channels, patterns, Header::Qualified)
+}
+
+/// How the value columns are named: `instance.variable`, or the variable alone (one instance,
+/// as the Cross-Check `_out.csv` of a single FMU and fmpy's result files name them).
+#[derive(Clone, Copy, PartialEq)]
+enum Header {
+    Qualified,
+    Bare,
+}
+
+fn csv_text(
+    channels: &[FmuChannel],
+    patterns: &[String],
+    header: Header,
+) -> Result<(String, usize)> {
     let Some(first) = channels.first() else {
         bail!("the file has no /fmu/<instance> channel: nothing was logged");
     };
@@ -49,7 +65,11 @@ pub fn to_csv(channels: &[FmuChannel], patterns: &[String]) -> Result<(String, u
         for (name, values) in &c.variables {
             let full = format!("{}.{name}", c.instance);
             if patterns.is_empty() || patterns.iter().any(|p| glob(p, &full)) {
-                columns.push((full, values));
+                let title = match header {
+                    Header::Qualified => full,
+                    Header::Bare => name.clone(),
+                };
+                columns.push((title, values));
             }
         }
     }
@@ -92,14 +112,57 @@ pub fn to_csv(channels: &[FmuChannel], patterns: &[String]) -> Result<(String, u
 
 /// Read the MCAP file `mcap` and write its CSV to `out`; the number of value columns and rows.
 pub fn export_csv(mcap: &Path, out: &Path, patterns: &[String]) -> Result<(usize, usize)> {
-    let bytes = std::fs::read(mcap).with_context(|| format!("cannot read `{}`", mcap.display()))?;
-    let channels = read_fmu_channels(&bytes)
-        .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("cannot read the run file `{}`", mcap.display()))?;
+    let channels = channels_of(mcap)?;
     let (text, columns) =
         to_csv(&channels, patterns).with_context(|| format!("`{}`", mcap.display()))?;
     std::fs::write(out, text).with_context(|| format!("cannot write `{}`", out.display()))?;
     Ok((columns, channels.first().map_or(0, |c| c.times.len())))
+}
+
+/// `dipc simulate`: the one instance's logged values with bare variable names (`time,h,v`).
+pub fn export_bare_csv(mcap: &Path, out: &Path) -> Result<(usize, usize)> {
+    let channels = channels_of(mcap)?;
+    if channels.len() != 1 {
+        bail!(
+            "`{}` holds {} instances, not one",
+            mcap.display(),
+            channels.len()
+        );
+    }
+    let (text, columns) =
+        csv_text(&channels, &[], Header::Bare).with_context(|| format!("`{}`", mcap.display()))?;
+    std::fs::write(out, text).with_context(|| format!("cannot write `{}`", out.display()))?;
+    Ok((columns, channels[0].times.len()))
+}
+
+/// The `/fmu/<instance>` channels of a run file.
+pub fn channels_of(mcap: &Path) -> Result<Vec<FmuChannel>> {
+    let bytes = std::fs::read(mcap).with_context(|| format!("cannot read `{}`", mcap.display()))?;
+    read_fmu_channels(&bytes)
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .with_context(|| format!("cannot read the run file `{}`", mcap.display()))
+}
+
+/// `dipc run --csv`: each run's MCAP as `<run>.csv` beside it. A run that logged no variable
+/// gets no CSV and a note (not an error: the run itself went well), as does an experiment
+/// that writes no MCAP at all (`log none`).
+pub fn export_runs(mcaps: &[&Path]) -> Result<()> {
+    if mcaps.is_empty() {
+        eprintln!("note: --csv: no run wrote an MCAP file (`log none`), so there is no CSV");
+    }
+    for &mcap in mcaps {
+        if channels_of(mcap)?.is_empty() {
+            eprintln!(
+                "note: --csv: `{}` holds no logged variable, so there is no CSV for it",
+                mcap.display()
+            );
+            continue;
+        }
+        let path = mcap.with_extension("csv");
+        export_csv(mcap, &path, &[])
+            .with_context(|| format!("cannot export `{}` as CSV", mcap.display()))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -142,6 +142,11 @@ pub fn describe(md: &ModelDescription) -> String {
     }
 
     let _ = writeln!(s, "{} variables:", md.variables().len());
+    // Names as a script writes them: quoted when they are not plain (`"der(x)"`).
+    let quoted = md
+        .variables()
+        .iter()
+        .any(|v| dipc_dsl::variable_name(&v.name) != v.name);
     let header = [
         "name",
         "vr",
@@ -156,7 +161,7 @@ pub fn describe(md: &ModelDescription) -> String {
         .iter()
         .map(|v| {
             [
-                v.name.clone(),
+                dipc_dsl::variable_name(&v.name),
                 v.value_reference.to_string(),
                 format!("{:?}", v.causality()),
                 format!("{:?}", v.variability()),
@@ -193,6 +198,12 @@ pub fn describe(md: &ModelDescription) -> String {
     for r in &rows {
         let cells: [&str; 8] = std::array::from_fn(|i| r[i].as_str());
         let _ = writeln!(s, "{}", line(cells));
+    }
+    if quoted {
+        let _ = writeln!(
+            s,
+            "(names in quotes are written so in scripts: `instance.\"der(x)\"`, docs/dsl.md)"
+        );
     }
     s
 }
@@ -247,6 +258,29 @@ mod tests {
         );
         assert!(
             s.contains("  a_rather_long_variable_name_of_forty_chars = x\n"),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn names_that_are_not_plain_are_shown_as_scripts_write_them() {
+        let md = fmi2_md::ModelDescription::from_xml(
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
+  <CoSimulation modelIdentifier="M"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="1" causality="local"><Real/></ScalarVariable>
+    <ScalarVariable name="u.in[1]" valueReference="2" causality="input"><Real start="0"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#,
+        )
+        .unwrap();
+        let s = describe(&md);
+        assert!(s.contains("\n  \"der(x)\" "), "{s}");
+        assert!(s.contains("\n  u.in[1] ") && s.contains("\n  x "), "{s}");
+        assert!(
+            s.contains("names in quotes are written so in scripts"),
             "{s}"
         );
     }

@@ -23,6 +23,7 @@ use fmi2_import::{Fmu, InstantiateOptions};
 
 mod check;
 mod info;
+mod simulate;
 mod ssp;
 mod table;
 
@@ -132,6 +133,9 @@ enum Cmd {
         #[arg(long = "fmu-logging")]
         fmu_logging: bool,
     },
+    /// Simulate one FMU as `fmpy simulate` does: its DefaultExperiment, inputs from a CSV file,
+    /// start values; writes `<model>_out.csv`. The options become a script (--print-script).
+    Simulate(simulate::Args),
     /// Check an experiment without running it: compile it, resolve every run against the FMUs,
     /// and initialize each distinct configuration and try its first communication step.
     Check {
@@ -397,6 +401,7 @@ fn real_main() -> Result<std::process::ExitCode> {
             },
             fmu_logging,
         ),
+        Cmd::Simulate(args) => simulate_fmu(&args),
         Cmd::Check { exp, fmu_path } => {
             let (plan, fmus) = prepare(&exp, &fmu_path)?;
             let problems = check::check(&plan, &fmus)?;
@@ -556,15 +561,86 @@ fn run(
     csv: bool,
     fmu_path: &[PathBuf],
     isolated: Option<Option<f64>>,
-    mut opts: ExecOptions,
+    opts: ExecOptions,
 ) -> Result<std::process::ExitCode> {
     let (plan, fmus) = prepare(exp, fmu_path)?;
+    run_prepared(&plan, &fmus, out, quiet, csv, isolated, opts).map(|(code, _)| code)
+}
+
+/// `dipc simulate`: the options as a script in a scratch directory, run as `dipc run` runs it
+/// (quietly), then the logged values as `<model>_out.csv` and, on request, the MCAP kept.
+fn simulate_fmu(args: &simulate::Args) -> Result<std::process::ExitCode> {
+    let fmu = std::path::absolute(&args.fmu)
+        .with_context(|| format!("cannot find `{}`", args.fmu.display()))?;
+    let md = fmi2_import::read_model_description(&fmu)
+        .map_err(|e| anyhow::anyhow!("{}", fmi2_import::error_chain(&e)))
+        .with_context(|| format!("cannot read `{}`", args.fmu.display()))?;
+    let text = simulate::script(args, &fmu, &md)?;
+    if args.print_script {
+        print!("{text}");
+        return Ok(std::process::ExitCode::SUCCESS);
+    }
+    let scratch = tempfile::Builder::new()
+        .prefix("dipc-simulate-")
+        .tempdir()
+        .context("cannot create a scratch directory")?;
+    let exp = scratch.path().join("simulate.dipc");
+    std::fs::write(&exp, &text).with_context(|| format!("cannot write `{}`", exp.display()))?;
+    let (plan, fmus) = prepare(&exp, &[])?;
+    let out = scratch.path().join("out");
+    let opts = ExecOptions {
+        out_dir: Some(out.clone()),
+        instantiate: InstantiateOptions {
+            logging_on: args.fmu_logging,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let isolated = args.isolate.then_some(None);
+    let (code, report) = run_prepared(&plan, &fmus, &out, true, false, isolated, opts)?;
+    let Some(mcap) = report.runs.first().and_then(|r| r.mcap.clone()) else {
+        bail!("the run wrote no MCAP file (see the messages above)");
+    };
+    let csv = args
+        .output_file
+        .clone()
+        .unwrap_or_else(|| simulate::default_output(&md));
+    let (cols, rows) = export::export_bare_csv(&mcap, &csv)?;
+    eprintln!("wrote {} ({cols} variables, {rows} rows)", csv.display());
+    if let Some(png) = &args.plot {
+        let channels = export::channels_of(&mcap)?;
+        let (files, left_out) = simulate::plot(&channels, &md, png)?;
+        if !left_out.is_empty() {
+            eprintln!("note: --plot left out {}", left_out.join(", "));
+        }
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    if let Some(keep) = &args.mcap {
+        std::fs::copy(&mcap, keep).with_context(|| format!("cannot write `{}`", keep.display()))?;
+        eprintln!("wrote {}", keep.display());
+    }
+    Ok(code)
+}
+
+/// `dipc run` once the plan is compiled and its FMUs loaded (also `dipc simulate`'s): execute,
+/// write the metrics JSON, print the table and what failed; returns the exit code and the report.
+fn run_prepared(
+    plan: &dipc_plan::Plan,
+    fmus: &BTreeMap<String, Fmu>,
+    out: &Path,
+    quiet: bool,
+    csv: bool,
+    isolated: Option<Option<f64>>,
+    mut opts: ExecOptions,
+) -> Result<(std::process::ExitCode, dipc_runner::exec::PlanReport)> {
     // --isolate: the children read the resolved plan from a file beside the results.
     let isolate_plan = match isolated {
         Some(timeout) => {
             std::fs::create_dir_all(out)
                 .with_context(|| format!("cannot create `{}`", out.display()))?;
-            let path = isolate::plan_file(out, &plan);
+            let path = isolate::plan_file(out, plan);
             std::fs::write(&path, plan.to_json())
                 .with_context(|| format!("cannot write `{}`", path.display()))?;
             opts.isolate = Some(isolate::isolation(&path, &opts, timeout)?);
@@ -583,7 +659,7 @@ fn run(
         })
         .context("cannot install the Ctrl-C handler")?;
     }
-    let progress = Progress::new(&plan);
+    let progress = Progress::new(plan);
     let show = !quiet && std::io::stdout().is_terminal();
     let done = AtomicBool::new(false);
     let report = std::thread::scope(|s| {
@@ -610,7 +686,7 @@ fn run(
                 bar.finish_and_clear();
             });
         }
-        let r = execute_loaded(&plan, &fmus, &opts, Some(&interrupt), Some(&progress));
+        let r = execute_loaded(plan, fmus, &opts, Some(&interrupt), Some(&progress));
         done.store(true, Ordering::Relaxed);
         r
     });
@@ -624,7 +700,7 @@ fn run(
     // Atomically: `--resume` after a kill must find the old file or the new one, never half.
     merge::write_atomically(&json_path, &results.to_json())?;
     if !quiet {
-        print!("{}", table::run_table(&plan, &report));
+        print!("{}", table::run_table(plan, &report));
     }
     for r in &report.runs {
         match &r.status {
@@ -636,11 +712,12 @@ fn run(
         }
     }
     if csv {
-        for mcap in report.runs.iter().filter_map(|r| r.mcap.as_ref()) {
-            let path = mcap.with_extension("csv");
-            export::export_csv(mcap, &path, &[])
-                .with_context(|| format!("cannot export `{}` as CSV", mcap.display()))?;
-        }
+        let mcaps: Vec<&Path> = report
+            .runs
+            .iter()
+            .filter_map(|r| r.mcap.as_deref())
+            .collect();
+        export::export_runs(&mcaps)?;
     }
     let mut failed_expectations = 0;
     for e in &report.expectations {
@@ -650,7 +727,7 @@ fn run(
                 "expectation failed for run `{}`: {} (actual {})",
                 e.run,
                 e.text,
-                table::expectation_actual(&plan, &e.metric, e.actual)
+                table::expectation_actual(plan, &e.metric, e.actual)
             );
         }
     }
@@ -684,12 +761,12 @@ fn run(
         );
     }
     if report.success() {
-        Ok(std::process::ExitCode::SUCCESS)
+        Ok((std::process::ExitCode::SUCCESS, report))
     } else {
         if failed_expectations > 0 {
             eprintln!("{failed_expectations} expectation(s) not met");
         }
-        Ok(std::process::ExitCode::from(1))
+        Ok((std::process::ExitCode::from(1), report))
     }
 }
 
