@@ -207,3 +207,23 @@ def test_decimation_leaves_the_metrics_json_bit_identical(plant_fmu, controller_
     assert texts[1] == texts[7]
     metrics = json.loads(texts[1])["runs"][0]["metrics"]
     assert len(metrics) == len(plan["metrics"]) and all(v is not None for v in metrics.values())
+
+
+def test_metrics_of_a_run_ending_with_a_shorter_step_match_numpy(dipc, tmp_path):
+    """A stop time between steps (2.555 s over 0.01 s): the last point is t = 2.555, and every
+    kind is computed over the points as logged, the short interval included."""
+    import sys
+    sys.path.insert(0, str(ROOT / "tests" / "conformance"))
+    from build_fmus import build_all
+    from conftest import base_plan
+
+    fmu = build_all()["BouncingBall"]
+    plan = base_plan("short_last_step", [("ball", fmu)], stop=2.555, step=0.01)
+    plan["metrics"] = [m for m in metric_defs("ball", ["h", "v"])
+                       if m.get("window", {}).get("to", 0.0) <= 2.555]
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out)
+    _, checked = check_metrics(out, plan)
+    assert checked == len(plan["metrics"]) == 2 * (len(ALL_KINDS) - 1)  # po_ref ends at 3 s
+    log = read_run(out / "main.mcap")
+    assert log.fmu["ball"].t[-1] == 2.555 and len(log.fmu["ball"].t) == 257
