@@ -128,15 +128,20 @@ def libpython() -> str:
     return str(lib)
 
 
-@pytest.fixture(scope="session")
-def gain_fmu(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("pythonfmu")
-    shutil.copy(TESTS / "pyfmu_gain.py", d / "Gain.py")
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "Gain.py", "-d", "out"],
+def build_pythonfmu(tmp_path_factory, source: str, model: str) -> Path:
+    """`tests/<source>` built with pythonfmu as `<model>.fmu` (its class is `<model>`)."""
+    d = tmp_path_factory.mktemp(f"pythonfmu_{model}")
+    shutil.copy(TESTS / source, d / f"{model}.py")
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", f"{model}.py", "-d", "out"],
                    cwd=d, check=True, capture_output=True, stdin=subprocess.DEVNULL)
-    fmu = d / "out" / "Gain.fmu"
+    fmu = d / "out" / f"{model}.fmu"
     assert fmu.exists()
     return fmu
+
+
+@pytest.fixture(scope="session")
+def gain_fmu(tmp_path_factory) -> Path:
+    return build_pythonfmu(tmp_path_factory, "pyfmu_gain.py", "Gain")
 
 
 def preload_env() -> dict:

@@ -17,9 +17,6 @@ As for the Gain FMU (test_third_party.py), `dipc` gets libpython through LD_PREL
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +25,7 @@ from fmpy import simulate_fmu
 from fmpy_master import PlanMaster, event_points
 from mcap_log import read_run
 
-from conftest import TESTS, base_plan, preload_env, ref, write_plan
+from conftest import base_plan, build_pythonfmu, preload_env, ref, write_plan
 from helpers import piecewise_input, run_files
 
 NUMERIC = ["steps", "total", "flag_out", "y"]
@@ -38,13 +35,7 @@ SUFFIX = "/dipc ✓"  # multi-byte UTF-8 in a parameter, an input and the output
 
 @pytest.fixture(scope="session")
 def types_fmu(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("pythonfmu_types")
-    shutil.copy(TESTS / "pyfmu_types.py", d / "Types.py")
-    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", "Types.py", "-d", "out"],
-                   cwd=d, check=True, capture_output=True, stdin=subprocess.DEVNULL)
-    fmu = d / "out" / "Types.fmu"
-    assert fmu.exists()
-    return fmu
+    return build_pythonfmu(tmp_path_factory, "pyfmu_types.py", "Types")
 
 
 def types_plan(fmu: Path) -> dict:

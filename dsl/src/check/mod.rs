@@ -366,8 +366,19 @@ fn suggest<'k>(
     known: impl IntoIterator<Item = &'k str>,
     otherwise: impl FnOnce() -> String,
 ) -> Diagnostic {
+    suggest_shown(d, name, known, str::to_string, otherwise)
+}
+
+/// [`suggest`] with the suggestion written by `show`.
+fn suggest_shown<'k>(
+    d: Diagnostic,
+    name: &str,
+    known: impl IntoIterator<Item = &'k str>,
+    show: impl Fn(&str) -> String,
+    otherwise: impl FnOnce() -> String,
+) -> Diagnostic {
     match did_you_mean(name, known) {
-        Some(n) => d.with_hint(format!("did you mean `{n}`?")),
+        Some(n) => d.with_hint(format!("did you mean `{}`?", show(n))),
         None => d.with_hint(otherwise()),
     }
 }
@@ -406,10 +417,7 @@ fn suggest_var<'k>(
     known: impl IntoIterator<Item = &'k str>,
     otherwise: impl FnOnce() -> String,
 ) -> Diagnostic {
-    match did_you_mean(name, known) {
-        Some(n) => d.with_hint(format!("did you mean `{}`?", shown(n))),
-        None => d.with_hint(otherwise()),
-    }
+    suggest_shown(d, name, known, shown, otherwise)
 }
 
 fn var_list(md: &ModelDescription, keep: impl Fn(&ScalarVariable) -> bool) -> String {
