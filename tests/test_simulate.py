@@ -232,3 +232,10 @@ def test_csv_of_a_run_that_logs_nothing_is_a_note_not_a_failure(fmus, dipc, tmp_
     assert proc.returncode == 0, proc.stderr
     assert "note: --csv" in proc.stderr and "log none" in proc.stderr, proc.stderr
     assert not list((tmp_path / "out").rglob("*.csv"))
+
+
+def test_isolate_runs_the_fmu_in_a_child_with_the_same_results(fmus, dipc, tmp_path):
+    fmu = fmus["VanDerPol"]
+    _, alone = simulate(dipc, fmu, tmp_path / "a.csv")
+    _, isolated = simulate(dipc, fmu, tmp_path / "i.csv", "--isolate")
+    assert alone == isolated and len(alone["time"]) == 2001
