@@ -32,13 +32,15 @@ EDGE = 1e-9
 
 def grid(start: float, stop: float, h: float) -> tuple[int, float]:
     """(n, t_n) of docs/master-algorithm.md "Time grid": n whole steps when start + n·h is
-    stop within 1e-9·h plus 8 ulps of the largest time; otherwise the whole steps that end
-    before stop (by more than that) and one shorter step to t_n = stop."""
+    stop within τ = max(1e-9·h plus 8 ulps of the largest time, 1e-9 of the time); otherwise
+    the whole steps that end before stop (by more than τ) and one shorter step to t_n = stop."""
     steps = (stop - start) / h
     n = round(steps)
-    tol = 1e-9 * h + 8.0 * sys.float_info.epsilon * max(abs(start), abs(stop))
-    if n >= 1 and abs(start + n * h - stop) <= tol:
-        return n, start + n * h
+    whole = start + n * h
+    tol = max(1e-9 * h + 8.0 * sys.float_info.epsilon * max(abs(start), abs(stop)),
+              1e-9 * max(abs(whole), abs(stop)))  # fmpy's isclose of the time itself
+    if n >= 1 and abs(whole - stop) <= tol:
+        return n, whole
     whole = max(math.floor(steps), 0)
     while whole > 0 and start + whole * h >= stop - tol:
         whole -= 1
@@ -101,9 +103,11 @@ def _table(path: str, column: str) -> tuple[list[float], list[float]]:
     return _TABLES[(path, column)]
 
 
-def event_points(ev: dict, start: float, h: float, n: int) -> list[int]:
-    """Communication-point indices of one event: k = round((tau - start) / h), tau < stop."""
-    stop = start + n * h
+def event_points(ev: dict, start: float, h: float, n: int, last: float | None = None) -> list[int]:
+    """Communication-point indices of one event: k = round((tau - start) / h), tau < stop; a
+    time at the last point t_n (`last`, default start + n·h) is n even after a shorter final
+    step (docs/master-algorithm.md, "Time grid")."""
+    stop = start + n * h if last is None else last
     when = ev["when"]
     if "at" in when:
         taus = list(when["at"])
@@ -113,7 +117,8 @@ def event_points(ev: dict, start: float, h: float, n: int) -> list[int]:
         while first + j * period < stop - 1e-9 * h:
             taus.append(first + j * period)
             j += 1
-    return [int(math.floor((tau - start) / h + 0.5)) for tau in taus]
+    return [n if abs(tau - stop) <= 1e-9 * h else int(math.floor((tau - start) / h + 0.5))
+            for tau in taus]
 
 
 def _set_typed(fmu: FMU2Slave, variables: dict, values: dict) -> None:
@@ -321,7 +326,7 @@ class PlanMaster:
 
             due: dict[int, list[int]] = {}
             for ei, ev in enumerate(events):
-                for k in event_points(ev, start, h, n):
+                for k in event_points(ev, start, h, n, t_last):
                     if k < n:
                         due.setdefault(k, []).append(ei)
             for k in due:

@@ -470,3 +470,19 @@ def test_the_plans_tolerance_reaches_fmi2setupexperiment(conformance_fmus, dipc,
     del plan["simulation"]["tolerance"]
     proc, log, _ = run_dipc(dipc, plan, tmp_path / "none")
     np.testing.assert_array_equal(log.fmu["m"]["tolerance"], 0.0)
+
+
+@pytest.mark.parametrize("stop,step", [(1.02, 0.1), (0.05, 0.1)])
+def test_an_event_at_a_stop_between_steps_is_on_the_last_point(stop, step, conformance_fmus,
+                                                                 dipc, tmp_path):
+    """Review: with a final step shorter than half a step (or a run shorter than one step) an
+    event at the stop time was refused as off the grid, by `dipc check` and the runner."""
+    script = tmp_path / "s.dipc"
+    script.write_text(f'fmu m = "{conformance_fmus["AllTypes"]}"\n'
+                      f"simulate to {stop} s step {step} s\n"
+                      f"at {stop} s: m.int_in = 3\nat 0 s: m.int_in = 2\nlog m.int_out\n")
+    dipc.call("check", script)
+    dipc.call("run", script, "--out", tmp_path / "out")
+    series = read_run(next((tmp_path / "out").rglob("*.mcap"))).fmu["m"]
+    assert series.t[-1] == stop
+    np.testing.assert_array_equal(series["int_out"], 2)  # an event at the stop has no step after

@@ -239,3 +239,20 @@ def test_isolate_runs_the_fmu_in_a_child_with_the_same_results(fmus, dipc, tmp_p
     _, alone = simulate(dipc, fmu, tmp_path / "a.csv")
     _, isolated = simulate(dipc, fmu, tmp_path / "i.csv", "--isolate")
     assert alone == isolated and len(alone["time"]) == 2001
+
+
+def test_what_differs_from_fmpy_is_said_in_a_note(fmus, dipc, tmp_path):
+    """Review: a last point the output interval skips, and input rows between communication
+    points (fmpy inserts a point there), were silent."""
+    fmu = fmus["AllTypes"]
+    proc, table = simulate(dipc, fmu, tmp_path / "o.csv", "--stop-time", 1.05, "--step-size", 0.05,
+                           "--output-interval", 0.1)
+    assert "its last point, t = 1.05 s, is not logged" in proc.stderr, proc.stderr
+    assert table["time"][-1] == "1.0"
+    (tmp_path / "in.csv").write_text("time,int_in\n0,1\n0.33,5\n")
+    proc, _ = simulate(dipc, fmu, tmp_path / "o2.csv", "--input-file", tmp_path / "in.csv",
+                       "--step-size", 0.05)
+    assert "row at t = 0.33 s, between communication points" in proc.stderr, proc.stderr
+    proc, _ = simulate(dipc, fmu, tmp_path / "o3.csv", "--input-file", tmp_path / "in.csv",
+                       "--step-size", 0.01)
+    assert "note:" not in proc.stderr, proc.stderr

@@ -28,9 +28,10 @@ pub fn check(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> Result<Vec<String>> {
     for run in &plan.runs {
         master::check_run(plan, run, fmus).with_context(|| format!("run `{}`", run.name))?;
     }
-    // One communication step is enough to meet every FMU's step rules.
+    // One communication step is enough to meet every FMU's step rules: the run's first, which
+    // is the whole span when that is shorter than one step.
     let mut first_step = plan.clone();
-    first_step.simulation.stop = plan.simulation.start + plan.simulation.step;
+    first_step.simulation.stop = plan.simulation.grid().point(1);
     first_step.events.retain(|e| {
         event_times(e)
             .iter()

@@ -580,6 +580,9 @@ fn simulate_fmu(args: &simulate::Args) -> Result<std::process::ExitCode> {
         print!("{text}");
         return Ok(std::process::ExitCode::SUCCESS);
     }
+    for note in simulate::notes(args, &md)? {
+        eprintln!("note: {note}");
+    }
     let scratch = tempfile::Builder::new()
         .prefix("dipc-simulate-")
         .tempdir()

@@ -224,6 +224,53 @@ pub fn script(args: &Args, fmu: &Path, md: &ModelDescription) -> Result<String> 
     Ok(s)
 }
 
+/// What the user should know before the results are compared with fmpy's: a last point that
+/// the output interval skips, and input rows between communication points (fmpy would add a
+/// communication point there; dipc applies them at the next point).
+pub fn notes(args: &Args, md: &ModelDescription) -> Result<Vec<String>> {
+    let (start, stop, step) = times(args, md)?;
+    let sim = dipc_plan::Simulation {
+        start,
+        stop,
+        step,
+        algorithm: dipc_plan::Algorithm::GaussSeidel,
+        tolerance: args.tolerance,
+    };
+    let grid = sim.grid();
+    let mut notes = Vec::new();
+    if let Some(interval) = args.output_interval {
+        let every = (interval / step).round().max(1.0) as u64;
+        if !grid.n.is_multiple_of(every) {
+            notes.push(format!(
+                "the run has {} steps, not a multiple of the output interval ({every} steps): \
+                 its last point, t = {} s, is not logged",
+                grid.n, grid.last
+            ));
+        }
+    }
+    if let Some(file) = &args.input_file {
+        let mut rd = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_path(file)
+            .with_context(|| format!("cannot read the input file `{}`", file.display()))?;
+        for record in rd.records() {
+            let Ok(record) = record else { break };
+            let Some(Ok(t)) = record.get(0).map(str::parse::<f64>) else {
+                break; // the table reader reports bad cells, with their place
+            };
+            if t > start && t < grid.last && sim.grid_index(t).is_err() {
+                notes.push(format!(
+                    "the input file has a row at t = {t} s, between communication points (step \
+                     {step} s): dipc applies it at the next point, where fmpy would insert a \
+                     communication point for an FMU that can change its step"
+                ));
+                break;
+            }
+        }
+    }
+    Ok(notes)
+}
+
 /// The variables to log, as fmpy takes `--output-variables`: names of variables of any
 /// causality, or patterns over all of them (`*`, `?`; `**` alone: every variable), expanded
 /// here so that the script lists them; default the outputs. A name or pattern that matches

@@ -245,6 +245,11 @@ fn plan_parts_ssp_lacks(plan: &Plan) -> Vec<String> {
         "the communication step {} s (SSP 1.0's DefaultExperiment has start and stop only; give the step to the importer)",
         sim.step
     ));
+    if let Some(tol) = sim.tolerance {
+        out.push(format!(
+            "the tolerance {tol} (SSP 1.0's DefaultExperiment has none; give it to the importer)"
+        ));
+    }
     if sim.algorithm == Algorithm::GaussSeidel {
         out.push(
             "the Gauss-Seidel master algorithm (SSP 1.0 names none; fmpy and libcosim step all components in parallel, as `using jacobi`)"

@@ -497,8 +497,13 @@ impl Simulation {
         let (start, stop, h) = (self.start, self.stop, self.step);
         let steps = (stop - start) / h;
         let n = steps.round();
-        let tol = 1e-9 * h + 8.0 * f64::EPSILON * start.abs().max(stop.abs());
-        if n >= 1.0 && (start + n * h - stop).abs() <= tol {
+        // Whole when start + n·h is stop within 1e-9 of the step plus the rounding of the
+        // product, or within fmpy's `isclose` (1e-9 of the time itself), so that a remainder
+        // fmpy takes for rounding does not become a step of 1e-7 s here.
+        let whole = start + n * h;
+        let tol = (1e-9 * h + 8.0 * f64::EPSILON * start.abs().max(stop.abs()))
+            .max(1e-9 * whole.abs().max(stop.abs()));
+        if n >= 1.0 && (whole - stop).abs() <= tol {
             return Grid {
                 start,
                 step: h,
@@ -541,7 +546,13 @@ impl Simulation {
         if !(time.is_finite() && time >= start - tol && time <= stop + tol) {
             return Err(GridError::Outside { time, start, stop });
         }
-        let k = ((time - start) / step).round().clamp(0.0, n as f64) as u64;
+        // The stop point first: after a shorter final step it is nearer t_{n-1} than t_n in
+        // units of the step, and rounding would miss it.
+        let k = if (time - g.last).abs() <= tol {
+            n
+        } else {
+            ((time - start) / step).round().clamp(0.0, n as f64) as u64
+        };
         if (g.point(k) - time).abs() > tol {
             let below = ((time - start) / step).floor().clamp(0.0, n as f64) as u64;
             return Err(GridError::OffGrid {
@@ -1198,6 +1209,16 @@ mod tests {
         p.simulation.stop = 1.0 + 1e-12;
         let g = p.simulation.grid();
         assert_eq!((g.n, g.short_final_step, g.last), (10, false, 10.0 * 0.1));
+        // ... and within fmpy's isclose of the time itself (not a final step of 1e-7 s)
+        p.simulation.stop = 1000.0000001;
+        let g = p.simulation.grid();
+        assert_eq!((g.n, g.short_final_step), (10_000, false));
+        // a final step shorter than half a step: an event at the stop is on its point
+        p.simulation.stop = 1.02;
+        let g = p.simulation.grid();
+        assert_eq!((g.n, g.last), (11, 1.02));
+        assert_eq!(p.simulation.grid_index(1.02), Ok(11));
+        assert_eq!(p.simulation.grid_index(1.0), Ok(10));
     }
 
     #[test]

@@ -381,7 +381,8 @@ FMI2_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference v
     if (inst == NULL) return fmi2Error;
     if (check_access(inst, "fmi2GetString", vr, n, value, inst->spec->n_string, NULL) != fmi2OK)
         return fmi2Error;
-    /* The pointers stay valid until the variable is set again or the instance is freed. */
+    /* The pointers stay valid until the next call of this instance (a computed output is
+     * made anew by every set and step), as FMI 2.0 §2.1.7 requires no longer. */
     for (size_t k = 0; k < n; k++) value[k] = inst->s[vr[k]] ? inst->s[vr[k]] : "";
     return fmi2OK;
 }

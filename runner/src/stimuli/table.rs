@@ -117,7 +117,8 @@ impl Table {
         };
         let number =
             |text: &str, line: u64, col: usize, what: &str| -> Result<f64, StimulusError> {
-                let boolean = |word: &str| text.eq_ignore_ascii_case(word);
+                // true/false are values (1/0), never times.
+                let boolean = |word: &str| col > 0 && text.eq_ignore_ascii_case(word);
                 match text.parse::<f64>() {
                     Ok(x) if x.is_finite() => Ok(x),
                     _ if boolean("true") => Ok(1.0),
@@ -131,7 +132,9 @@ impl Table {
         let of_kind = |x: f64, text: &str, line: u64| -> Result<f64, StimulusError> {
             let fits = match cells {
                 Cells::Real => return Ok(x),
-                Cells::Integer => x.fract() == 0.0 && x.abs() <= i32::MAX as f64,
+                Cells::Integer => {
+                    x.fract() == 0.0 && (i32::MIN as f64..=i32::MAX as f64).contains(&x)
+                }
                 Cells::Boolean => x == 0.0 || x == 1.0,
             };
             if fits {
@@ -399,8 +402,15 @@ mod tests {
             typed("t,b\n0,0\n1,2\n", Cells::Boolean).unwrap_err(),
             "in.csv:3:2: the value `2` is not 0, 1, true or false (the input is a Boolean)"
         );
-        let mut i = typed("t,b\n0,-3\n1,2147483647\n", Cells::Integer).unwrap();
-        assert_eq!((i.sample(0.0), i.sample(1.0)), (-3.0, 2147483647.0));
+        let mut i = typed("t,b\n0,-2147483648\n1,2147483647\n", Cells::Integer).unwrap();
+        assert_eq!(
+            (i.sample(0.0), i.sample(1.0)),
+            (-2147483648.0, 2147483647.0)
+        );
+        assert!(
+            typed("t,b\ntrue,1\n", Cells::Boolean).is_err(),
+            "a time is a number"
+        );
         assert_eq!(
             typed("t,b\n0,1.5\n", Cells::Integer).unwrap_err(),
             "in.csv:2:2: the value `1.5` is not an integer (the input is an Integer or an \

@@ -26,10 +26,11 @@ static void start(Instance *m) {
 
 static fmi2Status initialize(Instance *m) {
     const double *r = m->r;
+    /* v_min > 0: with 0 the bounces shorten without end (Zeno) and a step never finishes. */
     if (!(r[R_G] > 0.0) || !(r[R_E] >= 0.0 && r[R_E] <= 1.0) || !(r[R_H] >= 0.0) ||
-        !(r[R_V_MIN] >= 0.0)) {
+        !(r[R_V_MIN] > 0.0)) {
         model_log(m, fmi2Error, "logStatusError",
-                  "need g > 0, 0 <= e <= 1, h >= 0 and v_min >= 0 (g = %g, e = %g, h = %g, "
+                  "need g > 0, 0 <= e <= 1, h >= 0 and v_min > 0 (g = %g, e = %g, h = %g, "
                   "v_min = %g)", r[R_G], r[R_E], r[R_H], r[R_V_MIN]);
         return fmi2Error;
     }

@@ -40,7 +40,7 @@
     <!-- 2 --><ScalarVariable name="v" valueReference="1" causality="output" variability="continuous" initial="exact" description="Velocity, up is positive"><Real unit="m/s" displayUnit="km/h" start="0"/></ScalarVariable>
     <!-- 3 --><ScalarVariable name="g" valueReference="2" causality="parameter" variability="fixed" description="Gravity"><Real unit="m/s2" start="9.81"/></ScalarVariable>
     <!-- 4 --><ScalarVariable name="e" valueReference="3" causality="parameter" variability="tunable" description="Coefficient of restitution"><Real start="0.7" min="0" max="1"/></ScalarVariable>
-    <!-- 5 --><ScalarVariable name="v_min" valueReference="4" causality="parameter" variability="fixed" description="Slower rebounds come to rest"><Real unit="m/s" start="0.1"/></ScalarVariable>
+    <!-- 5 --><ScalarVariable name="v_min" valueReference="4" causality="parameter" variability="fixed" description="Slower rebounds come to rest (> 0)"><Real unit="m/s" start="0.1"/></ScalarVariable>
     <!-- 6 --><ScalarVariable name="bounces" valueReference="0" causality="output" variability="discrete"><Integer/></ScalarVariable>
     <!-- 7 --><ScalarVariable name="resting" valueReference="0" causality="output" variability="discrete"><Boolean/></ScalarVariable>
   </ModelVariables>

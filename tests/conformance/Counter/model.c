@@ -29,12 +29,19 @@ static fmi2Status step(Instance *m, double t, double h) {
     /* Every tick k·period ≤ t + h not yet counted, with a relative slack so that a tick that
      * coincides with a communication point counts at that point, not one step late. */
     double end = t + h;
-    while ((m->i[I_COUNT] + 1) * period <= end + 1e-9 * period) {
+    /* In doubles (an int product could overflow), and at most a million ticks per step. */
+    for (int ticks = 0; ((double)m->i[I_COUNT] + 1.0) * period <= end + 1e-9 * period; ticks++) {
+        if (ticks == 1000000 || m->i[I_COUNT] == 2147483647) {
+            model_log(m, fmi2Error, "logStatusError",
+                      "more than a million ticks in one step, or the count is full (period %g)",
+                      period);
+            return fmi2Error;
+        }
         m->i[I_COUNT] += 1;
         model_log(m, fmi2OK, "logEvents", "tick %d at t = %.17g", m->i[I_COUNT],
                   m->i[I_COUNT] * period);
     }
-    m->r[R_SINCE] = end - m->i[I_COUNT] * period;
+    m->r[R_SINCE] = end - (double)m->i[I_COUNT] * period;
     return fmi2OK;
 }
 
