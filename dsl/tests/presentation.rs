@@ -112,6 +112,23 @@ fn a_plot_of_an_unlogged_or_unknown_signal_is_an_error() {
 }
 
 #[test]
+fn a_plot_under_log_none_or_of_a_non_output_without_log_is_an_error() {
+    // Both drew empty panels, and `dipc check` said ok.
+    let d = errors(
+        "simulate to 1 s\nlog none\nmetric m = max_abs(plant.theta1)\nplot \"x\" plant.theta1\n",
+    );
+    assert_eq!(first(&d), "6:10: `plant.theta1` is not logged");
+    let hint = d.items[0].hint.clone().unwrap_or_default();
+    assert!(hint.contains("`log none`"), "{hint}");
+    let d = errors("simulate to 1 s\nplot \"x\" plant.u\n");
+    assert_eq!(first(&d), "4:10: `plant.u` is not logged");
+    let hint = d.items[0].hint.clone().unwrap_or_default();
+    assert!(hint.contains("the runs log the outputs"), "{hint}");
+    // The default logging takes every output: a plot of one needs no `log` line.
+    compile("simulate to 1 s\nplot \"x\" plant.theta1\n").unwrap();
+}
+
+#[test]
 fn a_metric_is_shown_in_the_unit_its_first_expectation_wrote() {
     let p = compile(
         "simulate to 10 s\nmetric po = overshoot(plant.theta1)\nexpect po < 5 deg\nexpect po < 1 rad\n\

@@ -78,19 +78,13 @@ impl Checker<'_, '_> {
     pub(super) fn plots(&mut self, low: &Lowered, runs: &[plan::Run]) -> Vec<plan::Plot> {
         let mut out = Vec::new();
         let mut errs = Vec::new();
-        let logged = low.logging.as_ref().map(|l| &l.variables);
         for p in &low.plots {
             for (s, span) in &p.signals {
-                if let Some(vs) = logged.filter(|vs| !vs.is_empty()) {
-                    if !vs.contains(&s.signal) {
-                        errs.push(
-                            self.err(p.file, *span, format!("`{}` is not logged", s.signal))
-                                .with_hint(
-                                    "the report draws logged signals: add it to the `log` \
-                                     statement",
-                                ),
-                        );
-                    }
+                if let Some(hint) = self.not_logged(low.logging.as_ref(), &s.signal) {
+                    errs.push(
+                        self.err(p.file, *span, format!("`{}` is not logged", s.signal))
+                            .with_hint(hint),
+                    );
                 }
             }
             match self.select_runs(p.file, &p.runs, low, runs) {
@@ -104,6 +98,36 @@ impl Checker<'_, '_> {
         }
         self.report(errs);
         out
+    }
+
+    /// Why the runs would have no values of `signal` to draw, if they would not: `log none`
+    /// writes nothing; the default logging (no `log` statement, or one without variables) takes
+    /// every output; a `log` with variables takes those. (An unknown instance or FMU was
+    /// reported already: nothing more is said.)
+    fn not_logged(&self, logging: Option<&plan::Logging>, signal: &plan::VarRef) -> Option<String> {
+        if logging.is_some_and(|l| l.output == plan::LogOutput::None) {
+            return Some(
+                "the experiment logs nothing (`log none`), so the report has nothing to draw: \
+                 log the signal, or remove the plot"
+                    .into(),
+            );
+        }
+        match logging.map(|l| &l.variables).filter(|vs| !vs.is_empty()) {
+            Some(vs) => (!vs.contains(signal)).then(|| {
+                "the report draws logged signals: add it to the `log` statement".to_string()
+            }),
+            None => {
+                let inst = self.instances.iter().find(|i| i.name == signal.instance)?;
+                let sv = inst.md.as_ref()?.variable(&signal.variable)?;
+                (sv.causality() != fmi2_md::Causality::Output).then(|| {
+                    format!(
+                        "without a `log` statement the runs log the outputs, and `{}` is not one: \
+                         add a `log` line that names it",
+                        signal
+                    )
+                })
+            }
+        }
     }
 
     /// The exact run names a `for` clause selects (empty clause: empty list = every run). A
