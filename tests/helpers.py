@@ -29,13 +29,18 @@ def piecewise_input(t: np.ndarray, columns: dict[str, np.ndarray]) -> np.ndarray
 
 
 def run_files(out: Path, plan: dict, run: str) -> tuple[Path, Path | None]:
-    """The MCAP of `run` and the experiment's metrics JSON in the output directory."""
-    mcap = out / plan["logging"]["file"].replace("{run}", run)
+    """The MCAP of `run` and the experiment's metrics JSON in the output directory: the MCAP the
+    results name (relative to the results file), else the plan's `log` pattern."""
+    metrics = out / f"{plan['name']}.metrics.json"
+    if metrics.exists():
+        for r in json.loads(metrics.read_text())["runs"]:
+            if r["name"] == run and r.get("mcap"):
+                return metrics.parent / r["mcap"], metrics
+    mcap = out / plan["logging"]["file"].replace("{plan}", plan["name"]).replace("{run}", run)
     if not mcap.exists():
         found = sorted(out.rglob(f"*{run}*.mcap")) or sorted(out.rglob("*.mcap"))
         if len(found) == 1:
             mcap = found[0]
-    metrics = out / f"{plan['name']}.metrics.json"
     return mcap, metrics if metrics.exists() else None
 
 

@@ -63,7 +63,8 @@ def check_metrics(out, plan, rtol=1e-12, atol=1e-12):
     checked = 0
     for run in report["runs"]:
         assert run["status"] == "ok", run
-        log = read_run(run["mcap"] if run.get("mcap") else out / plan["logging"]["file"].replace(
+        # The results name each MCAP relative to the results file, which is in `out`.
+        log = read_run(out / run["mcap"] if run.get("mcap") else out / plan["logging"]["file"].replace(
             "{run}", run["name"]))
         for m in plan["metrics"]:
             series = log.fmu[m["signal"]["instance"]]
@@ -195,11 +196,10 @@ def test_decimation_leaves_the_metrics_json_bit_identical(plant_fmu, controller_
         dipc.run(write_plan(tmp_path / f"p{every}.json", p), out)
         report = load_metrics(out, p)
         rows[every] = len(read_run(out / p["logging"]["file"].replace("{run}", "a")).fmu["plant"].t)
-        # Only the MCAP paths (in the output directory) and the plan's content hash (the
-        # decimation is part of the plan) may differ.
+        # Only the plan's content hash (the decimation is part of the plan) may differ: the MCAP
+        # paths are relative to the results file, the same in both directories.
         for r in report["runs"]:
-            assert r["mcap"].startswith(str(out))
-            r["mcap"] = r["mcap"][len(str(out)):]
+            assert (out / r["mcap"]).is_file() and "/" not in r["mcap"], r["mcap"]
         hashes[every] = report.pop("plan_hash")
         texts[every] = json.dumps(report, sort_keys=True)
     assert rows[1] == 3001 and rows[7] == 3000 // 7 + 1, rows

@@ -81,8 +81,8 @@ enum Cmd {
         /// With --isolate: kill a run's process after S seconds (`timed_out`).
         #[arg(long = "run-timeout", value_name = "S", requires = "isolate", value_parser = isolate::parse_timeout)]
         run_timeout: Option<f64>,
-        /// Also write each run's logged values as CSV next to its MCAP file (`<run>.csv`, the
-        /// format of `dipc export`).
+        /// Also write each run's logged values as CSV next to its MCAP file (its name with
+        /// `.csv`, the format of `dipc export`).
         #[arg(long)]
         csv: bool,
         /// Between the runs of a sweep, reset (fmi2Reset) and reuse the instances of: `kit`
@@ -697,7 +697,7 @@ fn run_prepared(
         let _ = std::fs::remove_file(p);
     }
     let report = report?;
-    let json_path = out.join(format!("{}.metrics.json", plan.name));
+    let json_path = dipc_runner::out_dir::results_path(plan, out);
     let mut results = report.results();
     results.presentation = plan.presentation.clone();
     // Atomically: `--resume` after a kill must find the old file or the new one, never half.

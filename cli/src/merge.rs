@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use dipc_plan::results::Results;
+use dipc_plan::results::{Results, RunOutcome};
 
 /// Every `*.metrics.json` in `dir` (not recursive).
 fn results_files(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -47,15 +47,47 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<std::process::ExitCode> {
             inputs.push((f, r));
         }
     }
-    // Where each run's MCAP is now: resolved against its results file's directory.
+    // A shard stopped by Ctrl-C or a kill is not finished: merged, its runs would count as
+    // results. It is resumed first, in its own directory.
+    for (f, r) in &inputs {
+        let interrupted: Vec<&str> = r
+            .runs
+            .iter()
+            .filter(|run| run.status == RunOutcome::Interrupted)
+            .map(|run| run.name.as_str())
+            .collect();
+        if let Some(first) = interrupted.first() {
+            let dir = f.parent().unwrap_or(Path::new("."));
+            let shard = r
+                .shard
+                .map(|s| format!(" --shard {}/{}", s.index, s.count))
+                .unwrap_or_default();
+            bail!(
+                "`{}` holds {} interrupted run(s) (`{first}`, …): that shard has not finished. \
+                 Finish it in its own directory — `dipc run {}.dipc{shard} --resume --out {}` — \
+                 then merge again",
+                f.display(),
+                interrupted.len(),
+                r.plan,
+                dir.display()
+            );
+        }
+    }
+    // Where each run's MCAP is now: relative to its results file's directory (older results
+    // named it as typed: then the file name there).
     let mut sources = std::collections::BTreeMap::new();
     for (f, r) in &inputs {
         let dir = f.parent().unwrap_or(Path::new("."));
         for run in &r.runs {
             if let Some(m) = &run.mcap {
-                let name = Path::new(m).file_name().map(PathBuf::from);
-                let here = name.map(|n| dir.join(n)).filter(|p| p.is_file());
-                sources.insert(run.name.clone(), here.unwrap_or_else(|| PathBuf::from(m)));
+                let m = Path::new(m);
+                let here = dir.join(m);
+                let here = if m.is_relative() && here.is_file() {
+                    here
+                } else {
+                    dir.join(m.file_name().unwrap_or(m.as_os_str()))
+                };
+                sources.insert(run.name.clone(), here);
             }
         }
     }
@@ -74,6 +106,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<std::process::ExitCode> {
             .file_name()
             .context("an MCAP path without a file name")?;
         let dst = out.join(name);
+        // The merged results name the file beside them, as the runner does.
+        let recorded = Path::new(name).display().to_string();
         if dst.exists() && same_file(src, &dst) {
             linked += 1;
         } else {
@@ -87,7 +121,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<std::process::ExitCode> {
                 copied += 1;
             }
         }
-        run.mcap = Some(dst.display().to_string());
+        run.mcap = Some(recorded);
     }
     let json = out.join(format!("{}.metrics.json", merged.plan));
     write_atomically(&json, &merged.to_json())?;

@@ -247,6 +247,7 @@ mod tests {
                     holds,
                 })
                 .collect(),
+            out_dir: None,
         }
     }
 

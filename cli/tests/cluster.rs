@@ -205,6 +205,99 @@ fn merge_refuses_a_missing_shard_and_shards_of_another_plan_naming_the_files() {
 }
 
 #[test]
+fn merge_refuses_an_interrupted_shard_naming_it_and_the_resume_that_finishes_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let script = mc_script(tmp.path(), 4, 0.2, 10);
+    let s = script.to_str().unwrap();
+    for k in 0..2 {
+        let d = format!("s{k}");
+        let o = dipc(
+            tmp.path(),
+            &[
+                "run",
+                s,
+                "--out",
+                &d,
+                "--quiet",
+                "--shard",
+                &format!("{k}/2"),
+            ],
+        );
+        assert!(o.status.code().is_some(), "{}", text(&o));
+    }
+    // Shard 1 as Ctrl-C leaves it: its last run `interrupted`.
+    let file = tmp.path().join("s1/mc10.metrics.json");
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let runs = r["runs"].as_array_mut().unwrap();
+    let last = runs.last_mut().unwrap();
+    last["status"] = "interrupted".into();
+    let name = last["name"].as_str().unwrap().to_string();
+    std::fs::write(&file, serde_json::to_string_pretty(&r).unwrap()).unwrap();
+    let o = dipc(tmp.path(), &["merge", "s0", "s1", "--out", "m"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let t = text(&o);
+    assert!(
+        t.contains(&format!(
+            "`s1/mc10.metrics.json` holds 1 interrupted run(s) (`{name}`, …)"
+        )) && t.contains("--shard 1/2 --resume --out s1"),
+        "{t}"
+    );
+    assert!(!tmp.path().join("m/mc10.metrics.json").exists(), "{t}");
+}
+
+#[test]
+fn a_shard_run_or_resumed_into_another_shards_directory_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let script = mc_script(tmp.path(), 4, 0.2, 10);
+    let s = script.to_str().unwrap();
+    let o = dipc(
+        tmp.path(),
+        &["run", s, "--out", "s0", "--quiet", "--shard", "0/2"],
+    );
+    assert!(o.status.code().is_some(), "{}", text(&o));
+    let results = tmp.path().join("s0/mc10.metrics.json");
+    let before = std::fs::read_to_string(&results).unwrap();
+    for extra in [&["--resume"][..], &[][..]] {
+        let mut args = vec!["run", s, "--out", "s0", "--quiet", "--shard", "1/2"];
+        args.extend(extra);
+        let o = dipc(tmp.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", text(&o));
+        let t = text(&o);
+        assert!(
+            t.contains("holds the results of shard 0/2 of this plan, and this is shard 1/2")
+                && t.contains("each shard into its own directory"),
+            "{extra:?}: {t}"
+        );
+        assert_eq!(std::fs::read_to_string(&results).unwrap(), before);
+    }
+    // Killed before it wrote its results: the journal tells whose runs are here.
+    std::fs::remove_file(&results).unwrap();
+    let o = dipc(
+        tmp.path(),
+        &[
+            "run", s, "--out", "s0", "--quiet", "--shard", "1/2", "--resume",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("records 2 run(s) that shard 1/2 does not execute"),
+        "{}",
+        text(&o)
+    );
+    // Its own shard resumes there.
+    let o = dipc(
+        tmp.path(),
+        &["run", s, "--out", "s0", "--shard", "0/2", "--resume"],
+    );
+    assert!(
+        text(&o).contains("(2 resumed from earlier results)"),
+        "{}",
+        text(&o)
+    );
+}
+
+#[test]
 fn resume_reruns_only_the_runs_without_a_finalized_mcap_and_reproduces_the_results() {
     let tmp = tempfile::tempdir().unwrap();
     let script = mc_script(tmp.path(), 5, 1.0, 10);

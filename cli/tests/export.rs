@@ -69,9 +69,10 @@ fn run_csv_holds_every_logged_value_of_the_mcap_bit_for_bit() {
             "--mcap-encoding",
             encoding,
         ]);
-        let mcap = out.join("main.mcap");
+        // A single-run plan without `log to`: its files are named after the plan.
+        let mcap = out.join("loop.mcap");
         let channels = read_fmu_channels(&std::fs::read(&mcap).unwrap()).unwrap();
-        let (header, rows) = read_csv(&out.join("main.csv"));
+        let (header, rows) = read_csv(&out.join("loop.csv"));
         let mut want = vec!["time".to_string()];
         for c in &channels {
             want.extend(

@@ -654,7 +654,8 @@ pub struct Logging {
     /// which all wrote an MCAP file.
     #[serde(default)]
     pub output: LogOutput,
-    /// MCAP file name, relative to the output directory; `{run}` is replaced by the run name.
+    /// MCAP file name pattern, relative to the output directory: `{plan}` is replaced by the plan
+    /// name and `{run}` by the run name ([`Plan::mcap_file_name`]; default [`DEFAULT_MCAP_FILE`]).
     pub file: String,
     /// Variables to log, exact names. Empty means every output of every instance.
     #[serde(default)]
@@ -679,6 +680,11 @@ pub enum LogOutput {
     /// sweep that needs only its metrics table).
     None,
 }
+
+/// The MCAP file pattern of a plan without `log to`: named after the plan, so that experiments
+/// sharing an output directory never write each other's files (`x.mcap` for a single run,
+/// `x-<run>.mcap` for several).
+pub const DEFAULT_MCAP_FILE: &str = "{plan}.mcap";
 
 impl Logging {
     /// `false` for `log none`: the runner creates no file and keeps no logged rows.
@@ -892,16 +898,7 @@ impl Run {
     /// The run name as it appears in output file names (the runner's MCAP files): `/`, `\` and
     /// NUL become `_`. [`Plan::check`] refuses plans in which two runs share this form.
     pub fn file_safe_name(&self) -> String {
-        self.name
-            .chars()
-            .map(|c| {
-                if matches!(c, '/' | '\\' | '\0') {
-                    '_'
-                } else {
-                    c
-                }
-            })
-            .collect()
+        file_safe(&self.name)
     }
 }
 
@@ -1062,6 +1059,37 @@ impl Plan {
     pub fn step_count(&self) -> u64 {
         self.simulation.step_count()
     }
+
+    /// File name of a run's MCAP, relative to the output directory: `logging.file` with `{plan}`
+    /// and `{run}` replaced (by names with `/`, `\` and NUL made `_`); with several runs and no
+    /// `{run}` in the pattern, `-<run>` is inserted before the extension so files do not collide.
+    pub fn mcap_file_name(&self, run: &Run) -> String {
+        let run_name = run.file_safe_name();
+        let pattern = self.logging.file.replace("{plan}", &file_safe(&self.name));
+        if pattern.contains("{run}") {
+            pattern.replace("{run}", &run_name)
+        } else if self.runs.len() > 1 {
+            match pattern.rsplit_once('.') {
+                Some((stem, ext)) => format!("{stem}-{run_name}.{ext}"),
+                None => format!("{pattern}-{run_name}"),
+            }
+        } else {
+            pattern
+        }
+    }
+}
+
+/// `name` with the characters a file name cannot hold (`/`, `\`, NUL) replaced by `_`.
+fn file_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if matches!(c, '/' | '\\' | '\0') {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -56,8 +56,8 @@ pub struct RunResult {
     /// The run's labels (variant, sweep axes, seed).
     #[serde(default)]
     pub labels: BTreeMap<String, String>,
-    /// The run's MCAP file as written (relative to the runner's working directory or absolute),
-    /// `null` when none was written.
+    /// The run's MCAP file, relative to the directory of this results file (older runners wrote
+    /// it as typed on their command line); `null` when none was written.
     #[serde(default)]
     pub mcap: Option<String>,
     /// Metric name → why it could not be computed.

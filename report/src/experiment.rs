@@ -186,13 +186,6 @@ impl Ctx {
         let mut any = false;
         let mut markers: Vec<(f64, String)> = Vec::new();
         for (k, run) in runs.iter().take(MAX_RUNS_PER_PLOT).enumerate() {
-            let Some(path) = &run.mcap else {
-                self.warnings.push(format!(
-                    "run `{}` of `{}` has no MCAP file",
-                    run.name, e.name
-                ));
-                continue;
-            };
             // Variables of several instances may share a name: each panel takes its instance's.
             let wanted: Vec<&str> = {
                 let mut w: Vec<&str> = signals.iter().map(|s| s.variable.as_str()).collect();
@@ -200,7 +193,7 @@ impl Ctx {
                 w.dedup();
                 w
             };
-            let content = match load::read_trajectories(path, &wanted) {
+            let content = match load::read_run(e, run, &wanted) {
                 Ok(c) => c,
                 Err(err) => {
                     self.warnings

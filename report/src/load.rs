@@ -2,10 +2,11 @@
 //! contract [`dipc_plan::results::Results`]) and the runs' MCAP trajectories.
 //!
 //! Discovery is by content, not by file name: every `*.json` below the directory (up to three
-//! levels, `figures/` skipped) that reads as a [`Results`] is one experiment. A run's MCAP is the file its `mcap` field names (relative paths are taken against the
-//! JSON's directory, and a moved directory is tolerated by retrying the bare file name there).
+//! levels, `figures/` skipped) that reads as a [`Results`] is one experiment. A run's MCAP is the
+//! file its `mcap` field names, relative to the JSON's directory, and [`read_run`] reads it only
+//! once its `dipc.origin` record shows that this plan and run wrote it.
 
-use dipc_runner::runfiles::ros1;
+use dipc_runner::runfiles::{ros1, RunOrigin};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -45,6 +46,8 @@ impl RunRecord {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Experiment {
     pub name: String,
+    /// The plan's content hash, which each of its MCAP files repeats in its `dipc.origin` record.
+    pub plan_hash: String,
     /// The metrics JSON it was read from.
     pub source: PathBuf,
     /// Metric names in plan order.
@@ -87,22 +90,21 @@ fn number_str(s: &str) -> f64 {
     }
 }
 
-/// The MCAP a run names: as written (absolute, or relative to the JSON's directory), else the bare
-/// file name beside the JSON (the runner records paths relative to its working directory, and
-/// directories get moved), else the path relative to the current directory.
+/// The MCAP a run names: the runner records it relative to the results file's directory, and
+/// only there is it looked for, so that a copied or moved directory reads its own files and never
+/// the original's. Results of older runners named the path as typed (`../o03/R=1.mcap`) or
+/// absolute: of those only the file name is used, beside the results file.
 fn resolve_mcap(field: Option<&str>, json_dir: &Path) -> Option<PathBuf> {
-    let p = PathBuf::from(field?);
-    let mut candidates = Vec::new();
-    if p.is_absolute() {
-        candidates.push(p.clone());
+    let p = Path::new(field?);
+    let escapes = p.is_absolute()
+        || p.components()
+            .any(|c| !matches!(c, std::path::Component::Normal(_)));
+    let inside = if escapes {
+        PathBuf::from(p.file_name()?)
     } else {
-        candidates.push(json_dir.join(&p));
-    }
-    if let Some(name) = p.file_name() {
-        candidates.push(json_dir.join(name));
-    }
-    candidates.push(p);
-    candidates.into_iter().find(|c| c.is_file())
+        p.to_path_buf()
+    };
+    Some(json_dir.join(inside))
 }
 
 /// Parses one metrics JSON document ([`Results`]); `None` if it is not one.
@@ -128,6 +130,7 @@ pub fn parse_experiment(text: &str, source: &Path) -> Option<Experiment> {
         .collect();
     Some(Experiment {
         name: results.plan,
+        plan_hash: results.plan_hash,
         source: source.to_path_buf(),
         metric_names: results.metrics,
         runs,
@@ -216,6 +219,48 @@ pub struct McapContent {
     pub problem: Option<String>,
     /// The plan recorded in the `dipc.experiment` metadata (`plan_json`), if readable.
     pub plan: Option<dipc_plan::Plan>,
+    /// Which plan and run wrote the file (its `dipc.origin` record), if it says.
+    pub origin: Option<RunOrigin>,
+}
+
+/// The trajectories of `run` of `e` (its MCAP file, the wanted variables), once the file has
+/// shown it belongs to these results: its `dipc.origin` record names this plan, content hash and
+/// run. `Err` says why not (no file, unreadable, written by another plan or run): the report
+/// then draws nothing of the run, rather than another experiment's curves.
+pub fn read_run(e: &Experiment, run: &RunRecord, wanted: &[&str]) -> anyhow::Result<McapContent> {
+    let Some(path) = &run.mcap else {
+        anyhow::bail!("its results name no MCAP file");
+    };
+    let content = read_trajectories(path, wanted)?;
+    match &content.origin {
+        Some(o) if o.plan == e.name && o.plan_hash == e.plan_hash && o.run == run.name => {
+            Ok(content)
+        }
+        Some(o) => anyhow::bail!(
+            "`{}` holds run `{}` of plan `{}` (content hash {}), not run `{}` of the plan \
+             `{}` names (hash {}): its trajectories are not drawn; run `{}` again into its own \
+             --out",
+            path.display(),
+            o.run,
+            o.plan,
+            short_hash(&o.plan_hash),
+            run.name,
+            e.source.display(),
+            short_hash(&e.plan_hash),
+            e.name
+        ),
+        None => anyhow::bail!(
+            "`{}` does not say which plan and run wrote it (no `dipc.origin` record: a file of \
+             an older dipc, or not dipc's): its trajectories are not drawn; run `{}` again",
+            path.display(),
+            e.name
+        ),
+    }
+}
+
+/// The first 12 hex digits of a content hash, enough to tell two apart in a message.
+fn short_hash(h: &str) -> &str {
+    h.get(..12).unwrap_or(h)
 }
 
 /// The plan a `dipc run` MCAP carries in its `dipc.experiment` metadata record (needs the summary
@@ -401,6 +446,7 @@ pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapCon
     }
     let mut out = McapContent {
         plan: recorded_plan(&bytes),
+        origin: RunOrigin::read(&bytes),
         ..Default::default()
     };
     let stream = mcap::MessageStream::new(&bytes)

@@ -471,13 +471,8 @@ impl Ctx {
         let mut markers: Vec<(f64, String)> = Vec::new();
         for (c, color) in ctrls.iter().zip([plots::BASELINE, plots::PROPOSED]) {
             let Some(run) = e.run(c) else { continue };
-            let Some(path) = &run.mcap else {
-                self.warnings
-                    .push(format!("run `{c}` of `{}` has no MCAP file", e.name));
-                continue;
-            };
             // One unreadable file costs only its own curves, not the other run's.
-            let content = match load::read_trajectories(path, &wanted) {
+            let content = match load::read_run(e, run, &wanted) {
                 Ok(content) => content,
                 Err(err) => {
                     // The error names the file.

@@ -9,11 +9,32 @@ use serde_json::json;
 use super::paper;
 use super::*;
 
-/// Writes an MCAP like `dipc run`: `/fmu/plant` with the states, `/fmu/ctrl` with `u`, a stimulus
-/// channel and a `dipc.run` metadata record. Signals are damped oscillations scaled by `gain`.
+/// The content hash the fixtures give plan `plan` (in its results and its MCAPs' origin).
+fn test_hash(plan: &str) -> String {
+    format!("sha256:test-{plan}")
+}
+
+/// Writes an MCAP like `dipc run`: a `dipc.origin` record (the plan is the file name up to its
+/// first `-`), `/fmu/plant` with the states, `/fmu/ctrl` with `u`, a stimulus channel and a
+/// `dipc.run` metadata record. Signals are damped oscillations scaled by `gain`.
 fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut w = mcap::Writer::new(file).unwrap();
+    let stem = path.file_stem().unwrap().to_str().unwrap();
+    let plan = stem.split('-').next().unwrap();
+    let origin: BTreeMap<String, String> = [
+        ("plan", plan.to_string()),
+        ("plan_hash", test_hash(plan)),
+        ("run", run.to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    w.write_metadata(&mcap::records::Metadata {
+        name: dipc_runner::runfiles::ORIGIN_METADATA.into(),
+        metadata: origin,
+    })
+    .unwrap();
     let meta = BTreeMap::new();
     let plant = w.add_channel(0, "/fmu/plant", "json", &meta).unwrap();
     let ctrl = w.add_channel(0, "/fmu/ctrl", "json", &meta).unwrap();
@@ -166,7 +187,8 @@ fn run_json(
 }
 
 fn plan_json(dir: &Path, plan: &str, runs: Vec<serde_json::Value>) {
-    let v = json!({"plan": plan, "runner_version": "0.1.0", "metrics": metric_names(),
+    let v = json!({"plan": plan, "plan_hash": test_hash(plan), "runner_version": "0.1.0",
+                   "metrics": metric_names(),
                    "runs": runs, "expectations": [], "success": true});
     std::fs::write(
         dir.join(format!("{plan}.metrics.json")),
@@ -583,6 +605,49 @@ fn an_unreadable_mcap_costs_only_its_own_curves() {
         .unwrap_or_else(|| panic!("no warning for the unreadable file:\n{md}"));
     assert!(
         warning.contains("paper_ideal-FLQR.mcap` is not an MCAP file"),
+        "{warning}"
+    );
+}
+
+#[test]
+fn a_file_of_another_run_in_a_runs_place_is_not_drawn_as_that_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_mcap(&d.join("paper_ideal-LQR.mcap"), "LQR", 1.0, 3000);
+    // FLQR's file replaced by LQR's (a copy gone wrong): same plan, another run.
+    std::fs::copy(
+        d.join("paper_ideal-LQR.mcap"),
+        d.join("paper_ideal-FLQR.mcap"),
+    )
+    .unwrap();
+    plan_json(
+        d,
+        IDEAL,
+        vec![
+            run_json(
+                "LQR",
+                json!({"variant": "LQR"}),
+                Some("paper_ideal-LQR.mcap"),
+                metrics(10.0),
+            ),
+            run_json(
+                "FLQR",
+                json!({"variant": "FLQR"}),
+                Some("paper_ideal-FLQR.mcap"),
+                metrics(20.0),
+            ),
+        ],
+    );
+    let summary = generate(d).unwrap();
+    let md = std::fs::read_to_string(&summary.report).unwrap();
+    assert!(md.contains("- LQR: **stays upright**"), "{md}");
+    assert!(!md.contains("- FLQR: **stays upright**"), "{md}");
+    let warning = md
+        .lines()
+        .find(|l| l.starts_with("- run `FLQR` of `paper_ideal`: "))
+        .unwrap_or_else(|| panic!("no warning for the other run's file:\n{md}"));
+    assert!(
+        warning.contains("paper_ideal-FLQR.mcap` holds run `LQR` of plan `paper_ideal`"),
         "{warning}"
     );
 }

@@ -29,7 +29,7 @@ use dipc_plan::{Plan, Run};
 use crate::column::{Retention, STREAM_POINTS};
 use crate::master::{simulate_recycling, Recycle, RunContext, SetupError, Trace};
 use crate::mcap_log::{
-    BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata,
+    BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata, RunOrigin,
 };
 pub use fmi2_import::error_chain;
 use fmi2_import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};
@@ -61,6 +61,10 @@ pub enum ExecError {
     Threads(String),
     #[error("--resume: {0}")]
     Resume(String),
+    /// The output directory holds files of other results that this execution would replace
+    /// ([`crate::out_dir::check_claim`]).
+    #[error("{0}")]
+    OutDirTaken(String),
     #[error("cannot write the run journal `{}`", path.display())]
     Journal {
         path: PathBuf,
@@ -236,6 +240,9 @@ pub struct PlanReport {
     pub metric_names: Vec<String>,
     pub runs: Vec<RunReport>,
     pub expectations: Vec<ExpectationResult>,
+    /// The output directory the runs' MCAP paths are in (`ExecOptions::out_dir`); the results
+    /// file, which lives there, names each MCAP relative to it.
+    pub out_dir: Option<PathBuf>,
 }
 
 impl PlanReport {
@@ -267,15 +274,35 @@ impl PlanReport {
             plan_hash: self.plan_hash.clone(),
             presentation: Default::default(),
             runner_version: env!("CARGO_PKG_VERSION").to_string(),
-            runs: self.runs.iter().map(RunReport::result).collect(),
+            runs: self
+                .runs
+                .iter()
+                .map(|r| {
+                    let mut result = r.result();
+                    result.mcap = r.mcap.as_deref().map(|p| self.relative_to_results(p));
+                    result
+                })
+                .collect(),
             shard: self.shard,
             success: self.success(),
         }
     }
 }
 
+impl PlanReport {
+    /// An MCAP path as the results file names it: relative to the output directory it is in (so
+    /// that a copied or moved directory reads its own files), else as it is.
+    fn relative_to_results(&self, mcap: &Path) -> String {
+        let relative = self
+            .out_dir
+            .as_deref()
+            .and_then(|dir| mcap.strip_prefix(dir).ok());
+        relative.unwrap_or(mcap).display().to_string()
+    }
+}
+
 impl RunReport {
-    /// The run's entry in `<plan>.metrics.json`.
+    /// The run's entry in `<plan>.metrics.json` (its MCAP path as the run wrote it).
     pub fn result(&self) -> RunResult {
         let mut metrics = BTreeMap::new();
         let mut metric_errors = BTreeMap::new();
@@ -402,21 +429,9 @@ pub fn load_fmus(plan: &Plan) -> Result<BTreeMap<String, Fmu>, ExecError> {
     Ok(out)
 }
 
-/// File name of a run's MCAP: `logging.file` with `{run}` replaced; with several runs and no
-/// `{run}` in the pattern, `-<run>` is inserted before the extension so files do not collide.
+/// File name of a run's MCAP, relative to the output directory ([`Plan::mcap_file_name`]).
 pub fn mcap_file_name(plan: &Plan, run: &Run) -> String {
-    let safe = run.file_safe_name();
-    let pattern = &plan.logging.file;
-    if pattern.contains("{run}") {
-        pattern.replace("{run}", &safe)
-    } else if plan.runs.len() > 1 {
-        match pattern.rsplit_once('.') {
-            Some((stem, ext)) => format!("{stem}-{safe}.{ext}"),
-            None => format!("{pattern}-{safe}"),
-        }
-    } else {
-        pattern.clone()
-    }
+    plan.mcap_file_name(run)
 }
 
 /// Progress of every run (steps completed), readable from another thread.
@@ -534,10 +549,7 @@ pub fn plan_hash(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> String {
     })
 }
 
-/// The journal of finished runs beside the MCAP files: one JSON line per run.
-pub fn journal_path(plan: &Plan, out_dir: &Path) -> PathBuf {
-    out_dir.join(format!("{}.runs.jsonl", plan.name))
-}
+pub use crate::out_dir::journal_path;
 
 /// One line of the journal.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -571,6 +583,11 @@ pub fn execute_loaded(
     } else {
         BTreeMap::new()
     };
+    // Before the journal is truncated and any file is written.
+    if let Some(dir) = &opts.out_dir {
+        crate::out_dir::check_claim(plan, dir, &hash, opts.shard, &selected)
+            .map_err(ExecError::OutDirTaken)?;
+    }
     let journal = match &opts.out_dir {
         Some(dir) => {
             let path = journal_path(plan, dir);
@@ -632,7 +649,7 @@ pub fn execute_loaded(
                             progress: progress.map(|p| &p.steps[ri]),
                             instantiate: opts.instantiate,
                         };
-                        execute_run(plan, run, &ctx, opts, &plan_json, Some(pool))
+                        execute_run(plan, run, &ctx, opts, &plan_json, &hash, Some(pool))
                     };
                     if let (Ok(r), Some((path, file))) = (&report, &journal) {
                         append_journal(path, file, &hash, r)?;
@@ -678,6 +695,7 @@ pub fn execute_loaded(
         metric_names: plan.metrics.iter().map(|m| m.name.clone()).collect(),
         runs,
         expectations,
+        out_dir: opts.out_dir.clone(),
     })
 }
 
@@ -744,7 +762,8 @@ pub fn execute_single(
         progress: None,
         instantiate: opts.instantiate,
     };
-    match execute_run(plan, run, &ctx, opts, &plan.to_json(), None) {
+    let hash = plan_hash(plan, fmus);
+    match execute_run(plan, run, &ctx, opts, &plan.to_json(), &hash, None) {
         Ok(r) => r.result(),
         Err(e) => failed_report(plan, run, e.cause_text()).result(),
     }
@@ -775,6 +794,7 @@ fn execute_run(
     ctx: &RunContext<'_>,
     opts: &ExecOptions,
     plan_json: &str,
+    plan_hash: &str,
     mut pool: Option<&mut reuse::Pool>,
 ) -> Result<RunReport, ExecError> {
     // The MCAP file is written while the run goes on, by a thread reading the trace's buffers.
@@ -795,8 +815,14 @@ fn execute_run(
         ctx,
         retention(opts, mcap_path.is_some()),
         |trace| {
+            let origin = RunOrigin {
+                plan: plan.name.clone(),
+                plan_hash: plan_hash.to_string(),
+                run: run.name.clone(),
+            };
             writer = mcap_path.as_ref().map(|path| {
-                McapStream::create(path, trace, opts.mcap).and_then(BackgroundWriter::spawn)
+                McapStream::create(path, trace, opts.mcap, Some(&origin))
+                    .and_then(BackgroundWriter::spawn)
             });
             if matches!(writer, Some(Err(_))) {
                 trace.close_columns(); // no reader: the loop must not wait for one

@@ -20,7 +20,8 @@
 //! Scale-out (docs/cluster.md): [`exec`] runs one shard of the run list (`dipc_plan::shard`) and
 //! journals each finished run; [`resume`] finds the runs an earlier execution completed (MCAP
 //! footers and summaries checked); [`isolate`] executes each run in a child process; [`recover`]
-//! rebuilds an indexed MCAP from a file whose writer was killed.
+//! rebuilds an indexed MCAP from a file whose writer was killed. [`out_dir`] names the files of an
+//! output directory and refuses an execution that would overwrite other results' files.
 
 pub mod column;
 pub mod exec;
@@ -28,6 +29,7 @@ pub mod isolate;
 pub mod master;
 pub mod mcap_log;
 pub mod metrics;
+pub mod out_dir;
 pub mod recover;
 pub mod resume;
 pub mod runfiles;

@@ -252,6 +252,77 @@ impl StimulusGroup {
     }
 }
 
+/// Name of the metadata record a run file opens with ([`McapStream::create`]).
+pub const ORIGIN_METADATA: &str = "dipc.origin";
+
+/// Which plan and run wrote a run file: the `dipc.origin` metadata record, written before the
+/// first message so that a file cut short by a kill (and rebuilt by `dipc recover`) still says.
+/// Readers compare it with the results file that names the MCAP (`dipc report`), and the runner
+/// refuses to overwrite another plan's file in a shared output directory.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunOrigin {
+    pub plan: String,
+    /// The plan's content hash ([`crate::exec::plan_hash`]), as in `<plan>.metrics.json`.
+    pub plan_hash: String,
+    pub run: String,
+}
+
+impl RunOrigin {
+    fn to_metadata(&self) -> mcap::records::Metadata {
+        let metadata = [
+            ("plan", &self.plan),
+            ("plan_hash", &self.plan_hash),
+            ("run", &self.run),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
+        mcap::records::Metadata {
+            name: ORIGIN_METADATA.into(),
+            metadata,
+        }
+    }
+
+    /// The origin record of an MCAP file's bytes (the whole file or only its beginning, which
+    /// holds the record); `None` when the bytes are not an MCAP file or hold no origin (files
+    /// of runners before 0.4).
+    pub fn read(bytes: &[u8]) -> Option<RunOrigin> {
+        let body = bytes.strip_prefix(mcap::MAGIC)?;
+        // Records up to the first unreadable one: a cut file, or the prefix a caller read.
+        for record in mcap::read::LinearReader::sans_magic(body) {
+            match record {
+                Ok(mcap::records::Record::Metadata(m)) if m.name == ORIGIN_METADATA => {
+                    let field = |k: &str| m.metadata.get(k).cloned();
+                    return Some(RunOrigin {
+                        plan: field("plan")?,
+                        plan_hash: field("plan_hash")?,
+                        run: field("run")?,
+                    });
+                }
+                // The origin comes before the first chunk: past it, it is not there.
+                Ok(mcap::records::Record::Chunk { .. } | mcap::records::Record::Message { .. }) => {
+                    return None
+                }
+                Ok(_) => {}
+                Err(_) => return None,
+            }
+        }
+        None
+    }
+
+    /// The origin of the MCAP file at `path` (reads its first 1 MiB at most).
+    pub fn read_file(path: &Path) -> Option<RunOrigin> {
+        use std::io::Read;
+        let mut head = Vec::new();
+        std::fs::File::open(path)
+            .ok()?
+            .take(1 << 20)
+            .read_to_end(&mut head)
+            .ok()?;
+        RunOrigin::read(&head)
+    }
+}
+
 /// An MCAP file being written from a trace that may still be growing: [`McapStream::create`]
 /// writes the schemas and channels, [`McapStream::drain`] (from any thread, as often as wanted)
 /// writes the rows and samples published since the last call, [`McapStream::finish`] drains,
@@ -276,11 +347,13 @@ pub struct McapStream {
 }
 
 impl McapStream {
-    /// Create `path` and declare the channels of `trace` (its buffers are shared, not copied).
+    /// Create `path`, write its `dipc.origin` record when given one (first, before any chunk),
+    /// and declare the channels of `trace` (its buffers are shared, not copied).
     pub fn create(
         path: &Path,
         trace: &Trace,
         options: McapOptions,
+        origin: Option<&RunOrigin>,
     ) -> Result<McapStream, McapLogError> {
         let encoding = options.encoding;
         let file = std::fs::File::create(path).map_err(|e| McapLogError::Create {
@@ -299,6 +372,9 @@ impl McapStream {
             library: format!("dipc {}", env!("CARGO_PKG_VERSION")),
         };
         let mut w = McapWriter::new(BufWriter::new(file), opts)?;
+        if let Some(origin) = origin {
+            w.write_metadata(&origin.to_metadata())?;
+        }
         let mut instances = Vec::new();
         for li in &trace.instances {
             let (channel_id, json_keys) = match encoding {
@@ -1035,13 +1111,58 @@ mod tests {
     }
 
     #[test]
+    fn the_origin_record_is_read_back_from_the_whole_file_and_from_a_file_cut_short() {
+        const ROWS: usize = 100_000;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("origin.mcap");
+        let mut trace = growing_trace(ROWS);
+        let origin = RunOrigin {
+            plan: "a".into(),
+            plan_hash: "0123abcd".into(),
+            run: "LQR".into(),
+        };
+        let stream =
+            McapStream::create(&path, &trace, McapOptions::default(), Some(&origin)).unwrap();
+        let li = &trace.instances[0];
+        for k in 0..ROWS {
+            assert!(li.rows.push(k as f64));
+            assert!(li.rows.push(1.0));
+            assert!(trace.logged_k.push(k as f64));
+        }
+        trace.completed = Some(ROWS as u64 - 1);
+        stream.finish(&trace, &meta(), &[]).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let chunks = mcap::Summary::read(&bytes)
+            .unwrap()
+            .unwrap()
+            .chunk_indexes
+            .len();
+        assert!(
+            chunks >= 3,
+            "{chunks} chunks: the cut below must end inside the data"
+        );
+        assert_eq!(RunOrigin::read(&bytes), Some(origin.clone()));
+        assert_eq!(RunOrigin::read_file(&path), Some(origin.clone()));
+        // A kill leaves the beginning: the origin is there before the first chunk.
+        assert_eq!(RunOrigin::read(&bytes[..bytes.len() / 3]), Some(origin));
+        // A file written without one says nothing, and neither does a foreign file.
+        let plain = dir.path().join("plain.mcap");
+        McapStream::create(&plain, &trace, McapOptions::default(), None)
+            .unwrap()
+            .finish(&trace, &meta(), &[])
+            .unwrap();
+        assert_eq!(RunOrigin::read_file(&plain), None);
+        assert_eq!(RunOrigin::read(b"PK\x03\x04 not an MCAP"), None);
+    }
+
+    #[test]
     fn the_writer_thread_writes_every_row_published_while_it_runs_in_order() {
         const ROWS: usize = 20_000;
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("live.mcap");
         let mut trace = growing_trace(ROWS);
         let writer = BackgroundWriter::spawn(
-            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+            McapStream::create(&path, &trace, McapOptions::default(), None).unwrap(),
         )
         .unwrap();
         let li = &trace.instances[0];
@@ -1097,7 +1218,7 @@ mod tests {
             applied: Arc::new(Column::ring(64).unwrap()),
         }];
         let writer = BackgroundWriter::spawn(
-            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+            McapStream::create(&path, &trace, McapOptions::default(), None).unwrap(),
         )
         .unwrap();
         let li = &trace.instances[0];
@@ -1162,7 +1283,7 @@ mod tests {
             applied: Arc::new(Column::with_capacity(points).unwrap()),
         };
         trace.stimuli = vec![stim("a", "u"), stim("b", "v"), stim("a", "w")];
-        let stream = McapStream::create(&path, &trace, options).unwrap();
+        let stream = McapStream::create(&path, &trace, options, None).unwrap();
         let (mut writer, mut stream) = if live {
             (Some(BackgroundWriter::spawn(stream).unwrap()), None)
         } else {
@@ -1287,7 +1408,7 @@ mod tests {
         let trace = growing_trace(4);
         let path = dir.path().join("dropped.mcap");
         let writer = BackgroundWriter::spawn(
-            McapStream::create(&path, &trace, McapOptions::default()).unwrap(),
+            McapStream::create(&path, &trace, McapOptions::default(), None).unwrap(),
         )
         .unwrap();
         let handle = writer.handle.as_ref().unwrap().thread().clone();

@@ -36,7 +36,7 @@ pub fn completed_runs(
             file.display()
         )
     };
-    let metrics = out_dir.join(format!("{}.metrics.json", plan.name));
+    let metrics = crate::out_dir::results_path(plan, out_dir);
     // A missing or unreadable results file (killed while writing it) only means that the
     // journal must tell.
     if let Ok(text) = std::fs::read_to_string(&metrics) {

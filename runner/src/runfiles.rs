@@ -3,7 +3,7 @@
 //! events by the master's own [`EventSchedule`] (for plot markers); [`ros1`] decodes the ROS 1
 //! messages [`crate::mcap_log`] writes (the schema text → field layout → values);
 //! [`read_fmu_channels`] reads the `/fmu/<instance>` channels back into values, in either
-//! encoding (`dipc export`).
+//! encoding (`dipc export`); [`RunOrigin`] says which plan and run wrote a file.
 
 use dipc_plan::EventAction;
 
@@ -11,6 +11,7 @@ use crate::stimuli::EventSchedule;
 
 mod fmu_channels;
 pub use crate::master::Kind;
+pub use crate::mcap_log::{RunOrigin, ORIGIN_METADATA};
 pub use fmu_channels::{read_fmu_channels, FmuChannel, Values};
 
 /// Decoding the ROS 1 messages of the `/fmu/<instance>` channels: [`ros1::Layout`] parses a

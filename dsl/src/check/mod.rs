@@ -513,7 +513,7 @@ impl Checker<'_, '_> {
             simulation,
             logging: low.logging.unwrap_or(plan::Logging {
                 output: plan::LogOutput::Mcap,
-                file: "{run}.mcap".into(),
+                file: plan::DEFAULT_MCAP_FILE.into(),
                 variables: vec![],
                 decimation: 1,
             }),

@@ -406,7 +406,7 @@ impl Checker<'_, '_> {
                     file: file
                         .as_ref()
                         .map(|f| f.node.clone())
-                        .unwrap_or_else(|| "{run}.mcap".into()),
+                        .unwrap_or_else(|| plan::DEFAULT_MCAP_FILE.into()),
                     variables,
                     decimation,
                 });
