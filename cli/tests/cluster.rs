@@ -53,6 +53,27 @@ fn text(o: &Output) -> String {
     )
 }
 
+/// `dipc run` of an `mc_script` plan ran every run to its end, and its exit code is the one its
+/// results call for: 0 when every expectation holds, 1 when one fails (the scripts' RMSE bound
+/// fails for some seeds), never an error.
+fn assert_ran(o: &Output, results: &Path) {
+    let text_ = text(o);
+    let r: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(results).unwrap_or_else(|e| panic!("{e}: {text_}")),
+    )
+    .unwrap();
+    assert!(
+        r["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|run| run["status"] == "ok"),
+        "{text_}"
+    );
+    let want = if r["success"] == true { 0 } else { 1 };
+    assert_eq!(o.status.code(), Some(want), "{text_}");
+}
+
 /// Every message of an MCAP file, per topic in sequence order, and its metadata records: what a
 /// file holds, independent of how the writer thread interleaved the channels into chunks.
 type Content = (
@@ -123,7 +144,7 @@ fn sharded_runs_merge_into_exactly_the_unsharded_results_with_the_same_mcap_cont
                 &format!("{k}/4"),
             ],
         );
-        assert!(o.status.code().is_some(), "{}", text(&o));
+        assert_ran(&o, &parts.join(&d).join("mc10.metrics.json"));
         let shard = std::fs::read_to_string(parts.join(&d).join("mc10.metrics.json")).unwrap();
         assert!(shard.contains(&format!("\"index\": {k}")), "{shard}");
         dirs.push(parts.join(d).display().to_string());
@@ -175,7 +196,13 @@ fn merge_refuses_a_missing_shard_and_shards_of_another_plan_naming_the_files() {
                 &format!("{k}/3"),
             ],
         );
-        assert!(o.status.code().is_some(), "{}", text(&o));
+        assert_ran(
+            &o,
+            &tmp.path().join(out).join(format!(
+                "{}.metrics.json",
+                script.file_stem().unwrap().to_str().unwrap()
+            )),
+        );
     }
     let o = dipc(tmp.path(), &["merge", "a0", "a2", "--out", "m"]);
     assert_eq!(o.status.code(), Some(2));
@@ -223,7 +250,7 @@ fn merge_refuses_an_interrupted_shard_naming_it_and_the_resume_that_finishes_it(
                 &format!("{k}/2"),
             ],
         );
-        assert!(o.status.code().is_some(), "{}", text(&o));
+        assert_ran(&o, &tmp.path().join(&d).join("mc10.metrics.json"));
     }
     // Shard 1 as Ctrl-C leaves it: its last run `interrupted`.
     let file = tmp.path().join("s1/mc10.metrics.json");
@@ -255,7 +282,7 @@ fn a_shard_run_or_resumed_into_another_shards_directory_is_refused() {
         tmp.path(),
         &["run", s, "--out", "s0", "--quiet", "--shard", "0/2"],
     );
-    assert!(o.status.code().is_some(), "{}", text(&o));
+    assert_ran(&o, &tmp.path().join("s0/mc10.metrics.json"));
     let results = tmp.path().join("s0/mc10.metrics.json");
     let before = std::fs::read_to_string(&results).unwrap();
     for extra in [&["--resume"][..], &[][..]] {
@@ -303,7 +330,7 @@ fn resume_reruns_only_the_runs_without_a_finalized_mcap_and_reproduces_the_resul
     let script = mc_script(tmp.path(), 5, 1.0, 10);
     let s = script.to_str().unwrap();
     let o = dipc(tmp.path(), &["run", s, "--out", "out", "--quiet"]);
-    assert!(o.status.code().is_some(), "{}", text(&o));
+    assert_ran(&o, &tmp.path().join("out/mc10.metrics.json"));
     let out = tmp.path().join("out");
     let before = std::fs::read_to_string(out.join("mc10.metrics.json")).unwrap();
     // seed2: its file gone; seed3: cut short (a killed writer), then rebuilt by `dipc recover`,
@@ -454,7 +481,7 @@ fn recover_makes_files_cut_at_any_offset_indexed_and_keeps_whole_chunks() {
         tmp.path(),
         &["run", script.to_str().unwrap(), "--out", "out", "--quiet"],
     );
-    assert!(o.status.code().is_some(), "{}", text(&o));
+    assert_ran(&o, &tmp.path().join("out/mc10.metrics.json"));
     let full = std::fs::read(tmp.path().join("out/seed1.mcap")).unwrap();
     let total = indexed_message_count(&full);
     let mut last = 0;

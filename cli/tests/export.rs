@@ -126,7 +126,13 @@ fn run_csv_holds_every_logged_value_of_the_mcap_bit_for_bit() {
                 "ctrl.u"
             ]
         );
-        let j = header.iter().position(|h| h == "plant.theta1").unwrap();
-        assert!(rows.iter().zip(&rows2).all(|(a, b)| a[j] == b[2]));
+        // Every row, every kept column (zip alone would pass on an empty file).
+        assert_eq!(rows2.len(), rows.len(), "{encoding}");
+        for (k, name) in h2.iter().enumerate() {
+            let j = header.iter().position(|h| h == name).unwrap();
+            for (r, (a, b)) in rows.iter().zip(&rows2).enumerate() {
+                assert_eq!(a[j], b[k], "{encoding} {name} row {r}");
+            }
+        }
     }
 }

@@ -78,11 +78,17 @@ fn log_none_writes_no_file_and_computes_the_metrics_of_the_logged_run_bit_for_bi
     let (bare, bare_files) = run(LogOutput::None);
     assert_eq!(logged_files, 2, "one MCAP per run when logging");
     assert_eq!(bare_files, 0, "`log none` creates no MCAP file");
+    // zip stops at the shorter side: the runs and the metrics must pair up one to one.
+    assert_eq!(logged.runs.len(), 2);
+    assert_eq!(bare.runs.len(), logged.runs.len());
     for (l, b) in logged.runs.iter().zip(&bare.runs) {
+        assert_eq!(l.name, b.name);
         assert_eq!(b.status, RunStatus::Completed);
         assert!(l.mcap.is_some() && b.mcap.is_none());
         assert_eq!(l.metrics.len(), 4);
-        for ((name, lv), (_, bv)) in l.metrics.iter().zip(&b.metrics) {
+        assert_eq!(b.metrics.len(), l.metrics.len(), "{}", l.name);
+        for ((name, lv), (bname, bv)) in l.metrics.iter().zip(&b.metrics) {
+            assert_eq!(name, bname, "{}", l.name);
             let (lv, bv) = (lv.as_ref().unwrap(), bv.as_ref().unwrap());
             assert_eq!(lv.to_bits(), bv.to_bits(), "{}: {name}", l.name);
         }

@@ -1,6 +1,7 @@
 //! The master's step loop allocates nothing: a counting global allocator sees the same number of
-//! allocations for a run of N steps and one of 2N steps (setup cost is independent of N; buffers
-//! are preallocated with capacities derived from N). The FMU's own C allocations do not go through
+//! allocations for a run of N steps and one of 100 N steps (setup cost is independent of N;
+//! buffers are preallocated with capacities derived from N), so even one allocation every
+//! thousand steps would show as a difference of dozens. The FMU's own C allocations do not go through
 //! Rust's allocator and are not counted: this pins the runner's side.
 
 mod common;
@@ -161,29 +162,29 @@ fn count_allocations_as(plan: &Plan, logging_on: bool, stream: bool) -> usize {
 fn the_step_loop_allocates_nothing_for_either_algorithm() {
     for alg in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
         let n = count_allocations(&busy_plan(3.0, alg), false);
-        let n2 = count_allocations(&busy_plan(6.0, alg), false);
+        let n2 = count_allocations(&busy_plan(300.0, alg), false);
         assert!(n > 0, "the counter must see setup allocations");
         assert_eq!(
             n, n2,
-            "{alg:?}: {n} allocations for 300 steps, {n2} for 600"
+            "{alg:?}: {n} allocations for 300 steps, {n2} for 30 000"
         );
     }
-    // An FMU that logs on every step (every instance; 2000 and 4000 messages each, more than
+    // An FMU that logs on every step (every instance; 2000 and 40 000 messages each, more than
     // the log ring holds): the messages go into preallocated slots, so the count is still
     // independent of the run length, and the kept messages are bounded.
     // Streaming into rings a reader releases (the loop waits for it when it is a ring behind).
     for alg in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
         let n = count_allocations_as(&busy_plan(3.0, alg), false, true);
-        let n2 = count_allocations_as(&busy_plan(6.0, alg), false, true);
+        let n2 = count_allocations_as(&busy_plan(300.0, alg), false, true);
         assert_eq!(
             n, n2,
-            "{alg:?} streaming: {n} allocations for 300 steps, {n2} for 600"
+            "{alg:?} streaming: {n} allocations for 300 steps, {n2} for 30 000"
         );
     }
     let n = count_allocations(&busy_plan(20.0, Algorithm::GaussSeidel), true);
-    let n2 = count_allocations(&busy_plan(40.0, Algorithm::GaussSeidel), true);
+    let n2 = count_allocations(&busy_plan(400.0, Algorithm::GaussSeidel), true);
     assert_eq!(
         n, n2,
-        "logging FMU: {n} allocations for 2000 steps, {n2} for 4000"
+        "logging FMU: {n} allocations for 2000 steps, {n2} for 40 000"
     );
 }
