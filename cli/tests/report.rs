@@ -99,7 +99,10 @@ fn a_non_paper_experiment_gets_its_runs_metrics_expectations_and_plots() {
     }
     let svg = std::fs::read_to_string(d.join("out/figures/mine_plot1.svg")).unwrap();
     assert!(
-        svg.contains("plant.theta1 (rad)") && svg.contains("FLQR"),
+        // θ1 in the `deg` its overshoot's expectation wrote; θ2 has no metric, so rad.
+        svg.contains("plant.theta1 (deg)")
+            && svg.contains("plant.theta2 (rad)")
+            && svg.contains("FLQR"),
         "axis and legend"
     );
     let force = std::fs::read_to_string(d.join("out/figures/mine_plot2.svg")).unwrap();
@@ -131,4 +134,122 @@ fn without_plot_statements_the_first_runs_logged_reals_are_drawn() {
         "panels"
     );
     assert!(!svg.contains("ctrl.law"), "only Reals are drawn");
+}
+
+/// The content of every `<text>` element of an SVG, trimmed: one string per element, so a label
+/// drawn letter by letter would not be found whole.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .map(|t| {
+            let inner = t.split_once('>').map_or("", |(_, rest)| rest);
+            inner.split('<').next().unwrap_or("").trim().to_string()
+        })
+        .collect()
+}
+
+/// A two-axis grid under `log none` with `repeat seeds`: the report has the across-seeds table
+/// (as the CLI prints it) and a heat map per metric with both axes and their units.
+#[test]
+fn a_grid_sweep_with_seeds_gets_the_seed_table_and_a_heat_map_per_metric() {
+    let fmus = fmu_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let script = "fmu plant = \"DipcPlant.fmu\"\nfmu ctrl = \"FlqgController.fmu\"\n\
+        connect plant.theta* -> ctrl.y_theta* with noise snr 30 dB power 0.01 seed 3\n\
+        connect plant.dtheta* -> ctrl.y_dtheta*\nconnect ctrl.u -> plant.u\n\
+        sweep plant.theta1_start in [0 deg, 10 deg, 20 deg]\n\
+        sweep plant.theta2_start in [-5 deg, 5 deg]\nrepeat seeds 1 .. 2\n\
+        simulate to 0.3 s step 1 ms\nlog none\n\
+        metric po = overshoot(plant.theta1)\nmetric ts = settling_time(plant.theta1, band 2 %)\n\
+        expect po < 90 deg\n";
+    std::fs::write(d.join("grid.dipc"), script).unwrap();
+    let fp = fmus.display().to_string();
+    let (ok, out, err) = dipc(&["run", "grid.dipc", "--out", "out", "--fmu-path", &fp], d);
+    assert!(ok, "{out}{err}");
+    let (ok, out, err) = dipc(&["report", "out"], d);
+    assert!(ok, "{out}{err}");
+    assert!(!out.contains("partial"), "log none is no gap here: {out}");
+    let md = std::fs::read_to_string(d.join("out/report.md")).unwrap();
+    assert!(
+        md.contains("| variant / sweep point | ran | `po` (deg) | `ts` (s) |"),
+        "{md}"
+    );
+    let group = md
+        .lines()
+        .find(|l| l.starts_with("| `theta1_start=10deg,theta2_start=5deg` |"))
+        .unwrap_or_else(|| panic!("no seed group row in {md}"));
+    assert!(
+        group.contains("| 2 of 2 |") && group.contains(" ± "),
+        "{group}"
+    );
+    assert!(md.contains("### Sweep maps"), "{md}");
+    for (stem, metric) in [("grid_map1", "po (deg)"), ("grid_map2", "ts (s)")] {
+        assert!(
+            d.join(format!("out/figures/{stem}.png")).is_file(),
+            "{stem}"
+        );
+        let svg = std::fs::read_to_string(d.join(format!("out/figures/{stem}.svg"))).unwrap();
+        assert!(svg.contains("plant.theta1_start (deg)"), "x axis of {stem}");
+        assert!(svg.contains("plant.theta2_start (deg)"), "y axis of {stem}");
+        assert!(svg.contains(metric), "colour bar of {stem}");
+        // Ticks at the swept values.
+        let texts = svg_texts(&svg);
+        for v in ["0", "10", "20", "-5", "5"] {
+            assert!(
+                texts.iter().any(|t| t == v),
+                "tick {v} in {stem}: {texts:?}"
+            );
+        }
+    }
+}
+
+/// The runs of a tied sweep are labelled by the varying value; a signal with a metric whose
+/// `expect` wrote `deg` is drawn in degrees; the legend lies right of the data; every label is
+/// one SVG `<text>` with the whole string.
+#[test]
+fn a_tied_sweep_plot_has_short_labels_the_written_unit_and_an_outside_legend() {
+    let fmus = fmu_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let script = format!(
+        "{LOOP}sweep (plant.theta1_start, plant.theta2_start) in [(5 deg, 1 deg), (10 deg, 2 deg)]\n\
+         metric po = overshoot(plant.theta1)\nexpect po < 90 deg\nplot \"Links\" plant.theta1\n"
+    );
+    std::fs::write(d.join("tied.dipc"), script).unwrap();
+    let fp = fmus.display().to_string();
+    let (ok, out, err) = dipc(&["run", "tied.dipc", "--out", "out", "--fmu-path", &fp], d);
+    assert!(ok, "{out}{err}");
+    let (ok, out, err) = dipc(&["report", "out"], d);
+    assert!(ok, "{out}{err}");
+    let svg = std::fs::read_to_string(d.join("out/figures/tied_plot1.svg")).unwrap();
+    let texts = svg_texts(&svg);
+    let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
+    assert!(texts.contains(&"theta1_start=5deg"), "{texts:?}");
+    assert!(texts.contains(&"theta1_start=10deg"), "{texts:?}");
+    assert!(
+        !svg.contains("theta2_start=1deg"),
+        "the tied axis is not repeated"
+    );
+    assert!(texts.contains(&"plant.theta1 (deg)"), "{texts:?}");
+    assert!(texts.contains(&"time t (s)"), "{texts:?}");
+    // The legend's text lies in the column right of the data area (the figure's last 320 px
+    // of 1520; the data ends 20 px before it).
+    let x_of = |label: &str| -> f64 {
+        let at = svg.find(&format!("\n{label}\n")).unwrap();
+        let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+        let x = tag
+            .split(" x=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        x.parse().unwrap()
+    };
+    assert!(svg.contains("width=\"1520\""), "figure width");
+    assert!(
+        x_of("theta1_start=5deg") > 1200.0,
+        "legend outside the data"
+    );
 }

@@ -5,8 +5,11 @@
 //! Everything comes from the experiment's `<plan>.metrics.json` ([`Experiment`]) and the MCAP
 //! files of its runs; nothing here knows the paper.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
+
+use dipc_plan::DisplayUnit;
 
 use plotters::style::RGBColor;
 
@@ -15,6 +18,7 @@ use crate::decimate;
 use crate::load::{self, Experiment, RunRecord};
 use crate::plots::{self, Panel, Series};
 use crate::sections::{SectionStatus, MAX_PLOT_POINTS};
+use crate::seeds::{self, SeedRun};
 use crate::tables::Ctx;
 
 /// Panels of the figure drawn for an experiment without `plot` statements.
@@ -86,6 +90,12 @@ impl Ctx {
             .collect();
         md.push_str(&runs_table(e));
         Ctx::failed_runs(md, &e.runs.iter().collect::<Vec<_>>());
+        let seed_runs: Vec<SeedRun> = e.runs.iter().map(SeedRun::from).collect();
+        md.push_str(&seeds::seeds_markdown(
+            &seed_runs,
+            &e.metric_names_or_keys(),
+            &e.presentation,
+        ));
         md.push_str(&expectations_text(e));
         let figures = if e.presentation.plots.is_empty() {
             self.default_plot(e)
@@ -96,12 +106,15 @@ impl Ctx {
             }
             out
         };
-        if figures.is_empty() {
+        // A grid sweep's maps need no trajectory: under `log none` they are its figures.
+        let maps = self.sweep_maps(e);
+        if figures.is_empty() && maps.is_empty() {
             gaps.push("no trajectory to plot".into());
             md.push_str("No trajectory could be plotted (no readable MCAP file).\n\n");
         } else {
             md.push_str(&figures);
         }
+        md.push_str(&maps);
         self.sections.push((title, SectionStatus::from_gaps(gaps)));
     }
 
@@ -185,7 +198,10 @@ impl Ctx {
             .collect();
         let mut any = false;
         let mut markers: Vec<(f64, String)> = Vec::new();
-        for (k, run) in runs.iter().take(MAX_RUNS_PER_PLOT).enumerate() {
+        let mut shown_in: BTreeMap<(String, String), DisplayUnit> = BTreeMap::new();
+        let drawn: Vec<&RunRecord> = runs.iter().take(MAX_RUNS_PER_PLOT).copied().collect();
+        let names = crate::sweeps::short_labels(&drawn);
+        for (k, (run, name)) in drawn.iter().zip(names).enumerate() {
             // Variables of several instances may share a name: each panel takes its instance's.
             let wanted: Vec<&str> = {
                 let mut w: Vec<&str> = signals.iter().map(|s| s.variable.as_str()).collect();
@@ -209,10 +225,15 @@ impl Ctx {
                     markers = dipc_runner::runfiles::event_times(plan);
                 }
             }
+            if shown_in.is_empty() {
+                if let Some(plan) = &content.plan {
+                    shown_in = signal_display_units(plan, &e.presentation);
+                }
+            }
             let label = if run.ok() {
-                run.name.clone()
+                name
             } else {
-                format!("{} ({})", run.name, run.status)
+                format!("{name} ({})", run.status)
             };
             for (i, s) in signals.iter().enumerate() {
                 let Some(tr) = content.instances.get(&s.instance) else {
@@ -235,6 +256,17 @@ impl Ctx {
                 e.name
             ));
             return String::new();
+        }
+        for (panel, s) in panels.iter_mut().zip(signals) {
+            let key = (s.instance.clone(), s.variable.clone());
+            if let Some(u) = shown_in.get(&key) {
+                panel.y_label = format!("{}.{} ({})", s.instance, s.variable, u.unit);
+                for series in &mut panel.series {
+                    for p in &mut series.points {
+                        p.1 = u.convert(p.1);
+                    }
+                }
+            }
         }
         let mut what: Vec<&str> = markers.iter().map(|m| m.1.as_str()).collect();
         what.dedup();
@@ -261,6 +293,32 @@ impl Ctx {
         }
         text
     }
+}
+
+/// The unit the script wrote for a signal, where it wrote one: the display unit of a metric that
+/// is in the signal's own unit (overshoot, RMSE, steady-state error, max |x|, final value; not a
+/// time or a percentage), e.g. `deg` for `plant.theta1` from `expect po < 5 deg` on
+/// `metric po = overshoot(plant.theta1)`. The plan has no display unit for signals themselves.
+pub fn signal_display_units(
+    plan: &dipc_plan::Plan,
+    presentation: &dipc_plan::Presentation,
+) -> BTreeMap<(String, String), DisplayUnit> {
+    use dipc_plan::MetricKind as K;
+    let mut out = BTreeMap::new();
+    for m in &plan.metrics {
+        let in_signal_unit = matches!(
+            m.kind,
+            K::Overshoot | K::Rmse | K::SteadyStateError { .. } | K::MaxAbs | K::Final
+        );
+        let Some(u) = presentation.metric_units.get(&m.name) else {
+            continue;
+        };
+        if in_signal_unit && u.unit != "%" {
+            let key = (m.signal.instance.clone(), m.signal.variable.clone());
+            out.entry(key).or_insert_with(|| u.clone());
+        }
+    }
+    out
 }
 
 /// Runs × (status, expectations, metrics) as a Markdown table; metric values in the unit the
@@ -344,9 +402,15 @@ pub fn expectations_text(e: &Experiment) -> String {
     for t in texts {
         let all: Vec<_> = e.expectations.iter().filter(|x| x.text == t).collect();
         let held = all.iter().filter(|x| x.holds).count();
+        // An aggregate (`expect mean(ts) < 3 s`) has one result per group of seeds, not per run.
+        let over = if all.iter().any(|x| x.aggregate.is_some()) {
+            "group(s) of seeds"
+        } else {
+            "run(s)"
+        };
         let _ = write!(
             md,
-            "- `{}`: holds in {held} of {} run(s)",
+            "- `{}`: holds in {held} of {} {over}",
             md_escape(t),
             all.len()
         );
@@ -371,7 +435,7 @@ pub fn expectations_text(e: &Experiment) -> String {
 }
 
 /// A plan name as a file-name part.
-fn file_stem(name: &str) -> String {
+pub(crate) fn file_stem(name: &str) -> String {
     name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '_' || c == '-' {

@@ -15,12 +15,15 @@
 pub mod cells;
 pub mod decimate;
 pub mod experiment;
+pub mod glyph_text;
 pub mod load;
 pub mod paper;
 pub mod plots;
 pub mod robustness;
 pub mod sections;
+pub mod seeds;
 pub mod stats;
+pub mod sweeps;
 pub mod tables;
 
 use std::path::Path;

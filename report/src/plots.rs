@@ -12,6 +12,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+use crate::glyph_text::GlyphText;
+
 /// Font family name used by every figure (registered from the bundled DejaVu Sans).
 pub const FONT: &str = "sans-serif";
 
@@ -65,7 +67,8 @@ pub fn save(fig: &impl Figure, dir: &Path, stem: &str) -> anyhow::Result<Vec<Pat
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     {
-        let root = BitMapBackend::new(&png, fig.size()).into_drawing_area();
+        // Text set by `GlyphText`: plotters places each glyph at a truncated pen position.
+        let root = GlyphText(BitMapBackend::new(&png, fig.size())).into_drawing_area();
         root.fill(&WHITE)
             .map_err(|e| anyhow::anyhow!("{stem}.png: {e:?}"))?;
         fig.draw(&root)
@@ -164,13 +167,77 @@ pub struct StackedLines {
     pub marker_label: String,
 }
 
+/// Width of the legend column right of the data (the legend never covers a curve).
+const LEGEND_WIDTH: u32 = 320;
+
+impl StackedLines {
+    /// Legend entries, once per label in first-drawn order: (label, colour, dashed).
+    fn legend_entries(&self) -> Vec<(String, RGBColor, bool)> {
+        let mut out: Vec<(String, RGBColor, bool)> = Vec::new();
+        for s in self.panels.iter().flat_map(|p| &p.series) {
+            if !out.iter().any(|e| e.0 == s.label) {
+                out.push((s.label.clone(), s.color, false));
+            }
+        }
+        if !self.markers.is_empty() && !self.marker_label.is_empty() {
+            out.push((self.marker_label.clone(), RGBColor(90, 90, 90), true));
+        }
+        out
+    }
+
+    /// The legend as a column of entries at the top of `area`.
+    fn draw_legend<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult {
+        let left = Pos::new(HPos::Left, VPos::Center);
+        for (k, (label, color, dashed)) in self.legend_entries().iter().enumerate() {
+            let y = 24 + 26 * k as i32;
+            if *dashed {
+                for x in [10, 22] {
+                    area.draw(&PathElement::new(
+                        vec![(x, y), (x + 8, y)],
+                        color.stroke_width(1),
+                    ))
+                    .map_err(de)?;
+                }
+            } else {
+                area.draw(&PathElement::new(
+                    vec![(6, y), (34, y)],
+                    color.stroke_width(3),
+                ))
+                .map_err(de)?;
+            }
+            area.draw(&Text::new(fit_legend(label), (42, y), font(15.0).pos(left)))
+                .map_err(de)?;
+        }
+        Ok(())
+    }
+}
+
+/// Characters of a legend label that fit the legend column at 15 px.
+const LEGEND_CHARS: usize = 34;
+
+/// `label`, cut with `…` to fit the legend column (the full name is in the report's tables).
+fn fit_legend(label: &str) -> String {
+    if label.chars().count() <= LEGEND_CHARS {
+        label.to_string()
+    } else {
+        let head: String = label.chars().take(LEGEND_CHARS - 1).collect();
+        format!("{head}…")
+    }
+}
+
 impl Figure for StackedLines {
     fn size(&self) -> (u32, u32) {
-        (1200, 230 * self.panels.len().max(1) as u32 + 60)
+        (
+            1200 + LEGEND_WIDTH,
+            230 * self.panels.len().max(1) as u32 + 60,
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        let area = root.titled(&self.title, bold(24.0)).map_err(de)?;
+        let titled = root.titled(&self.title, bold(24.0)).map_err(de)?;
+        let (w, _) = titled.dim_in_pixel();
+        let (area, legend) = titled.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+        self.draw_legend(&legend)?;
         let (x0, x1) = {
             let ts = self
                 .panels
@@ -212,38 +279,20 @@ impl Figure for StackedLines {
                 mesh.x_desc(self.x_label.as_str());
             }
             mesh.draw().map_err(de)?;
-            for (k, &tm) in self.markers.iter().enumerate() {
+            for &tm in &self.markers {
                 let style = RGBColor(90, 90, 90).stroke_width(1);
-                let series = chart
+                chart
                     .draw_series(DashedLineSeries::new(vec![(tm, y0), (tm, y1)], 6, 4, style))
                     .map_err(de)?;
-                if k == 0 && i == 0 && !self.marker_label.is_empty() {
-                    series
-                        .label(self.marker_label.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-                }
             }
             for s in &panel.series {
-                let color = s.color;
                 chart
                     .draw_series(LineSeries::new(
                         s.points.iter().copied().filter(|p| p.1.is_finite()),
-                        color.stroke_width(2),
+                        s.color.stroke_width(2),
                     ))
-                    .map_err(de)?
-                    .label(s.label.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-                    });
+                    .map_err(de)?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(font(15.0))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(de)?;
         }
         Ok(())
     }
@@ -310,6 +359,9 @@ fn edges(centres: &[f64]) -> Vec<f64> {
     e
 }
 
+/// Grids with at most this many values per axis get a tick at every value ([`Heatmap::from_points`]).
+pub const MAX_VALUE_TICKS: usize = 16;
+
 /// A grid of coloured cells with a colour bar: the fuzzy surface and the HGO scan.
 #[derive(Debug, Clone)]
 pub struct Heatmap {
@@ -331,9 +383,95 @@ pub struct Heatmap {
     pub symmetric: bool,
     /// Optional iso-lines drawn through the grid at these values (marching squares).
     pub contours: Vec<f64>,
+    /// Ticks at the cell centres, labelled with their values (a sweep's grid), instead of
+    /// plotters' round numbers.
+    pub value_ticks: bool,
 }
 
 impl Heatmap {
+    /// A map of scattered grid points `(x, y, value)`: the cell centres are the distinct
+    /// coordinates, increasing; a grid position without a point is `None` like a failed one.
+    /// No annotation, highlight, symmetry or contours (set the fields after).
+    pub fn from_points(
+        title: &str,
+        x_label: &str,
+        y_label: &str,
+        colorbar_label: &str,
+        points: &[(f64, f64, Option<f64>)],
+        palette: Palette,
+    ) -> Heatmap {
+        let sorted = |mut v: Vec<f64>| {
+            v.retain(|x| x.is_finite());
+            v.sort_by(f64::total_cmp);
+            v.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * (1.0 + b.abs()));
+            v
+        };
+        let xs = sorted(points.iter().map(|p| p.0).collect());
+        let ys = sorted(points.iter().map(|p| p.1).collect());
+        let index = |axis: &[f64], v: f64| {
+            axis.iter()
+                .position(|c| (c - v).abs() <= 1e-9 * (1.0 + v.abs()))
+        };
+        let mut values = vec![vec![None; xs.len()]; ys.len()];
+        for &(x, y, v) in points {
+            if let (Some(ix), Some(iy)) = (index(&xs, x), index(&ys, y)) {
+                values[iy][ix] = v;
+            }
+        }
+        let (xs_len, ys_len) = (xs.len(), ys.len());
+        Heatmap {
+            title: title.to_string(),
+            x_label: x_label.to_string(),
+            y_label: y_label.to_string(),
+            colorbar_label: colorbar_label.to_string(),
+            xs,
+            ys,
+            values,
+            palette,
+            annotate: false,
+            highlight: None,
+            symmetric: false,
+            contours: vec![],
+            value_ticks: xs_len.max(ys_len) <= MAX_VALUE_TICKS,
+        }
+    }
+
+    /// A tick and its value under each column and left of each row, on `area` (the chart's
+    /// parent, since the plotting area clips what lies outside it).
+    fn draw_value_ticks<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        pixel: impl Fn(f64, f64) -> (i32, i32),
+        (x0, y0): (f64, f64),
+    ) -> DrawResult {
+        let base = area.get_base_pixel();
+        let at = |x: f64, y: f64| {
+            let p = pixel(x, y);
+            (p.0 - base.0, p.1 - base.1)
+        };
+        let top = Pos::new(HPos::Center, VPos::Top);
+        for &x in &self.xs {
+            let (px, py) = at(x, y0);
+            area.draw(&PathElement::new(vec![(px, py), (px, py + 6)], BLACK))
+                .map_err(de)?;
+            area.draw(&Text::new(tick_label(x), (px, py + 9), font(16.0).pos(top)))
+                .map_err(de)?;
+        }
+        let right = Pos::new(HPos::Right, VPos::Center);
+        for &y in &self.ys {
+            let (px, py) = at(x0, y);
+            area.draw(&PathElement::new(vec![(px - 6, py), (px, py)], BLACK))
+                .map_err(de)?;
+            area.draw(&Text::new(
+                tick_label(y),
+                (px - 9, py),
+                font(16.0).pos(right),
+            ))
+            .map_err(de)?;
+        }
+        Ok(())
+    }
+
     fn range(&self) -> (f64, f64) {
         let vals = self.values.iter().flatten().flatten().copied();
         let Some((lo, hi)) = finite_range(vals) else {
@@ -400,18 +538,24 @@ impl Figure for Heatmap {
             .y_label_area_size(80)
             .build_cartesian_2d(ex[0]..ex[ex.len() - 1], ey[0]..ey[ey.len() - 1])
             .map_err(de)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_mesh()
             .label_style(font(16.0))
             .axis_desc_style(font(18.0))
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
             .x_label_formatter(&|v| tick_label(*v))
-            .y_label_formatter(&|v| tick_label(*v))
-            .draw()
-            .map_err(de)?;
+            .y_label_formatter(&|v| tick_label(*v));
+        if self.value_ticks {
+            // Ticks at the swept values (cell centres) instead of round numbers between them.
+            mesh.x_labels(0).y_labels(0);
+        }
+        mesh.draw().map_err(de)?;
+        if self.value_ticks {
+            self.draw_value_ticks(&main, |x, y| chart.backend_coord(&(x, y)), (ex[0], ey[0]))?;
+        }
         let mut cells = Vec::new();
+        let mut failed = Vec::new();
         let mut labels = Vec::new();
         for (iy, row) in self.values.iter().enumerate().take(self.ys.len()) {
             for (ix, v) in row.iter().enumerate().take(self.xs.len()) {
@@ -429,6 +573,12 @@ impl Figure for Heatmap {
                     }
                     other => {
                         cells.push(Rectangle::new(rect, MISSING.filled()));
+                        if other.is_none() {
+                            // A failed point is crossed out, so that it differs from ∞ in print.
+                            failed.push(PathElement::new(vec![rect[0], rect[1]], BLACK.mix(0.6)));
+                            let (a, b) = ((rect[0].0, rect[1].1), (rect[1].0, rect[0].1));
+                            failed.push(PathElement::new(vec![a, b], BLACK.mix(0.6)));
+                        }
                         if self.annotate {
                             let what = if other.is_some() { "∞" } else { "failed" };
                             labels.push((what.to_string(), centre, &BLACK));
@@ -438,6 +588,7 @@ impl Figure for Heatmap {
             }
         }
         chart.draw_series(cells).map_err(de)?;
+        chart.draw_series(failed).map_err(de)?;
         for level in &self.contours {
             let segs = self.contour_segments(*level);
             chart
@@ -826,12 +977,43 @@ mod tests {
             highlight: None,
             symmetric: false,
             contours: vec![0.5],
+            value_ticks: false,
         };
         let segs = h.contour_segments(0.5);
         assert_eq!(segs.len(), 2);
         for s in segs {
             assert!(s.iter().all(|p| (p.0 - 0.5).abs() < 1e-12));
         }
+    }
+
+    #[test]
+    fn scattered_points_become_a_sorted_grid_with_gaps_as_failed() {
+        let pts = [
+            (2.0, 10.0, Some(4.0)),
+            (1.0, 10.0, Some(3.0)),
+            (1.0, 20.0, None),
+            (2.0, 20.0 + 1e-12, Some(f64::INFINITY)),
+        ];
+        let h = Heatmap::from_points("t", "x", "y", "v", &pts[..3], Palette::Viridis);
+        assert_eq!(
+            (h.xs.clone(), h.ys.clone()),
+            (vec![1.0, 2.0], vec![10.0, 20.0])
+        );
+        assert_eq!(h.values, vec![vec![Some(3.0), Some(4.0)], vec![None, None]]);
+        assert!(h.value_ticks);
+        // A coordinate within round-off of another is the same grid line.
+        let h = Heatmap::from_points("t", "x", "y", "v", &pts, Palette::Viridis);
+        assert_eq!(h.ys.len(), 2);
+        assert_eq!(h.values[1][1], Some(f64::INFINITY));
+    }
+
+    #[test]
+    fn long_legend_labels_are_cut_to_the_legend_column() {
+        assert_eq!(fit_legend("LQG"), "LQG");
+        let long = "theta1_start=10deg,theta2_start=2deg#seed1";
+        let cut = fit_legend(long);
+        assert_eq!(cut.chars().count(), LEGEND_CHARS);
+        assert!(cut.ends_with('…') && long.starts_with(cut.trim_end_matches('…')));
     }
 
     #[test]

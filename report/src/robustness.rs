@@ -227,76 +227,64 @@ fn roa(ctx: &mut Ctx, md: &mut String, e: &Experiment) {
         let Some(g) = grid.get(v.as_str()) else {
             continue;
         };
-        let values = ys
+        // Every grid position is a point, so that one missing in this variant shows as failed.
+        let points: Vec<(f64, f64, Option<f64>)> = ys
             .iter()
-            .map(|&b| {
+            .flat_map(|&b| {
                 xs.iter()
-                    .map(|&a| g.get(&(a, b)).and_then(|r| settle(r)))
-                    .collect()
+                    .map(move |&a| (unkey(a), unkey(b), g.get(&(a, b)).and_then(|r| settle(r))))
             })
             .collect();
-        let h = Heatmap {
-            title: format!("{}: {v}, settling time (grey: fell)", e.name),
-            x_label: "θ1(0) [deg]".into(),
-            y_label: "θ2(0) [deg]".into(),
-            colorbar_label: "max(Ts θ1, Ts θ2) [s], 1° band".into(),
-            xs: xs.iter().map(|&k| unkey(k)).collect(),
-            ys: ys.iter().map(|&k| unkey(k)).collect(),
-            values,
-            palette: Palette::Viridis,
-            annotate: false,
-            highlight: None,
-            symmetric: false,
-            contours: vec![],
-        };
+        let h = Heatmap::from_points(
+            &format!("{}: {v}, settling time (grey: fell)", e.name),
+            "θ1(0) [deg]",
+            "θ2(0) [deg]",
+            "max(Ts θ1, Ts θ2) [s], 1° band",
+            &points,
+            Palette::Viridis,
+        );
         md.push_str(&save(ctx, &h, &format!("{}_{v}", e.name)));
     }
     // Where one recovers and the other does not.
     let (gb, gf) = (grid.get(base.as_str()), grid.get(fuzzy.as_str()));
     if let (Some(gb), Some(gf)) = (gb, gf) {
         let (mut only_f, mut only_b) = (0, 0);
-        let values: Vec<Vec<Option<f64>>> = ys
-            .iter()
-            .map(|&b| {
-                xs.iter()
-                    .map(|&a| {
-                        let rb = recovered(gb.get(&(a, b))?)?;
-                        let rf = recovered(gf.get(&(a, b))?)?;
-                        Some(match (rf, rb) {
-                            (true, false) => {
-                                only_f += 1;
-                                1.0
-                            }
-                            (false, true) => {
-                                only_b += 1;
-                                -1.0
-                            }
-                            _ => 0.0,
-                        })
-                    })
-                    .collect()
+        let mut compare = |a: i64, b: i64| -> Option<f64> {
+            let rb = recovered(gb.get(&(a, b))?)?;
+            let rf = recovered(gf.get(&(a, b))?)?;
+            Some(match (rf, rb) {
+                (true, false) => {
+                    only_f += 1;
+                    1.0
+                }
+                (false, true) => {
+                    only_b += 1;
+                    -1.0
+                }
+                _ => 0.0,
             })
-            .collect();
+        };
+        let mut points: Vec<(f64, f64, Option<f64>)> = Vec::new();
+        for &b in &ys {
+            for &a in &xs {
+                points.push((unkey(a), unkey(b), compare(a, b)));
+            }
+        }
         let _ = writeln!(
             md,
             "{fuzzy} recovers and {base} does not at **{only_f}** grid points; {base} recovers \
              and {fuzzy} does not at **{only_b}** (red: only {fuzzy}, blue: only {base}, white: \
              both or neither).\n"
         );
-        let h = Heatmap {
-            title: format!("{}: {fuzzy} vs {base}", e.name),
-            x_label: "θ1(0) [deg]".into(),
-            y_label: "θ2(0) [deg]".into(),
-            colorbar_label: format!("+1 only {fuzzy}, −1 only {base}"),
-            xs: xs.iter().map(|&k| unkey(k)).collect(),
-            ys: ys.iter().map(|&k| unkey(k)).collect(),
-            values,
-            palette: Palette::Diverging,
-            annotate: false,
-            highlight: None,
-            symmetric: true,
-            contours: vec![],
-        };
+        let mut h = Heatmap::from_points(
+            &format!("{}: {fuzzy} vs {base}", e.name),
+            "θ1(0) [deg]",
+            "θ2(0) [deg]",
+            &format!("+1 only {fuzzy}, −1 only {base}"),
+            &points,
+            Palette::Diverging,
+        );
+        h.symmetric = true;
         md.push_str(&save(ctx, &h, &format!("{}_difference", e.name)));
     }
     ctx.sections.push((

@@ -208,7 +208,9 @@ impl Ctx {
                     md_escape(r.error.as_deref().unwrap_or("no message"))
                 );
             }
-            for (metric, why) in &r.metric_errors {
+            // A run that did not end has no metric; its status line above says why, once.
+            let metric_errors = r.metric_errors.iter().filter(|_| r.ok());
+            for (metric, why) in metric_errors {
                 let _ = writeln!(
                     md,
                     "- run `{}`: metric `{metric}` not computed: {}",
@@ -952,6 +954,7 @@ impl Ctx {
                     highlight: Some((c.alpha1, c.alpha2)),
                     symmetric: false,
                     contours: Vec::new(),
+                    value_ticks: false,
                 };
                 let safe: String = m
                     .chars()
@@ -1007,7 +1010,8 @@ impl Ctx {
                 let cell = if r.ok() {
                     r.metric(m).map_or("—".into(), fmt)
                 } else {
-                    "failed".into()
+                    // `interrupted` or `failed`: why there is no value.
+                    r.status.clone()
                 };
                 let _ = write!(md, " {cell} |");
             }
@@ -1134,6 +1138,7 @@ impl Ctx {
             highlight: None,
             symmetric: true,
             contours: levels,
+            value_ticks: false,
         };
         let fig = plots::SideBySide {
             left: surface,

@@ -651,3 +651,38 @@ fn a_file_of_another_run_in_a_runs_place_is_not_drawn_as_that_run() {
         "{warning}"
     );
 }
+
+#[test]
+fn an_interrupted_run_says_interrupted_in_its_cells_not_failed_or_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut stopped = run_json("FLQR_printed", json!({}), None, json!({"po_theta1": null}));
+    stopped["status"] = json!("interrupted");
+    stopped["error"] = json!("run interrupted (Ctrl-C)");
+    stopped["metric_errors"] =
+        json!({"po_theta1": "run interrupted", "rmse_theta1": "run interrupted"});
+    let v = json!({"plan": CONSTANTS, "metrics": ["po_theta1", "rmse_theta1"], "runs": [
+        run_json("LQR_designed", json!({}), None, json!({"po_theta1": 0.6, "rmse_theta1": 0.05})),
+        stopped,
+    ]});
+    std::fs::write(d.join("c.metrics.json"), v.to_string()).unwrap();
+    let md = std::fs::read_to_string(generate(d).unwrap().report).unwrap();
+    // Both tables of the run (the constants section's and the experiment's own).
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| `FLQR_printed` |"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{md}");
+    for r in rows {
+        let cells: Vec<&str> = r.trim_matches('|').split('|').map(str::trim).collect();
+        assert_eq!(cells[1], "interrupted", "{r}");
+        assert_eq!(
+            cells[cells.len() - 2..],
+            ["interrupted", "interrupted"],
+            "{r}"
+        );
+    }
+    // The reason once, not again per metric.
+    assert!(md.contains("- run `FLQR_printed` interrupted: run interrupted (Ctrl-C)"));
+    assert!(!md.contains("not computed: run interrupted"), "{md}");
+}
