@@ -73,21 +73,9 @@ fn csv_text(
             }
         }
     }
+    check_every_pattern_matches(channels, patterns)?;
     if columns.is_empty() {
-        let names: Vec<String> = channels
-            .iter()
-            .flat_map(|c| {
-                c.variables
-                    .iter()
-                    .map(move |v| format!("{}.{}", c.instance, v.0))
-            })
-            .take(12)
-            .collect();
-        bail!(
-            "no logged variable matches {}; logged are: {}",
-            patterns.join(" "),
-            names.join(", ")
-        );
+        bail!("the file has /fmu/<instance> channels but no logged variable in them");
     }
     let mut w = csv::WriterBuilder::new()
         .quote_style(csv::QuoteStyle::NonNumeric)
@@ -108,6 +96,48 @@ fn csv_text(
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok((String::from_utf8(bytes)?, columns.len()))
+}
+
+/// How many logged names an error lists before it says how many more there are.
+const NAMES_SHOWN: usize = 12;
+
+/// Refuse a pattern that matches no logged variable: silently exporting fewer columns than asked
+/// for hides a typo (`plant.theta` for `plant.theta1`) until someone reads the CSV.
+fn check_every_pattern_matches(channels: &[FmuChannel], patterns: &[String]) -> Result<()> {
+    let logged: Vec<String> = channels
+        .iter()
+        .flat_map(|c| {
+            c.variables
+                .iter()
+                .map(move |v| format!("{}.{}", c.instance, v.0))
+        })
+        .collect();
+    let unmatched: Vec<&str> = patterns
+        .iter()
+        .filter(|p| !logged.iter().any(|name| glob(p, name)))
+        .map(String::as_str)
+        .collect();
+    if unmatched.is_empty() {
+        return Ok(());
+    }
+    bail!(
+        "no logged variable matches {}; logged are: {}",
+        unmatched.join(" "),
+        name_list(&logged)
+    )
+}
+
+/// `a, b, c`, or the first [`NAMES_SHOWN`] and `… and N more`.
+fn name_list(names: &[String]) -> String {
+    let shown = names.len().min(NAMES_SHOWN);
+    let mut s = names[..shown].join(", ");
+    if names.len() > shown {
+        s.push_str(&format!(", … and {} more", names.len() - shown));
+    }
+    if names.is_empty() {
+        s.push_str("(none)");
+    }
+    s
 }
 
 /// Read the MCAP file `mcap` and write its CSV to `out`; the number of value columns and rows.
@@ -138,17 +168,35 @@ pub fn export_bare_csv(mcap: &Path, out: &Path) -> Result<(usize, usize)> {
 /// The `/fmu/<instance>` channels of a run file.
 pub fn channels_of(mcap: &Path) -> Result<Vec<FmuChannel>> {
     let bytes = std::fs::read(mcap).with_context(|| format!("cannot read `{}`", mcap.display()))?;
+    if is_cut_short(&bytes) {
+        bail!(
+            "`{f}` is cut short (it has no footer: its writer was probably killed); run `dipc \
+             recover {f}` to rebuild it from its complete chunks, then export it again",
+            f = mcap.display()
+        );
+    }
     read_fmu_channels(&bytes)
         .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("cannot read the run file `{}`", mcap.display()))
 }
 
+/// The magic bytes an MCAP file starts and ends with (MCAP spec, "Magic").
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// An MCAP file that was started but never finalized: its opening magic without the closing
+/// one. A linear reader would read its complete chunks and then fail, or stop quietly at a record
+/// boundary and export part of the run as if it were all of it.
+fn is_cut_short(bytes: &[u8]) -> bool {
+    bytes.starts_with(MCAP_MAGIC)
+        && (bytes.len() < 2 * MCAP_MAGIC.len() || !bytes.ends_with(MCAP_MAGIC))
+}
+
 /// `dipc run --csv`: each run's MCAP as `<run>.csv` beside it. A run that logged no variable
-/// gets no CSV and a note (not an error: the run itself went well), as does an experiment
-/// that writes no MCAP at all (`log none`).
+/// gets no CSV and a note (not an error: the run itself went well), as do runs that wrote no MCAP
+/// (`dipc run` says so for `log none` before running, and does not call this).
 pub fn export_runs(mcaps: &[&Path]) -> Result<()> {
     if mcaps.is_empty() {
-        eprintln!("note: --csv: no run wrote an MCAP file (`log none`), so there is no CSV");
+        eprintln!("note: --csv: no run wrote an MCAP file, so there is no CSV");
     }
     for &mcap in mcaps {
         if channels_of(mcap)?.is_empty() {
@@ -237,6 +285,43 @@ mod tests {
             e.to_string().starts_with("no logged variable matches c.*"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_pattern_that_matches_nothing_is_an_error_even_when_another_matches() {
+        let chans = [channel(
+            "a",
+            vec![0.0],
+            vec![
+                ("x", Values::Numbers(Kind::Real, vec![1.0])),
+                ("y", Values::Numbers(Kind::Real, vec![2.0])),
+            ],
+        )];
+        let e = to_csv(&chans, &["a.x".into(), "a.z*".into()]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "no logged variable matches a.z*; logged are: a.x, a.y"
+        );
+    }
+
+    #[test]
+    fn the_list_of_logged_names_says_how_many_it_leaves_out() {
+        let names: Vec<String> = (0..15).map(|k| format!("a.v{k}")).collect();
+        let s = name_list(&names);
+        assert!(s.starts_with("a.v0, a.v1, "), "{s}");
+        assert!(s.ends_with("a.v11, … and 3 more"), "{s}");
+        assert_eq!(name_list(&names[..2]), "a.v0, a.v1");
+    }
+
+    #[test]
+    fn a_file_without_its_closing_magic_is_cut_short() {
+        let mut bytes = MCAP_MAGIC.to_vec();
+        bytes.extend_from_slice(&[0; 40]);
+        assert!(is_cut_short(&bytes));
+        bytes.extend_from_slice(MCAP_MAGIC);
+        assert!(!is_cut_short(&bytes));
+        assert!(is_cut_short(MCAP_MAGIC));
+        assert!(!is_cut_short(b"not an mcap file"));
     }
 
     #[test]

@@ -27,11 +27,22 @@ mod simulate;
 mod ssp;
 mod table;
 
+/// One rule for every command (docs/runner.md, "Exit codes"); `dipc --help` prints it.
+const EXIT_CODES: &str = "\
+Exit codes (every command):
+  0    done: every run completed and every expectation holds
+  1    it ran, and found a failure: a run failed, crashed or timed out, an expectation is not
+       met (run, simulate); files not formatted (fmt --check); problems found (validate)
+  2    the input is wrong, nothing ran: a script, plan, FMU, file or option refused, or a
+       configuration refused at initialization (check, run)
+  130  interrupted (Ctrl-C); `dipc run` prints the `--resume` command that finishes the rest";
+
 #[derive(Parser)]
 #[command(
     name = "dipc",
     version,
-    about = "Co-simulation runner for FMI 2.0 Co-Simulation FMUs: experiment scripts, MCAP logs, metrics, reports"
+    about = "Co-simulation runner for FMI 2.0 Co-Simulation FMUs: experiment scripts, MCAP logs, metrics, reports",
+    after_help = EXIT_CODES
 )]
 struct Cli {
     #[command(subcommand)]
@@ -49,9 +60,9 @@ enum Cmd {
         /// No progress bar, no table.
         #[arg(long)]
         quiet: bool,
-        /// Runs executed in parallel (default: one per core).
-        #[arg(long, default_value_t = 0)]
-        jobs: usize,
+        /// Runs executed in parallel; 0 (the default) = one per core.
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
         /// Extra directories searched for FMUs named in the script (repeat the option, or join
         /// directories with `:`, `;` on Windows).
         #[arg(long = "fmu-path")]
@@ -82,7 +93,7 @@ enum Cmd {
         #[arg(long = "run-timeout", value_name = "S", requires = "isolate", value_parser = isolate::parse_timeout)]
         run_timeout: Option<f64>,
         /// Also write each run's logged values as CSV next to its MCAP file (its name with
-        /// `.csv`, the format of `dipc export`).
+        /// `.csv`, the format of `dipc export`); with `log none` there is none (a note says so).
         #[arg(long)]
         csv: bool,
         /// Between the runs of a sweep, reset (fmi2Reset) and reuse the instances of: `kit`
@@ -367,7 +378,7 @@ fn real_main() -> Result<std::process::ExitCode> {
             isolate.then_some(run_timeout),
             ExecOptions {
                 out_dir: Some(out.clone()),
-                jobs,
+                jobs: jobs_or_note(jobs),
                 mcap: McapOptions {
                     encoding: mcap_encoding,
                     compression: mcap_compression,
@@ -414,7 +425,8 @@ fn real_main() -> Result<std::process::ExitCode> {
                     exp.display(),
                     problems.len()
                 );
-                return Ok(std::process::ExitCode::from(1));
+                // The input is wrong (exit 2), as `dipc run` would find before running.
+                return Ok(std::process::ExitCode::from(2));
             }
             println!(
                 "{}: ok ({}, {}, {} each; each configuration initialized and stepped once)",
@@ -444,6 +456,10 @@ fn real_main() -> Result<std::process::ExitCode> {
             Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Validate { fmu } => {
+            // A missing file is a wrong input (2), not a problem found in an FMU (1).
+            if !fmu.is_file() {
+                bail!("cannot read the FMU `{}`: no such file", fmu.display());
+            }
             let v = fmi2_import::validate::validate_fmu(&fmu);
             for n in &v.notes {
                 println!("note: {n}");
@@ -564,7 +580,94 @@ fn run(
     opts: ExecOptions,
 ) -> Result<std::process::ExitCode> {
     let (plan, fmus) = prepare(exp, fmu_path)?;
-    run_prepared(&plan, &fmus, out, quiet, csv, isolated, opts).map(|(code, _)| code)
+    // `log none` with --csv: said before the runs start, not after; the runs still go ahead, as
+    // their metrics are what such a plan is for (tests/test_simulate.py holds this choice).
+    let csv = csv && !csv_of_nothing(&plan, exp);
+    let (code, report) = run_prepared(&plan, &fmus, out, quiet, csv, isolated, opts)?;
+    if interrupted(&report) {
+        eprintln!(
+            "interrupted: {}; `{}` runs the rest",
+            finished_of(&report),
+            resume_command(std::env::args_os().skip(1), out)
+        );
+        return Ok(std::process::ExitCode::from(130));
+    }
+    Ok(code)
+}
+
+/// A plan that logs nothing (`log none`) has nothing for --csv to export: say so (a note).
+fn csv_of_nothing(plan: &dipc_plan::Plan, exp: &Path) -> bool {
+    let nothing = plan.logging.output == dipc_plan::LogOutput::None;
+    if nothing {
+        eprintln!(
+            "note: --csv: `{}` logs nothing (`log none`), so no CSV will be written; add a `log` \
+             line naming the variables to get one",
+            exp.display()
+        );
+    }
+    nothing
+}
+
+/// `--jobs N` as `ExecOptions::jobs` (0 = one per core); an explicit 0 says what it means.
+fn jobs_or_note(jobs: Option<usize>) -> usize {
+    if jobs == Some(0) {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        eprintln!("note: --jobs 0 runs one run per core: {cores} at a time here");
+    }
+    jobs.unwrap_or(0)
+}
+
+/// Some run was stopped by Ctrl-C (or never started because of it).
+fn interrupted(report: &dipc_runner::exec::PlanReport) -> bool {
+    report
+        .runs
+        .iter()
+        .any(|r| r.status == dipc_runner::exec::RunStatus::Interrupted)
+}
+
+/// `12 of 40 runs finished`: the runs that Ctrl-C did not stop, whatever their outcome.
+fn finished_of(report: &dipc_runner::exec::PlanReport) -> String {
+    let finished = report
+        .runs
+        .iter()
+        .filter(|r| r.status != dipc_runner::exec::RunStatus::Interrupted)
+        .count();
+    let total = report.runs.len();
+    format!(
+        "{finished} of {total} run{} finished",
+        if total == 1 { "" } else { "s" }
+    )
+}
+
+/// The command that finishes an interrupted `dipc run`: its own arguments (the same experiment,
+/// shard and options), with `--resume` and `--out DIR` added when they are missing, so that it
+/// skips the runs that finished and writes into the same directory.
+fn resume_command(args: impl Iterator<Item = std::ffi::OsString>, out: &Path) -> String {
+    let mut words: Vec<String> = args.map(|a| a.to_string_lossy().into_owned()).collect();
+    let given = |w: &[String], flag: &str| {
+        w.iter()
+            .any(|a| a == flag || a.starts_with(&format!("{flag}=")))
+    };
+    if !given(&words, "--resume") {
+        words.push("--resume".into());
+    }
+    if !given(&words, "--out") {
+        words.push("--out".into());
+        words.push(out.display().to_string());
+    }
+    let quoted: Vec<String> = words.iter().map(|w| shell_quote(w)).collect();
+    format!("dipc {}", quoted.join(" "))
+}
+
+/// `w` as one POSIX shell word: as it is when it holds only safe characters, else in single
+/// quotes (a `'` inside becomes `'\''`).
+fn shell_quote(w: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c);
+    if !w.is_empty() && w.chars().all(safe) {
+        w.to_string()
+    } else {
+        format!("'{}'", w.replace('\'', "'\\''"))
+    }
 }
 
 /// `dipc simulate`: the options as a script in a scratch directory, run as `dipc run` runs it
@@ -601,6 +704,10 @@ fn simulate_fmu(args: &simulate::Args) -> Result<std::process::ExitCode> {
     };
     let isolated = args.isolate.then_some(None);
     let (code, report) = run_prepared(&plan, &fmus, &out, true, false, isolated, opts)?;
+    if interrupted(&report) {
+        eprintln!("interrupted: nothing written");
+        return Ok(std::process::ExitCode::from(130));
+    }
     let Some(mcap) = report.runs.first().and_then(|r| r.mcap.clone()) else {
         bail!("the run wrote no MCAP file (see the messages above)");
     };
@@ -659,6 +766,10 @@ fn run_prepared(
             if flag.swap(true, Ordering::Relaxed) {
                 std::process::exit(130);
             }
+            eprintln!(
+                "\nstopping: each run ends after its current step and its files are written \
+                 (Ctrl-C again exits at once)"
+            );
         })
         .context("cannot install the Ctrl-C handler")?;
     }
@@ -727,10 +838,10 @@ fn run_prepared(
         if !e.holds {
             failed_expectations += 1;
             eprintln!(
-                "expectation failed for run `{}`: {} (actual {})",
-                e.run,
+                "expectation failed for {}: {} (actual {})",
+                table::expectation_subject(e),
                 e.text,
-                table::expectation_actual(plan, &e.metric, e.actual)
+                table::expectation_actual(plan, e)
             );
         }
     }
@@ -775,8 +886,29 @@ fn run_prepared(
 
 #[cfg(test)]
 mod tests {
-    use super::{plan_summary, search_path};
-    use std::path::PathBuf;
+    use super::{plan_summary, resume_command, search_path};
+    use std::path::{Path, PathBuf};
+
+    #[test]
+    fn the_resume_command_adds_resume_and_out_and_quotes_for_a_shell() {
+        let args = |a: &[&str]| {
+            a.iter()
+                .map(std::ffi::OsString::from)
+                .collect::<Vec<_>>()
+                .into_iter()
+        };
+        assert_eq!(
+            resume_command(args(&["run", "x.dipc", "--shard", "1/4"]), Path::new("out")),
+            "dipc run x.dipc --shard 1/4 --resume --out out"
+        );
+        assert_eq!(
+            resume_command(
+                args(&["run", "my exp.dipc", "--resume", "--out=it's"]),
+                Path::new("it's")
+            ),
+            "dipc run 'my exp.dipc' --resume '--out=it'\\''s'"
+        );
+    }
 
     #[test]
     fn an_fmu_path_is_split_on_the_platform_separator() {

@@ -2,10 +2,11 @@
 //! held, and its metrics in the unit the script wrote (the plan's `presentation.metric_units`,
 //! named in the column header); with `repeat seeds`, a second table of the mean and the 95 %
 //! interval of each metric across the seeds of every variant × sweep point
-//! (`dipc_report::stats::mean_ci95`, the report's Student-t interval).
+//! (`dipc_report::stats::mean_ci95`, the report's Student-t interval), with an `expect` column for
+//! the aggregate expectations (`mean(ts1) < 3 s`, `dipc_plan::expect`) of each group.
 
-use dipc_plan::{Plan, Presentation};
-use dipc_runner::exec::{PlanReport, RunReport};
+use dipc_plan::{Aggregate, Plan, Presentation};
+use dipc_runner::exec::{ExpectationResult, PlanReport, RunReport};
 
 /// Both tables, as text.
 pub fn run_table(plan: &Plan, report: &PlanReport) -> String {
@@ -80,7 +81,39 @@ fn expect_cell(report: &PlanReport, run: &str) -> String {
     }
 }
 
-/// The run's group across seeds: its name without the `seedK` part (variant and sweep point).
+/// The aggregate expectations (`mean(ts1) < 3 s`) of a group: `ok`, `FAIL` and the broken ones
+/// with their value in the metric's display unit (`FAIL mean(ts1)=3.2 s`; `=-` when not
+/// computed), `-` when none applies to it.
+fn aggregate_cell(units: &Presentation, report: &PlanReport, group: &str) -> String {
+    let mine: Vec<_> = report
+        .expectations
+        .iter()
+        .filter(|e| e.aggregate.is_some() && e.run == group)
+        .collect();
+    if mine.is_empty() {
+        return "-".into();
+    }
+    let failed: Vec<String> = mine
+        .iter()
+        .filter(|e| !e.holds)
+        .filter_map(|e| {
+            let over = e.aggregate.as_ref()?;
+            let v = match e.actual {
+                None => "-".to_string(),
+                Some(v) if over.function == Aggregate::Fraction => format!("{} %", fmt(100.0 * v)),
+                Some(v) => units.metric_text(&e.metric, v),
+            };
+            Some(format!("{}({})={v}", over.function.name(), e.metric))
+        })
+        .collect();
+    if failed.is_empty() {
+        "ok".into()
+    } else {
+        format!("FAIL {}", failed.join(","))
+    }
+}
+
+/// The run's group across seeds (as `dipc_plan::expect::group_name` names it): its name without the `seedK` part (variant and sweep point).
 fn group_of(r: &RunReport) -> Option<String> {
     let seed = r.labels.get("seed")?;
     let seed_part = format!("seed{seed}");
@@ -107,10 +140,15 @@ fn seed_table(units: &Presentation, report: &PlanReport) -> Option<String> {
             None => groups.push((g, vec![r])),
         }
     }
-    if groups.iter().all(|(_, rs)| rs.len() < 2) {
+    // Aggregates are shown here even over one seed: their results name groups, not runs.
+    let with_expect = report.expectations.iter().any(|e| e.aggregate.is_some());
+    if !with_expect && groups.iter().all(|(_, rs)| rs.len() < 2) {
         return None;
     }
     let mut header = vec!["across seeds".to_string(), "runs".to_string()];
+    if with_expect {
+        header.push("expect".into());
+    }
     for m in &report.metric_names {
         header.push(column_title(units, m));
     }
@@ -118,6 +156,9 @@ fn seed_table(units: &Presentation, report: &PlanReport) -> Option<String> {
     for (name, rs) in &groups {
         let ended = rs.iter().filter(|r| r.status.ran_to_its_end()).count();
         let mut row = vec![name.clone(), format!("{ended}/{} ran", rs.len())];
+        if with_expect {
+            row.push(aggregate_cell(units, report, name));
+        }
         for m in &report.metric_names {
             let vals: Vec<f64> = rs
                 .iter()
@@ -138,7 +179,7 @@ fn seed_table(units: &Presentation, report: &PlanReport) -> Option<String> {
         }
         rows.push(row);
     }
-    let mut out = layout(&rows, 2);
+    let mut out = layout(&rows, if with_expect { 3 } else { 2 });
     out.push_str("(mean ± half-width of the 95 % interval of the mean, number of seeds)\n");
     Some(out)
 }
@@ -179,11 +220,30 @@ fn layout(rows: &[Vec<String>], left: usize) -> String {
     out
 }
 
-/// An expectation's actual value for `dipc run`'s message, in the metric's display unit.
-pub fn expectation_actual(plan: &Plan, metric: &str, actual: Option<f64>) -> String {
-    match actual {
-        Some(v) => plan.presentation.metric_text(metric, v),
-        None => "not computed".into(),
+/// An expectation's actual value for `dipc run`'s message, in the metric's display unit; an
+/// aggregate's with its function and group size (`mean of 4 runs 2.1 s`, `fraction of 4 runs
+/// 75 %`), or why it was not computed.
+pub fn expectation_actual(plan: &Plan, e: &ExpectationResult) -> String {
+    let Some(over) = &e.aggregate else {
+        return match e.actual {
+            Some(v) => plan.presentation.metric_text(&e.metric, v),
+            None => "not computed".into(),
+        };
+    };
+    let of = format!("{} of {} runs", over.function.name(), over.runs.len());
+    match e.actual {
+        Some(v) if over.function == Aggregate::Fraction => format!("{of} {} %", fmt(100.0 * v)),
+        Some(v) => format!("{of} {}", plan.presentation.metric_text(&e.metric, v)),
+        None => format!("{of}: not computed (a run did not run to its end or lacks the metric)"),
+    }
+}
+
+/// What an expectation result is about, for `dipc run`'s message: `run `X`` or, for an
+/// aggregate, `the runs of `LQR``.
+pub fn expectation_subject(e: &ExpectationResult) -> String {
+    match e.aggregate {
+        Some(_) => format!("the runs of `{}`", e.run),
+        None => format!("run `{}`", e.run),
     }
 }
 
@@ -191,7 +251,7 @@ pub fn expectation_actual(plan: &Plan, metric: &str, actual: Option<f64>) -> Str
 mod tests {
     use super::*;
     use dipc_plan::DisplayUnit;
-    use dipc_runner::exec::{ExpectationResult, RunStatus};
+    use dipc_runner::exec::RunStatus;
     use std::collections::BTreeMap;
 
     fn run(name: &str, seed: Option<u64>, status: RunStatus, po: f64) -> RunReport {
@@ -245,6 +305,7 @@ mod tests {
                     metric: "po".into(),
                     actual: Some(0.1),
                     holds,
+                    aggregate: None,
                 })
                 .collect(),
             out_dir: None,
@@ -300,6 +361,65 @@ mod tests {
         assert!(a.contains("2.0000 ± 2.4841 (3)"), "{t}");
         let b = t.lines().find(|l| l.starts_with("B ")).unwrap();
         assert!(b.contains("1/2 ran") && b.contains("0.0000 (1)"), "{t}");
+    }
+
+    /// Groups A (ok) and B (failed) of a `mean(po) < 2 deg` and a `fraction(po) >= 0.9`.
+    #[test]
+    fn the_seeds_table_shows_each_groups_aggregates_and_the_message_names_the_group() {
+        use dipc_plan::results::AggregateOver;
+        let mut runs = Vec::new();
+        for g in ["A", "B"] {
+            for s in 1..=2 {
+                runs.push(run(
+                    &format!("{g}#seed{s}"),
+                    Some(s),
+                    RunStatus::Completed,
+                    0.0,
+                ));
+            }
+        }
+        let mut r = report(runs, vec![]);
+        let agg = |function, group: &str, actual: Option<f64>, holds| ExpectationResult {
+            index: 0,
+            text: "expect mean(po) < 2 deg".into(),
+            run: group.into(),
+            metric: "po".into(),
+            actual,
+            holds,
+            aggregate: Some(AggregateOver {
+                function,
+                op: dipc_plan::CompareOp::Lt,
+                runs: vec![format!("{group}#seed1"), format!("{group}#seed2")],
+                value: 0.03,
+            }),
+        };
+        let deg = std::f64::consts::PI / 180.0;
+        r.expectations = vec![
+            agg(Aggregate::Mean, "A", Some(deg), true),
+            agg(Aggregate::Mean, "B", Some(3.0 * deg), false),
+            agg(Aggregate::Fraction, "B", None, false),
+        ];
+        let plan = plan_with_units();
+        let t = run_table(&plan, &r);
+        let row = |name: &str| {
+            let seeds = t.split("across seeds").nth(1).unwrap();
+            seeds
+                .lines()
+                .find(|l| l.starts_with(name))
+                .unwrap()
+                .to_string()
+        };
+        assert!(row("A ").contains(" ok "), "{t}");
+        assert!(
+            row("B ").contains("FAIL mean(po)=3.0000 deg,fraction(po)=-"),
+            "{t}"
+        );
+        assert_eq!(expectation_subject(&r.expectations[1]), "the runs of `B`");
+        assert_eq!(
+            expectation_actual(&plan, &r.expectations[1]),
+            "mean of 2 runs 3.0000 deg"
+        );
+        assert!(expectation_actual(&plan, &r.expectations[2]).contains("not computed"));
     }
 
     #[test]

@@ -87,7 +87,7 @@ fn dipc_check_reports_a_step_the_controller_refuses_at_the_simulate_line() {
         fmus.as_os_str(),
     );
     let err = String::from_utf8(out.stderr).unwrap();
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(out.status.code(), Some(2), "{err}");
     let first = err.lines().next().unwrap_or_default();
     assert!(
         first.ends_with(
@@ -126,7 +126,7 @@ fn dipc_check_reports_a_refused_parameter_at_its_set_line() {
         fmus.as_os_str(),
     );
     let err = String::from_utf8(out.stderr).unwrap();
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
         err.lines()
             .next()
@@ -153,7 +153,7 @@ fn dipc_check_reports_a_refused_parameter_in_an_included_file_at_its_line_there(
         fmus.as_os_str(),
     );
     let err = String::from_utf8(out.stderr).unwrap();
-    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(out.status.code(), Some(2), "{err}");
     // Run `broken` fails at its own `set ctrl.R` (line 12 of the script, inside the variant);
     // `fine` overrides the included R = 0 and initializes.
     let lines: Vec<&str> = err.lines().filter(|l| l.contains(": error: ")).collect();

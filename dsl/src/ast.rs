@@ -228,6 +228,11 @@ pub enum CallArg {
 pub enum ExpectSubject {
     Metric(Ident),
     Call(Call),
+    /// `mean(ts1)`: the function (`mean`, `max`, `min`, `fraction`) and the metric's name.
+    Aggregate {
+        function: Ident,
+        metric: Ident,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

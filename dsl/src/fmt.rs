@@ -157,6 +157,9 @@ fn statement(s: &Stmt) -> String {
             let subj = match subject {
                 ExpectSubject::Metric(m) => m.node.clone(),
                 ExpectSubject::Call(c) => call(c),
+                ExpectSubject::Aggregate { function, metric } => {
+                    format!("{}({})", function.node, metric.node)
+                }
             };
             let _ = write!(o, "expect {subj} {} {}", op.node.symbol(), quantity(value));
             o.push_str(&for_clause(runs));

@@ -485,6 +485,7 @@ fn rule_words(r: Rule) -> Option<&'static str> {
         Rule::log_every => "`every`",
         Rule::log_none => "`none`",
         Rule::expect_for | Rule::plot_for => "`for`",
+        Rule::aggregate | Rule::agg_fn => "`mean(metric)`, `max`, `min` or `fraction`",
         Rule::run_sel | Rule::label_sel | Rule::label_key => {
             "a run selector (a variant, `var=value` of a sweep or a quoted run name)"
         }
@@ -916,10 +917,15 @@ fn statement(p: Pair<'_, Rule>, base: usize, repeated: &mut Vec<(Span, String)>)
         Rule::expect_stmt => {
             let mut i = meaningful(p);
             let s = i.next().expect("grammar: expect subject");
-            let subject = if s.as_rule() == Rule::call {
-                ExpectSubject::Call(call(s, base))
-            } else {
-                ExpectSubject::Metric(ident(s, base))
+            let subject = match s.as_rule() {
+                Rule::call => ExpectSubject::Call(call(s, base)),
+                Rule::aggregate => {
+                    let mut a = meaningful(s);
+                    let function = ident(a.next().expect("grammar: aggregate function"), base);
+                    let metric = ident(a.next().expect("grammar: aggregate metric"), base);
+                    ExpectSubject::Aggregate { function, metric }
+                }
+                _ => ExpectSubject::Metric(ident(s, base)),
             };
             let opp = i.next().expect("grammar: cmp");
             let op = Spanned {

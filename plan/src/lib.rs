@@ -11,6 +11,7 @@
 //! adds meaning the other does not know about: a field here is the whole contract.
 
 pub mod binding;
+pub mod expect;
 
 use serde::{Deserialize, Serialize};
 
@@ -835,6 +836,47 @@ pub struct Expectation {
     /// The source text of the expectation, for messages.
     #[serde(default)]
     pub text: String,
+    /// `mean(m) < 3 s` and the like: the bound applies to this function of the metric over each
+    /// group of (selected) runs that differ only in their seed ([`expect`]), not to every run.
+    /// Left out of the JSON when `None`, so plans without it read and write as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aggregate: Option<Aggregate>,
+}
+
+/// What an aggregate expectation computes over the runs of one group (variant × sweep point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Aggregate {
+    Mean,
+    Max,
+    Min,
+    /// The share (0 to 1) of the group's runs whose value is true: nonzero and not NaN (a
+    /// `recovered` metric is 1 or 0).
+    Fraction,
+}
+
+impl Aggregate {
+    pub const ALL: [Aggregate; 4] = [
+        Aggregate::Mean,
+        Aggregate::Max,
+        Aggregate::Min,
+        Aggregate::Fraction,
+    ];
+
+    /// The word of the DSL and the JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Aggregate::Mean => "mean",
+            Aggregate::Max => "max",
+            Aggregate::Min => "min",
+            Aggregate::Fraction => "fraction",
+        }
+    }
+
+    /// The word back to the function (`None` for any other word).
+    pub fn from_name(word: &str) -> Option<Aggregate> {
+        Aggregate::ALL.into_iter().find(|a| a.name() == word)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -121,8 +121,16 @@ impl RunOutcome {
 /// One expectation evaluated on one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExpectationResult {
-    /// The metric's value, `null` when it was not computed.
+    /// The metric's value (for an aggregate, the function's value over the group), `null` when
+    /// it was not computed (for an aggregate: when a run of the group did not run to its end or
+    /// lacks the metric).
     pub actual: Option<MetricValue>,
+    /// Set for an aggregate expectation (`mean(m) < 3 s`): the function, its bound and the
+    /// group's runs, all that is needed to evaluate it again on the merged runs of shards
+    /// ([`crate::shard::merge`]). Then `run` names the group ([`crate::expect::group_name`]).
+    /// Left out for a per-run expectation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aggregate: Option<AggregateOver>,
     /// The expectation's position in the plan (0-based): results are ordered by it, then by run,
     /// and merging shards restores that order with it.
     #[serde(default)]
@@ -132,6 +140,18 @@ pub struct ExpectationResult {
     pub run: String,
     /// The expectation as written in the script.
     pub text: String,
+}
+
+/// An aggregate expectation's definition, as its result carries it (keys in alphabetical order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AggregateOver {
+    pub function: crate::Aggregate,
+    pub op: crate::CompareOp,
+    /// The group's runs in plan order (of this shard's slice, in a shard's file), whether or not
+    /// they ran to their end.
+    pub runs: Vec<String>,
+    /// The bound, in SI (a share from 0 to 1 for `fraction`).
+    pub value: f64,
 }
 
 /// A metric value: a JSON number when finite, else the string `"inf"`, `"-inf"` or `"nan"`.

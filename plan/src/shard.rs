@@ -9,12 +9,15 @@
 //!
 //! [`merge`] rebuilds the unsharded results from shard results: runs back in plan order (run `i`
 //! is the `i / N`-th run of shard `i % N`), expectations ordered by (expectation, run) as the
-//! runner writes them, `success` recomputed. It refuses shards of different plans (content hash),
+//! runner writes them, `success` recomputed. A per-run expectation's result is kept as its shard
+//! wrote it; an aggregate one (`mean(m) < 3 s`, [`crate::expect`]) is evaluated again on the
+//! merged runs, since the seeds of one group may be split over shards: each shard's result of it
+//! carries the definition (function, bound, its runs of the group), so merge needs no plan. It refuses shards of different plans (content hash),
 //! a missing or doubled shard, a shard with the wrong number of runs and a run present twice.
 
 use std::collections::BTreeMap;
 
-use crate::results::{Results, ShardInfo};
+use crate::results::{ExpectationResult, Results, RunResult, ShardInfo};
 
 /// `K/N`: the K-th (0-based) of N slices of the run list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -232,17 +235,44 @@ pub fn merge(files: Vec<(String, Results)>) -> Result<Results, MergeError> {
         runs.push(run);
     }
     let mut expectations = Vec::new();
+    // Aggregates by (expectation, group): each shard's result covers only its own runs of the
+    // group, so they are evaluated again on the group's runs from every shard.
+    let mut aggregates: BTreeMap<(usize, String), (ExpectationResult, Vec<String>)> =
+        BTreeMap::new();
     for (file, r) in by_index.values() {
         for e in &r.expectations {
-            let Some((_, i)) = owner.get(&e.run) else {
+            let names: Vec<&String> = match &e.aggregate {
+                Some(over) => over.runs.iter().collect(),
+                None => vec![&e.run],
+            };
+            if let Some(run) = names.iter().find(|n| !owner.contains_key(n.as_str())) {
                 return Err(MergeError::UnknownRun {
                     file: file.clone(),
                     expectation: e.expectation,
-                    run: e.run.clone(),
+                    run: run.to_string(),
                 });
-            };
-            expectations.push((e.expectation, *i, e.clone()));
+            }
+            match &e.aggregate {
+                None => expectations.push((e.expectation, owner[&e.run].1, e.clone())),
+                Some(over) => {
+                    let entry = aggregates
+                        .entry((e.expectation, e.run.clone()))
+                        .or_insert_with(|| (e.clone(), Vec::new()));
+                    entry.1.extend(over.runs.iter().cloned());
+                }
+            }
         }
+    }
+    for ((index, group), (first, mut names)) in aggregates {
+        names.sort_by_key(|n| owner[n].1);
+        names.dedup();
+        let members: Vec<&RunResult> = names.iter().map(|n| &runs[owner[n].1]).collect();
+        let mut over = first.aggregate.expect("an aggregate's result");
+        over.runs = names.clone();
+        let at = names.first().map_or(0, |n| owner[n].1);
+        let merged =
+            crate::expect::over_group(index, &first.metric, first.text, group, over, &members);
+        expectations.push((index, at, merged));
     }
     expectations.sort_by_key(|(e, i, _)| (*e, *i));
     let expectations: Vec<_> = expectations.into_iter().map(|(_, _, e)| e).collect();
@@ -323,6 +353,7 @@ mod tests {
             let x = r.metrics["m"].unwrap().0;
             expectations.push(ExpectationResult {
                 actual: Some(MetricValue(x)),
+                aggregate: None,
                 expectation: 0,
                 holds: x < 3.0,
                 metric: "m".into(),
@@ -332,6 +363,7 @@ mod tests {
         }
         expectations.push(ExpectationResult {
             actual: Some(MetricValue(1.0)),
+            aggregate: None,
             expectation: 1,
             holds: true,
             metric: "m".into(),
@@ -443,6 +475,48 @@ mod tests {
             ),
             "{text}"
         );
+    }
+
+    /// Two groups (A, B) of four seeds each, with a mean and a fraction expectation, evaluated
+    /// as the runner does on the whole run list and on each shard's slice.
+    #[test]
+    fn aggregates_are_evaluated_again_on_the_merged_runs_of_every_shard() {
+        use crate::{Aggregate, CompareOp, Expectation};
+        let mut runs = Vec::new();
+        for g in ["A", "B"] {
+            for s in 1..=4u64 {
+                let mut r = run(&format!("{g}#seed{s}"), s as f64);
+                r.labels.insert("seed".into(), s.to_string());
+                runs.push(r);
+            }
+        }
+        let defs: Vec<Expectation> = [(Aggregate::Mean, 2.6), (Aggregate::Fraction, 1.0)]
+            .into_iter()
+            .map(|(a, v)| Expectation {
+                metric: "m".into(),
+                op: CompareOp::Lt,
+                value: v,
+                runs: vec![],
+                text: String::new(),
+                aggregate: Some(a),
+            })
+            .collect();
+        let mut w = whole(0);
+        w.expectations = crate::expect::evaluate(&defs, &runs);
+        w.runs = runs;
+        w.success = false;
+        // Mean of 1..4 is 2.5 in both groups: it holds only over all four seeds (shard 0/2 alone
+        // has seeds 1 and 3, mean 2; shard 1/2 has 2 and 4, mean 3).
+        assert_eq!(w.expectations[0].actual, Some(MetricValue(2.5)));
+        let shards: Vec<_> = (0..2)
+            .map(|k| {
+                let (f, mut r) = slice(&w, k, 2);
+                r.expectations = crate::expect::evaluate(&defs, &r.runs);
+                (f, r)
+            })
+            .collect();
+        assert_ne!(shards[1].1.expectations[0].actual, Some(MetricValue(2.5)));
+        assert_eq!(merge(shards).unwrap(), w);
     }
 
     #[test]

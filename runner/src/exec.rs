@@ -3,8 +3,9 @@
 //!
 //! Scale-out (docs/cluster.md): [`ExecOptions::shard`] selects one deterministic slice of the run
 //! list (`dipc_plan::shard`); every finished run is appended to a journal beside the MCAP files
-//! (`<plan>.runs.jsonl`, one [`RunResult`] per line), so that [`ExecOptions::resume`] can skip the
-//! runs a killed shard had completed ([`crate::resume`] checks their MCAP files' summaries);
+//! (`<plan>.runs.jsonl`, one [`RunResult`] per line; removed again when no run was written to it),
+//! so that [`ExecOptions::resume`] can skip the runs a killed shard had completed
+//! ([`crate::resume`] checks their MCAP files' summaries);
 //! [`ExecOptions::isolate`] executes each run in a child process ([`crate::isolate`]), so a
 //! crashing or hanging FMU costs only its run.
 //!
@@ -226,6 +227,8 @@ pub struct ExpectationResult {
     pub metric: String,
     pub actual: Option<f64>,
     pub holds: bool,
+    /// An aggregate expectation's function, bound and group runs; then `run` names the group.
+    pub aggregate: Option<dipc_plan::results::AggregateOver>,
 }
 
 #[derive(Debug, Clone)]
@@ -260,6 +263,7 @@ impl PlanReport {
             .iter()
             .map(|e| ExpectationJson {
                 actual: e.actual.map(MetricValue),
+                aggregate: e.aggregate.clone(),
                 expectation: e.index,
                 holds: e.holds,
                 metric: e.metric.clone(),
@@ -665,6 +669,9 @@ pub fn execute_loaded(
     {
         return Err(results.into_iter().nth(pos).expect("found").unwrap_err());
     }
+    if let Some((path, file)) = journal {
+        remove_if_empty(&path, file);
+    }
     // Nothing ran when every run failed before its first FMI call (a plan that does not fit
     // its FMUs): that is an error before running. Otherwise a run that failed to set up or to
     // write its MCAP file is a failed run; the others keep their results.
@@ -713,6 +720,17 @@ pub(crate) fn failed_report(plan: &Plan, run: &Run, why: String) -> RunReport {
         mcap: None,
         trace: None,
         timing: RunTiming::default(),
+    }
+}
+
+/// A journal no run was written to (every run failed in setup, or the shard had none) tells a
+/// later `--resume` nothing: it is removed rather than left behind empty.
+fn remove_if_empty(path: &Path, file: Mutex<std::fs::File>) {
+    let file = file.into_inner().unwrap_or_else(|p| p.into_inner());
+    if file.metadata().is_ok_and(|m| m.len() == 0) {
+        drop(file);
+        // Nothing to report if it cannot be removed: an empty journal is harmless to resume.
+        let _ = std::fs::remove_file(path);
     }
 }
 
@@ -964,29 +982,21 @@ fn execute_run(
     })
 }
 
+/// The plan's expectations on the runs (`dipc_plan::expect`, the evaluation merge applies too).
 fn evaluate_expectations(plan: &Plan, runs: &[RunReport]) -> Vec<ExpectationResult> {
-    let mut out = Vec::new();
-    for (index, e) in plan.expectations.iter().enumerate() {
-        for r in runs {
-            if !e.runs.is_empty() && !e.runs.contains(&r.name) {
-                continue;
-            }
-            let actual = r.metric(&e.metric);
-            out.push(ExpectationResult {
-                index,
-                text: if e.text.is_empty() {
-                    format!("{} {} {}", e.metric, e.op.symbol(), e.value)
-                } else {
-                    e.text.clone()
-                },
-                run: r.name.clone(),
-                metric: e.metric.clone(),
-                actual,
-                holds: actual.is_some_and(|a| e.op.holds(a, e.value)),
-            });
-        }
-    }
-    out
+    let results: Vec<RunResult> = runs.iter().map(RunReport::result).collect();
+    dipc_plan::expect::evaluate(&plan.expectations, &results)
+        .into_iter()
+        .map(|e| ExpectationResult {
+            index: e.expectation,
+            text: e.text,
+            run: e.run,
+            metric: e.metric,
+            actual: e.actual.map(|a| a.0),
+            holds: e.holds,
+            aggregate: e.aggregate,
+        })
+        .collect()
 }
 
 #[cfg(test)]

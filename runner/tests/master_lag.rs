@@ -334,6 +334,7 @@ fn sweeps_run_in_parallel_and_merge_into_one_report_with_expectations() {
         value: 0.5,
         runs: vec![],
         text: "y_end > 0.5".into(),
+        aggregate: None,
     }];
     p.runs = [0.5, 1.0, 4.0]
         .iter()

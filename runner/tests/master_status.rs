@@ -29,6 +29,7 @@ fn status_plan(mode: i32, at: f64) -> Plan {
         value: 0.35,
         runs: vec![],
         text: String::new(),
+        aggregate: None,
     }];
     p
 }

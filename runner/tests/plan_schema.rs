@@ -341,6 +341,7 @@ fn full_plan() -> Plan {
             value: 1.0,
             runs: vec!["main".into()],
             text: "m0 < 1".into(),
+            aggregate: None,
         })
         .collect();
     p.runs[0].labels.insert("variant".into(), "LQR".into());
@@ -481,6 +482,7 @@ fn written_results() -> J {
         value: 0.5,
         runs: vec![],
         text: "y_end > 0.5".into(),
+        aggregate: None,
     }];
     let mut bad = p.runs[0].clone();
     bad.name = "bad".into();

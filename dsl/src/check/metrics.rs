@@ -357,6 +357,32 @@ impl Checker<'_, '_> {
         }
     }
 
+    /// The bound of an `expect`, in the metric's SI unit; for `fraction(...)` a share of the runs
+    /// from 0 to 1 (`0.9` or `90 %`).
+    fn expected_bound(&self, e: &super::PendingExpect, t: &Target, is_share: bool) -> R<f64> {
+        if !is_share {
+            return self.number(e.file, &e.value, t);
+        }
+        let share = Target {
+            dim: None,
+            factor: 1.0,
+            offset: 0.0,
+            label: "a share of the runs".into(),
+            unit: None,
+        };
+        let x = self.number(e.file, &e.value, &share)?;
+        if (0.0..=1.0).contains(&x) {
+            return Ok(x);
+        }
+        Err(vec![self
+            .err(
+                e.file,
+                e.value.span,
+                format!("a fraction of the runs is from 0 to 1, not {x}"),
+            )
+            .with_hint("write it as `0.9` or `90 %`")])
+    }
+
     /// The expectations, their runs selected, and the unit each metric is printed in (the unit
     /// of the first `expect` on it that writes one, else the metric's own unit).
     #[allow(clippy::type_complexity)]
@@ -369,32 +395,35 @@ impl Checker<'_, '_> {
         let mut errs = Vec::new();
         let mut written: BTreeMap<String, plan::DisplayUnit> = BTreeMap::new();
         for e in &low.expects {
-            let Some((m, t, ..)) = low.metrics.iter().find(|m| m.0.name == e.metric) else {
-                if low.failed_metrics.contains(&e.metric) {
+            let (aggregate, metric) = (e.aggregate, e.metric.as_str());
+            let Some((m, t, ..)) = low.metrics.iter().find(|m| m.0.name == metric) else {
+                if low.failed_metrics.contains(metric) {
                     // Its definition's error is reported; "unknown metric" would only repeat it.
                     continue;
                 }
                 let d = self.err(
                     e.file,
                     e.metric_span,
-                    format!("unknown metric `{}`", truncate(&e.metric, 40)),
+                    format!("unknown metric `{}`", truncate(metric, 40)),
                 );
                 let names = low.metrics.iter().map(|m| m.0.name.as_str());
-                errs.push(suggest(d, &e.metric, names, || {
+                errs.push(suggest(d, metric, names, || {
                     "define it with `metric NAME = settling_time(plant.theta1)`, or write the \
                      metric inline"
                         .into()
                 }));
                 continue;
             };
-            let value = match self.number(e.file, &e.value, t) {
+            let is_share = aggregate == Some(plan::Aggregate::Fraction);
+            let value = match self.expected_bound(e, t, is_share) {
                 Ok(v) => v,
                 Err(d) => {
                     errs.extend(d);
                     continue;
                 }
             };
-            if e.value.unit.is_some() && !written.contains_key(&m.name) {
+            // A share's `%` says nothing of the metric's own unit.
+            if !is_share && e.value.unit.is_some() && !written.contains_key(&m.name) {
                 if let Some(u) = self.display_unit(e.value.unit.as_ref(), t) {
                     written.insert(m.name.clone(), u);
                 }
@@ -418,6 +447,7 @@ impl Checker<'_, '_> {
                 value,
                 runs: names,
                 text: text.split_whitespace().collect::<Vec<_>>().join(" "),
+                aggregate,
             });
         }
         if !errs.is_empty() {

@@ -319,6 +319,8 @@ struct PendingExpect {
     span: Span,
     metric: String,
     metric_span: Span,
+    /// `expect mean(ts1) < …`: the function over each group of seeds; `None` for a per-run bound.
+    aggregate: Option<plan::Aggregate>,
     op: ast::CmpOp,
     value: ast::Quantity,
     runs: Vec<ast::RunSel>,

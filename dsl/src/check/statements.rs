@@ -438,8 +438,32 @@ impl Checker<'_, '_> {
                 value,
                 runs,
             } => {
-                let (metric, metric_span) = match subject {
-                    ExpectSubject::Metric(id) => (id.node.clone(), id.span),
+                let (metric, metric_span, aggregate) = match subject {
+                    ExpectSubject::Metric(id) => (id.node.clone(), id.span, None),
+                    ExpectSubject::Aggregate { function, metric } => (
+                        metric.node.clone(),
+                        metric.span,
+                        // The grammar admits only the functions `from_name` knows.
+                        plan::Aggregate::from_name(&function.node),
+                    ),
+                    ExpectSubject::Call(call)
+                        if plan::Aggregate::from_name(&call.name.node).is_some() =>
+                    {
+                        return Err(vec![self
+                            .err(
+                                f,
+                                call.span,
+                                format!(
+                                    "`{}(...)` takes the name of a metric, not a signal or options",
+                                    call.name.node
+                                ),
+                            )
+                            .with_hint(format!(
+                                "define it first, e.g. `metric ts1 = settling_time(plant.theta1)`, \
+                                 then write `expect {}(ts1) < ...`",
+                                call.name.node
+                            ))]);
+                    }
                     ExpectSubject::Call(call) => {
                         let signal = call
                             .args
@@ -458,7 +482,7 @@ impl Checker<'_, '_> {
                         }
                         let (m, t) = self.metric(f, name.clone(), call, sim)?;
                         low.metrics.push((m, t, f, call.span));
-                        (name, call.span)
+                        (name, call.span, None)
                     }
                 };
                 low.expects.push(PendingExpect {
@@ -466,6 +490,7 @@ impl Checker<'_, '_> {
                     span: s.stmt.span,
                     metric,
                     metric_span,
+                    aggregate,
                     op: op.node,
                     value: value.clone(),
                     runs: runs.clone(),
