@@ -1,6 +1,7 @@
 """Coupled experiments: our Python master on fmpy's FMU2Slave reproduces `dipc run` to 1e-9.
 
-For every example (`examples/paper_*.dipc`) and for small closed loops written here, the runner's
+For every example (every script under `examples/`, subfolders included) and for small closed
+loops written here, the runner's
 resolved plan (`dipc plan EXP --json`, stop time shortened to keep the suite quick) is run by both
 masters. Nothing is replayed: the noise is regenerated from the reference implementation in
 docs/stimuli.md (appendix) and every sample must equal what the runner applied to a few ulps, so a
@@ -75,9 +76,26 @@ def assert_samples_match(res, log, what: str) -> int:
     return count
 
 
+def first_fall(*logs: dict[str, np.ndarray]) -> int | None:
+    """The first logged index at which a link has fallen (|theta1| or |theta2| > pi/2) on any
+    side, or None. Past it a falling pendulum amplifies the few-ulp differences of the
+    regenerated noise (Python's libm against the `libm` crate) without bound, so trajectories
+    are compared up to there; the noise samples, which do not depend on the trajectory, are
+    compared whole."""
+    falls = []
+    for log in logs:
+        links = [np.abs(np.asarray(log[k])) for k in ("plant.theta1", "plant.theta2") if k in log]
+        if links:
+            fallen = np.flatnonzero(np.maximum.reduce(links) > math.pi / 2)
+            if fallen.size:
+                falls.append(int(fallen[0]))
+    return min(falls, default=None)
+
+
 def compare_plan(dipc, tmp_path, plan: dict, stop: float | None = SHORT_STOP,
                  max_runs: int | None = None):
-    """Run `plan` (every run of it) with dipc and with PlanMaster; assert every logged signal."""
+    """Run `plan` (every run of it) with dipc and with PlanMaster; assert every logged signal,
+    up to the first fall of either side (`first_fall`)."""
     plan = shorten(plan, stop if stop is not None else math.inf, max_runs)
     path = write_plan(tmp_path / f"{plan['name']}.plan.json", plan)
     out = tmp_path / "out"
@@ -104,6 +122,12 @@ def compare_plan(dipc, tmp_path, plan: dict, stop: float | None = SHORT_STOP,
             if "applied" in s.columns:
                 ours[f"applied {key}"] = res.applied[key][: len(s.t)]
                 theirs[f"applied {key}"] = s["applied"]
+        fall = first_fall(ours, theirs)
+        if fall is not None:
+            # At least the 0.1 s before the fall, else the comparison would say nothing.
+            assert fall >= 10, f"{plan['name']}/{run['name']}: fallen at logged point {fall}"
+            ours = {k: v[:fall] for k, v in ours.items()}
+            theirs = {k: v[:fall] for k, v in theirs.items()}
         report[run["name"]] = assert_close_signals(ours, theirs, ATOL,
                                                    f"{plan['name']}/{run['name']}")
     return report
@@ -202,21 +226,24 @@ def paper_examples():
     return sorted((ROOT / "examples").glob("paper_*.dipc"))
 
 
-def top_examples():
-    """The paper's experiments and the other top-level scripts (e.g. the HGO scan)."""
-    return sorted((ROOT / "examples").glob("*.dipc"))
+def all_examples():
+    """Every runnable script under examples/, in every subfolder (the paper's experiments, the
+    robustness study and its noise scripts, the feature tour, the cluster's Monte Carlo); not
+    examples/common/, which holds the fragments the others `include`."""
+    return sorted(p for p in (ROOT / "examples").rglob("*.dipc")
+                  if "common" not in p.relative_to(ROOT / "examples").parts)
 
 
-def feature_examples():
-    return sorted((ROOT / "examples" / "features").glob("*.dipc"))
+def test_the_examples_refereed_include_every_subfolder():
+    got = {p.relative_to(ROOT / "examples").as_posix() for p in all_examples()}
+    for want in ("paper_ideal.dipc", "robustness_roa_noisy.dipc", "cluster/mc40.dipc",
+                 "features/05_events.dipc", "robustness_noise/robustness_noise_snr10.dipc"):
+        assert want in got, (want, sorted(got))
+    assert not any(g.startswith("common/") for g in got)
 
 
 def test_paper_examples_exist():
     assert paper_examples(), "no examples/paper_*.dipc to validate"
-
-
-# Robustness scripts (docs/robustness.md) whose first runs are noisy and fall within 0.2 s.
-NOISY_FALLING = {"robustness_roa_noisy", "robustness_mismatch_noisy"}
 
 
 def example_stop(plan: dict) -> float:
@@ -230,12 +257,9 @@ def example_stop(plan: dict) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("example", top_examples() + feature_examples(),
-                         ids=lambda p: f"{p.parent.name}/{p.stem}")
+@pytest.mark.parametrize("example", all_examples(),
+                         ids=lambda p: p.relative_to(ROOT / "examples").with_suffix("").as_posix())
 def test_example_matches_python_master(example, dipc, tmp_path):
-    if example.stem in NOISY_FALLING:
-        pytest.skip("its first runs fall under noise: a falling pendulum amplifies the few-ulp "
-                    "differences of the regenerated noise; paper_realistic compares this loop")
     plan = dipc.plan(example)
     report = compare_plan(dipc, tmp_path, plan, stop=example_stop(plan), max_runs=3)
     (tmp_path / "report.json").write_text(json.dumps(report, indent=1))

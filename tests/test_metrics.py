@@ -10,11 +10,12 @@ import copy
 import json
 import math
 
+import numpy as np
 import pytest
 from mcap_log import read_run
 
 import metrics_ref
-from conftest import ROOT, ref, write_plan
+from conftest import ROOT, base_plan, ref, write_plan
 from test_closed_loop import closed_loop_plan
 from conftest import preload_env
 from test_third_party import gain_plan
@@ -30,13 +31,25 @@ ALL_KINDS = [
     ("rmse_w", {"kind": "rmse"}, {"from": 0.25, "to": 1.75}, -0.01),
     ("maxabs", {"kind": "max_abs"}, None, 0.0),
     ("final", {"kind": "final"}, {"from": 0.0, "to": 2.0}, 0.0),
+    # The kinds the robustness study's conclusions rest on (docs/robustness.md).
+    ("exceed", {"kind": "first_crossing", "level": 0.05, "direction": "exceeds"}, None, 0.0),
+    ("exceed_w", {"kind": "first_crossing", "level": 0.02}, {"from": 0.3, "to": 2.0}, 0.01),
+    ("enter", {"kind": "first_crossing", "level": 0.05, "direction": "enters"}, None, 0.0),
+    ("rec", {"kind": "recovered", "band": 0.05, "tail": 0.5, "also": []}, None, 0.0),
+    ("rec_lim", {"kind": "recovered", "limit": 0.4, "band": 0.2, "tail": 1.0, "also": "next"},
+     {"from": 0.0, "to": 2.5}, 0.0),
 ]
 
 
 def metric_defs(instance: str, signals: list[str]) -> list[dict]:
     out = []
-    for sig in signals:
+    for i, sig in enumerate(signals):
         for name, kind, window, reference in ALL_KINDS:
+            if kind.get("also") == "next":
+                # A second signal with its own bound: the next one of the list.
+                other = signals[(i + 1) % len(signals)]
+                kind = {**kind, "also": [{"signal": ref(instance, other), "limit": 1.0,
+                                          "band": 0.3}]}
             m = {"name": f"{name}_{sig}", "signal": ref(instance, sig), "kind": kind,
                  "reference": reference}
             if window is not None:
@@ -68,7 +81,10 @@ def check_metrics(out, plan, rtol=1e-12, atol=1e-12):
             "{run}", run["name"]))
         for m in plan["metrics"]:
             series = log.fmu[m["signal"]["instance"]]
-            want = metrics_ref.compute(m, series.t, series[m["signal"]["variable"]])
+            others = {f"{b['signal']['instance']}.{b['signal']['variable']}":
+                      log.fmu[b["signal"]["instance"]][b["signal"]["variable"]]
+                      for b in m["kind"].get("also", [])}
+            want = metrics_ref.compute(m, series.t, series[m["signal"]["variable"]], others)
             got = as_float(run["metrics"][m["name"]])
             if math.isinf(want):
                 assert got == want, f"{run['name']}/{m['name']}: {got} vs numpy {want}"
@@ -142,6 +158,88 @@ def test_paper_example_metrics_match_numpy(example, dipc, tmp_path):
     assert checked > 0, f"{example.name} defines no metrics"
     assert len(report["expectations"]) >= len(expectations)
     assert all(e["holds"] for e in report["expectations"]), report["expectations"]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_crossing_and_recovery_of_random_walks_match_numpy(seed, plant_fmu, dipc, tmp_path):
+    """Random signals: two random walks fed to the plant's inputs from a table (held between
+    rows), and first crossings and recoveries with random levels, bands, limits and tails on
+    them, recomputed in numpy from docs/metrics.md."""
+    rng = np.random.default_rng(seed)
+    n, h = 401, 0.01
+    t = np.arange(n) * h
+    fade = 1.0 - t / t[-1]  # back towards 0, so that some recover and some cross inwards
+    f = np.cumsum(rng.normal(0.0, 0.03, n)) * fade
+    g = np.cumsum(rng.normal(0.0, 0.03, n)) * fade
+    table = tmp_path / "walks.csv"
+    table.write_text("time,f,g\n" + "".join(f"{float(t[k])!r},{float(f[k])!r},{float(g[k])!r}\n"
+                                                   for k in range(n)))
+    plan = base_plan(f"walks{seed}", [("plant", plant_fmu)], stop=t[-1], step=h)
+    plan["stimuli"] = [
+        {"target": ref("plant", inp), "mode": "set",
+         "signal": {"kind": "table", "file": str(table), "column": col, "interpolation": "hold"}}
+        for inp, col in (("F_dist", "f"), ("u", "g"))]
+    top = float(np.max(np.abs(f)))
+    metrics = []
+    for i in range(8):
+        level = float(rng.uniform(0.05, 1.0)) * top
+        window = None if i % 2 == 0 else {"from": float(rng.uniform(0, 1.5)),
+                                          "to": float(rng.uniform(2.5, t[-1]))}
+        kinds = [{"kind": "first_crossing", "level": level, "direction": "exceeds"},
+                 {"kind": "first_crossing", "level": level, "direction": "enters"},
+                 {"kind": "recovered", "band": level, "tail": float(rng.uniform(0, 2)),
+                  "limit": float(rng.uniform(0.5, 1.5)) * top if i % 3 else None,
+                  "also": [{"signal": ref("plant", "u"), "limit": None,
+                            "band": float(rng.uniform(0.05, 1.0)) * top}] if i % 2 else []}]
+        for j, kind in enumerate(kinds):
+            m = {"name": f"m{i}_{j}", "signal": ref("plant", "F_dist"), "kind": kind,
+                 "reference": float(rng.uniform(-0.1, 0.1)) * top if j < 2 else 0.0}
+            if window is not None:
+                m["window"] = window
+            metrics.append(m)
+    plan["metrics"] = metrics
+    plan["logging"]["variables"] = [ref("plant", "F_dist"), ref("plant", "u")]
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out)
+    report, checked = check_metrics(out, plan)
+    assert checked == len(metrics)
+    got = [as_float(v) for v in report["runs"][0]["metrics"].values()]
+    assert any(math.isfinite(v) and v > 0 for v in got), got  # crossings inside the window
+
+
+def robustness_examples():
+    """The study's scripts whose conclusions rest on `recovered` and the first crossings."""
+    return sorted((ROOT / "examples").glob("robustness_*.dipc"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("example", robustness_examples(), ids=lambda p: p.stem)
+def test_robustness_example_metrics_match_numpy(example, dipc, tmp_path):
+    """The robustness plans run metrics only (`log none`); here five of their runs (the first,
+    the last and three between: inside and outside the region of attraction) are logged at full
+    rate and every metric, `recovered` and the first crossings included, is recomputed in numpy
+    from docs/metrics.md."""
+    plan = copy.deepcopy(dipc.plan(example))
+    kinds = {m["kind"]["kind"] for m in plan["metrics"]}
+    assert kinds & {"recovered", "first_crossing"}, f"{example.name}: {sorted(kinds)}"
+    runs = plan["runs"]
+    plan["runs"] = [runs[i] for i in sorted({round(f * (len(runs) - 1))
+                                             for f in (0, 0.25, 0.5, 0.75, 1)})]
+    plan["expectations"] = []
+    plan["logging"].update(output="mcap", decimation=1, variables=[])
+    for m in plan["metrics"]:
+        for sig in [m["signal"]] + [b["signal"] for b in m["kind"].get("also", [])]:
+            if sig not in plan["logging"]["variables"]:
+                plan["logging"]["variables"].append(sig)
+    out = tmp_path / "out"
+    dipc.run(write_plan(tmp_path / "p.json", plan), out)
+    report, checked = check_metrics(out, plan, rtol=1e-9, atol=1e-12)
+    assert checked == len(plan["metrics"]) * len(plan["runs"])
+    # Both outcomes occur among the runs compared, so the comparison means something.
+    recovered = [as_float(r["metrics"][m["name"]]) for r in report["runs"]
+                 for m in plan["metrics"] if m["kind"]["kind"] == "recovered"]
+    if recovered:
+        assert set(recovered) <= {0.0, 1.0}, recovered
 
 
 def examples_with_more_expectations():

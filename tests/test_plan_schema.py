@@ -9,7 +9,7 @@ import jsonschema
 import pytest
 
 from conftest import ROOT, base_plan, ref, write_plan
-from test_closed_loop import closed_loop_plan, feature_examples, top_examples
+from test_closed_loop import all_examples, closed_loop_plan
 from test_single_fmu import controller_plan, plant_plan
 
 SCHEMA = json.loads((ROOT / "schemas" / "plan.schema.json").read_text())
@@ -21,7 +21,7 @@ def validator():
     return cls(SCHEMA)
 
 
-@pytest.mark.parametrize("example", top_examples() + feature_examples(),
+@pytest.mark.parametrize("example", all_examples(),
                          ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_resolved_plan_of_each_example_satisfies_the_schema(example, dipc):
     errors = sorted(validator().iter_errors(dipc.plan(example)), key=str)

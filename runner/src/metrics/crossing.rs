@@ -15,6 +15,9 @@ pub struct CrossingAccumulator {
     previous: Option<(f64, f64)>,
     /// The time of the crossing, once found.
     found: Option<f64>,
+    /// The first window sample was already on the far side: the metric is 0, even when a window
+    /// that starts between communication points has its first sample after its start.
+    already: bool,
 }
 
 impl CrossingAccumulator {
@@ -25,6 +28,7 @@ impl CrossingAccumulator {
             direction,
             previous: None,
             found: None,
+            already: false,
         }
     }
 
@@ -43,7 +47,10 @@ impl CrossingAccumulator {
         let e = y - self.reference;
         if self.beyond(e) {
             let at = match self.previous {
-                None => t,
+                None => {
+                    self.already = true;
+                    t
+                }
                 Some((t0, e0)) => {
                     // The chord from (t0, e0) to (t, e) meets the edge on the outer sample's side.
                     let outer = match self.direction {
@@ -62,6 +69,9 @@ impl CrossingAccumulator {
 
     /// Seconds from the window start `from` to the crossing; `+∞` if there was none.
     pub fn time_from(&self, from: f64) -> f64 {
+        if self.already {
+            return 0.0;
+        }
         self.found.map_or(f64::INFINITY, |at| (at - from).max(0.0))
     }
 }
@@ -146,6 +156,15 @@ mod tests {
         assert_eq!(compute(&ex, &t, &big).unwrap(), 0.0);
         assert_eq!(compute(&en, &t, &big).unwrap(), f64::INFINITY);
         assert_eq!(compute(&en, &t, &small).unwrap(), 0.0);
+        // A window that starts between two points: its first sample (0.3 s) is 0.05 s after
+        // its start, and already beyond: 0 as docs/metrics.md defines, not 0.05 (found by the
+        // numpy referee of tests/test_metrics.py on random walks).
+        let mut ex_w = ex.clone();
+        ex_w.window = Some(dipc_plan::Window {
+            from: 0.25,
+            to: 5.0,
+        });
+        assert_eq!(compute(&ex_w, &t, &big).unwrap(), 0.0);
     }
 
     #[test]
