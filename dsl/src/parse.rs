@@ -239,7 +239,10 @@ fn syntax_error(
     );
     if unclosed {
         d = d.with_hint("strings end on the line they start: add the closing `\"`");
-    } else if let Some(h) = quote_hint(&file.text, abs).or_else(|| syntax_hint(rest, &words)) {
+    } else if let Some(h) = quote_hint(&file.text, abs)
+        .or_else(|| syntax_hint(rest, &words))
+        .or_else(|| block_hint(&file.text[..abs.min(file.text.len())], rest))
+    {
         d = d.with_hint(h);
     }
     d
@@ -437,6 +440,34 @@ fn syntax_hint(rest: &str, words: &[String]) -> Option<String> {
     }
     if words.iter().any(|w| w.starts_with("`instance.variable`")) {
         return Some("variables are named `instance.variable`, e.g. `plant.theta1`".into());
+    }
+    None
+}
+
+/// Hints that need what came before the error (`before`, the text up to it): a range written
+/// with `to` in a `sweep`/`repeat`, a statement other than `set` inside a `variant { … }`.
+fn block_hint(before: &str, rest: &str) -> Option<String> {
+    let word = rest
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .next()
+        .unwrap_or("");
+    let line = before.rsplit('\n').next().unwrap_or("").trim_start();
+    if word == "to" && (line.starts_with("sweep") || line.starts_with("repeat")) {
+        return Some(
+            "ranges are written `A .. B`: `sweep plant.theta1_start in 1 deg .. 10 deg step 1 deg`"
+                .into(),
+        );
+    }
+    // Inside an open `variant … {` block (no `}` since its `{`)?
+    let open = before.rfind("variant").filter(|&v| {
+        let block = &before[v..];
+        block.contains('{') && !block.contains('}')
+    });
+    if open.is_some() && is_statement_kw(&format!("`{word}`")) && word != "set" {
+        return Some(format!(
+            "only `set` statements go inside a `variant {{ … }}`: put `{word}` on its own line \
+             outside the block"
+        ));
     }
     None
 }

@@ -67,3 +67,49 @@ fn a_default_experiment_without_a_step_says_the_step_is_missing() {
     );
     assert!(hint(&d).contains("simulate to 5 s step"), "{d}");
 }
+
+#[test]
+fn a_range_written_with_to_says_to_use_dots() {
+    let d = errors("sweep plant.theta1_start in 1 deg to 10 deg step 1 deg\nsimulate to 1 s\n");
+    assert!(first(&d).ends_with("found `to`"), "{d}");
+    assert!(hint(&d).contains("ranges are written `A .. B`"), "{d}");
+}
+
+#[test]
+fn a_statement_other_than_set_in_a_variant_says_only_set_goes_there() {
+    let d = errors("variant A { set ctrl.law = LQR\n  simulate to 1 s }\nsimulate to 1 s\n");
+    assert!(first(&d).ends_with("found `simulate`"), "{d}");
+    assert!(
+        hint(&d).contains("only `set` statements go inside a `variant { … }`"),
+        "{d}"
+    );
+}
+
+#[test]
+fn an_unknown_unit_is_suggested_in_the_dimension_the_value_needs() {
+    // `kn` is one edit from both `km` and `kN`: a force takes `kN`.
+    let d = errors("stimulus plant.F_dist = step(time 1 s, after 2 kn)\nsimulate to 1 s\n");
+    assert!(first(&d).ends_with("unknown unit `kn`"), "{d}");
+    assert_eq!(hint(&d), "did you mean `kN`?", "{d}");
+}
+
+#[test]
+fn an_include_of_a_missing_file_suggests_the_nearest_script() {
+    let d = dipc_dsl::compile_str(
+        "t.dipc",
+        "include \"comon/fmus.dipc\"\nsimulate to 1 s\n",
+        &examples(),
+        &options(),
+    )
+    .unwrap_err();
+    let inc = d
+        .items
+        .iter()
+        .find(|i| i.message.contains("cannot include"))
+        .unwrap_or_else(|| panic!("{d}"));
+    assert_eq!(
+        inc.hint.as_deref(),
+        Some("did you mean `common/fmus.dipc`?"),
+        "{d}"
+    );
+}

@@ -218,11 +218,16 @@ impl<'o, 'a> Checker<'o, 'a> {
                         stack.pop();
                     }
                     Err(msg) => {
-                        let d = self.err(
+                        let mut d = self.err(
                             idx,
                             path.span,
                             format!("cannot include `{}`: {msg}", full.display()),
                         );
+                        if !full.exists() {
+                            if let Some(near) = Self::nearest_script(&dir, &path.node) {
+                                d = d.with_hint(format!("did you mean `{near}`?"));
+                            }
+                        }
                         self.diags.push(d);
                     }
                 }
@@ -230,6 +235,28 @@ impl<'o, 'a> Checker<'o, 'a> {
             }
             out.push(Located { file: idx, stmt });
         }
+    }
+
+    /// The `.dipc` file under `dir` (two levels deep at most) whose path relative to it is nearest to
+    /// `written` (`did_you_mean`), for an `include` of a file that does not exist.
+    fn nearest_script(dir: &Path, written: &str) -> Option<String> {
+        fn walk(dir: &Path, rel: &Path, depth: usize, out: &mut Vec<String>) {
+            let Ok(entries) = std::fs::read_dir(dir) else {
+                return;
+            };
+            for e in entries.filter_map(Result::ok) {
+                let (path, rel) = (e.path(), rel.join(e.file_name()));
+                if path.is_dir() && depth > 0 {
+                    walk(&path, &rel, depth - 1, out);
+                } else if path.extension().is_some_and(|x| x == "dipc") {
+                    out.push(rel.to_string_lossy().replace('\\', "/"));
+                }
+            }
+        }
+        let mut found = Vec::new();
+        walk(dir, Path::new(""), 2, &mut found);
+        found.sort();
+        did_you_mean(written, found.iter().map(String::as_str)).map(str::to_string)
     }
 
     /// The main file's statements with its includes spliced in (the include stack starts at the

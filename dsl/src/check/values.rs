@@ -7,7 +7,7 @@ use super::{
 };
 use crate::ast::{self, AssignOp, CallArg, Spanned, Value};
 use crate::diag::truncate;
-use crate::units::{self, DIMENSIONLESS};
+use crate::units::{self, Dim, DIMENSIONLESS};
 use dipc_plan as plan;
 use dipc_plan::binding::{self, type_phrase};
 use fmi2_md::BaseType;
@@ -83,7 +83,7 @@ impl Checker<'_, '_> {
         u: &ast::Ident,
         t: &Target,
     ) -> R<&'static units::UnitDef> {
-        let def = self.unit(file, u)?;
+        let def = self.unit_needing(file, u, t.dim.or(Some(DIMENSIONLESS)))?;
         if def.name == "dB" {
             return Err(vec![self
                 .err(file, u.span, "`dB` is only used for `snr`")
@@ -109,7 +109,14 @@ impl Checker<'_, '_> {
         }
     }
 
-    pub(super) fn unit(&self, file: usize, u: &ast::Ident) -> R<&'static units::UnitDef> {
+    /// The unit `u` (known) for a value that needs dimension `want`: an unknown unit gets a
+    /// suggestion of that dimension when there is one (`kn` for a force: `kN`, not `km`).
+    fn unit_needing(
+        &self,
+        file: usize,
+        u: &ast::Ident,
+        want: Option<Dim>,
+    ) -> R<&'static units::UnitDef> {
         if let Some(def) = units::lookup(&u.node) {
             return Ok(def);
         }
@@ -118,10 +125,17 @@ impl Checker<'_, '_> {
             u.span,
             format!("unknown unit `{}`", truncate(&u.node, 40)),
         );
-        let names = units::UNITS.iter().map(|u| u.name);
-        Err(vec![suggest(d, &u.node, names.clone(), || {
-            format!("known units: {}", names.collect::<Vec<_>>().join(" "))
-        })])
+        Err(vec![match unit_suggestion(&u.node, want) {
+            Some(name) => d.with_hint(format!("did you mean `{name}`?")),
+            None => d.with_hint(format!(
+                "known units: {}",
+                units::UNITS
+                    .iter()
+                    .map(|u| u.name)
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )),
+        }])
     }
 
     pub(super) fn integer(&self, file: usize, q: &ast::Quantity, what: &str) -> R<i64> {
@@ -384,5 +398,37 @@ impl Checker<'_, '_> {
     pub(super) fn seed(&self, file: usize, q: &ast::Quantity) -> R<u64> {
         let i = self.integer(file, q, "a seed")?;
         u64::try_from(i).map_err(|_| vec![self.err(file, q.span, "a seed is not negative")])
+    }
+}
+
+/// The unit meant by an unknown `name`: one that differs only in letter case (`kn` → `kN`), else
+/// the nearest name (`did_you_mean`); among the units of dimension `want` first, when it is known.
+fn unit_suggestion(name: &str, want: Option<Dim>) -> Option<&'static str> {
+    let of_dim: Vec<&'static str> = units::UNITS
+        .iter()
+        .filter(|u| want.is_none_or(|d| u.dim == d))
+        .map(|u| u.name)
+        .collect();
+    let all: Vec<&'static str> = units::UNITS.iter().map(|u| u.name).collect();
+    [of_dim, all].into_iter().find_map(|names| {
+        let same_letters = names.iter().find(|n| n.eq_ignore_ascii_case(name)).copied();
+        same_letters.or_else(|| crate::diag::did_you_mean(name, names.iter().copied()))
+    })
+}
+
+#[cfg(test)]
+mod unit_suggestion_tests {
+    use super::*;
+
+    #[test]
+    fn an_unknown_unit_is_matched_in_the_dimension_the_value_needs() {
+        let force = units::lookup("N").unwrap().dim;
+        let length = units::lookup("m").unwrap().dim;
+        // Today's suggestion for `kn` was `km` (one edit away, like `kN`).
+        assert_eq!(unit_suggestion("kn", Some(force)), Some("kN"));
+        assert_eq!(unit_suggestion("kn", None), Some("kN"), "letter case first");
+        assert_eq!(unit_suggestion("kmx", Some(length)), Some("km"));
+        // Nothing of the dimension is near: the nearest of all units.
+        assert_eq!(unit_suggestion("degr", Some(force)), Some("deg"));
     }
 }
