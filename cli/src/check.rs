@@ -16,7 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use dipc_dsl::ast::{BlockItem, Stmt, VarPath};
 use dipc_dsl::Statements;
 use dipc_plan::Plan;
@@ -26,7 +26,13 @@ use fmi2_import::Fmu;
 /// The problems found, each as `file:line:col: error: …` (or `file: error: …`); empty = ok.
 pub fn check(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> Result<Vec<String>> {
     for run in &plan.runs {
-        master::check_run(plan, run, fmus).with_context(|| format!("run `{}`", run.name))?;
+        if let Err(e) = master::check_run(plan, run, fmus) {
+            // A bad table cell: said once, at the script's `stimulus` line and the cell.
+            if let Some(located) = table_error_at_stimulus(plan, &e) {
+                return Ok(vec![located]);
+            }
+            return Err(anyhow::Error::new(e).context(format!("run `{}`", run.name)));
+        }
     }
     // One communication step is enough to meet every FMU's step rules: the run's first, which
     // is the whole span when that is shorter than one step.
@@ -44,13 +50,53 @@ pub fn check(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> Result<Vec<String>> {
         if !seen.insert(format!("{:?}", run.overrides)) {
             continue;
         }
-        let r = master::simulate(&first_step, run, &ctx)
-            .with_context(|| format!("run `{}`", run.name))?;
+        let r = match master::simulate(&first_step, run, &ctx) {
+            Ok(r) => r,
+            // A bad table cell: said once, at the script's `stimulus` line and the cell.
+            Err(e) => match table_error_at_stimulus(plan, &e) {
+                Some(located) => return Ok(vec![located]),
+                None => return Err(anyhow::Error::new(e).context(format!("run `{}`", run.name))),
+            },
+        };
         if let Some(f) = r.failure {
             problems.push(locate(plan, &run.name, run.labels.get("variant"), &f));
         }
     }
     Ok(problems)
+}
+
+/// A run that cannot be set up because of a `table` stimulus's file (a bad cell, a missing
+/// column) as one diagnostic line at the script's `stimulus` statement that reads that file,
+/// with the file's own `file:line:column`: `e.dipc:2:1: error: stimulus `plant.F_dist`: the table
+/// `bad.csv:3:2`: the value `abc` is not a finite number`. `None` for any other error, or when
+/// the script cannot be read again.
+pub fn table_error_at_stimulus(plan: &Plan, e: &master::SetupError) -> Option<String> {
+    let master::SetupError::Stimulus(dipc_runner::stimuli::StimulusError::Table { place, message }) =
+        e
+    else {
+        return None;
+    };
+    let src = plan.source.as_ref()?;
+    let stmts = dipc_dsl::statements(Path::new(&src.path)).ok()?;
+    // `place` is `file`, `file:line` or `file:line:column`; the statement names the file as
+    // written (relative to its script), so they are matched by file name.
+    let table_file = Path::new(place.split(':').next().unwrap_or(place)).file_name()?;
+    stmts.items.iter().find_map(|(file, s)| {
+        let Stmt::Stimulus { target, signal, .. } = &s.node else {
+            return None;
+        };
+        let reads_it = signal.args.iter().any(|a| {
+            matches!(a, dipc_dsl::ast::CallArg::Str(f)
+                if Path::new(&f.node).file_name() == Some(table_file))
+        });
+        reads_it.then(|| {
+            let (f, line, col) = stmts.place(*file, s.span);
+            format!(
+                "{f}:{line}:{col}: error: stimulus `{}.{}`: the table `{place}`: {message}",
+                target.instance.node, target.variable.node
+            )
+        })
+    })
 }
 
 fn event_times(e: &dipc_plan::Event) -> Vec<f64> {

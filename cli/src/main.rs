@@ -583,7 +583,8 @@ fn run(
     // `log none` with --csv: said before the runs start, not after; the runs still go ahead, as
     // their metrics are what such a plan is for (tests/test_simulate.py holds this choice).
     let csv = csv && !csv_of_nothing(&plan, exp);
-    let (code, report) = run_prepared(&plan, &fmus, out, quiet, csv, isolated, opts)?;
+    let (code, report) = run_prepared(&plan, &fmus, out, quiet, csv, isolated, opts)
+        .map_err(|e| at_the_script_line(&plan, e))?;
     if interrupted(&report) {
         eprintln!(
             "interrupted: {}; `{}` runs the rest",
@@ -593,6 +594,17 @@ fn run(
         return Ok(std::process::ExitCode::from(130));
     }
     Ok(code)
+}
+
+/// Every run failed in its setup because of a table's cell: said once, at the script's
+/// `stimulus` line and the cell (`check::table_error_at_stimulus`); other errors as they are.
+fn at_the_script_line(plan: &dipc_plan::Plan, e: anyhow::Error) -> anyhow::Error {
+    if let Some(dipc_runner::exec::ExecError::Setup { source, .. }) = e.downcast_ref() {
+        if let Some(located) = check::table_error_at_stimulus(plan, source) {
+            return Diagnosed(located).into();
+        }
+    }
+    e
 }
 
 /// A plan that logs nothing (`log none`) has nothing for --csv to export: say so (a note).

@@ -177,3 +177,34 @@ fn dipc_check_reports_a_refused_parameter_in_an_included_file_at_its_line_there(
         "{err}"
     );
 }
+
+#[test]
+fn a_bad_table_cell_is_said_once_at_its_stimulus_line_by_check_and_run() {
+    let fmus = plant_fmu().parent().unwrap().to_path_buf();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("wind.csv"), "time,F\n0,1\n0.5,abc\n1,2\n").unwrap();
+    let script = format!(
+        "{LOOP}stimulus plant.F_dist = table(\"wind.csv\", column F)\n\
+         variant A {{ set plant.theta1_start = 1 deg }}\n\
+         variant B {{ set plant.theta1_start = 2 deg }}\nsimulate to 1 s step 1 ms\n"
+    );
+    let want = "exp.dipc:6:1: error: stimulus `plant.F_dist`: the table `";
+    let cell = "wind.csv:3:2`: the value `abc` is not a finite number";
+    let out = check_in(dir.path(), &script, fmus.as_os_str());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.matches(want).count(), 1, "said once: {err}");
+    assert!(err.contains(cell), "{err}");
+    // `dipc run`: the same place, once (not once per run), and no empty journal left behind.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dipc"))
+        .current_dir(dir.path())
+        .args(["run", "exp.dipc", "--out", "o", "--quiet", "--fmu-path"])
+        .arg(fmus.as_os_str())
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.matches(want).count(), 1, "said once: {err}");
+    assert!(err.contains(cell), "{err}");
+    assert!(!dir.path().join("o/exp.runs.jsonl").exists(), "{err}");
+}
