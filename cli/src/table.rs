@@ -28,6 +28,8 @@ pub fn run_table(plan: &Plan, report: &PlanReport) -> String {
         for m in &report.metric_names {
             row.push(match r.metrics.iter().find(|(n, _)| n == m) {
                 Some((_, Ok(v))) => value_text(units, m, *v),
+                // Not computed because the run did not end: say how it ended, not "error".
+                Some((_, Err(_))) if !r.status.ran_to_its_end() => r.status.label().to_string(),
                 Some((_, Err(_))) => "error".into(),
                 None => "-".into(),
             });
@@ -321,6 +323,21 @@ mod tests {
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines[0], "run  status  po [deg]     ts");
         assert_eq!(lines[2], "A    ok        5.1509  error");
+    }
+
+    #[test]
+    fn an_interrupted_run_says_interrupted_in_its_metric_cells() {
+        let mut stopped = run("B", None, RunStatus::Interrupted, 0.0);
+        stopped.metrics = vec![
+            ("po".into(), Err("run interrupted".into())),
+            ("ts".into(), Err("run interrupted".into())),
+        ];
+        let t = run_table(&plan_with_units(), &report(vec![stopped], vec![]));
+        let row = t.lines().nth(2).unwrap();
+        assert_eq!(
+            row.split_whitespace().collect::<Vec<_>>(),
+            ["B", "interrupted", "interrupted", "interrupted"]
+        );
     }
 
     #[test]
