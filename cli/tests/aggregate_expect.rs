@@ -5,18 +5,10 @@
 //! whose every run fails in setup leaves no empty run journal behind.
 //! Needs the packaged FMUs (`cargo xtask fmu`).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod support;
+use support::*;
 
-fn fmu_dir() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu");
-    assert!(
-        p.join("DipcPlant.fmu").is_file(),
-        "{}/DipcPlant.fmu is missing: run `cargo xtask fmu` first",
-        p.display()
-    );
-    p.canonicalize().unwrap()
-}
+use std::path::{Path, PathBuf};
 
 fn header() -> String {
     let p = fmu_dir();
@@ -43,26 +35,6 @@ fn seeds_script(dir: &Path) -> PathBuf {
     let path = dir.join("agg.dipc");
     std::fs::write(&path, text).unwrap();
     path
-}
-
-fn dipc(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dipc"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 #[test]

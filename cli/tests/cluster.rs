@@ -4,20 +4,13 @@
 //! `--reuse` (instances reset between a sweep's runs) against fresh instances.
 //! Needs the packaged FMUs (`cargo xtask fmu`) and a C compiler (`$CC`, default `cc`).
 
+mod support;
+use support::*;
+
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn fmu_dir() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu");
-    assert!(
-        p.join("DipcPlant.fmu").is_file(),
-        "{}/DipcPlant.fmu is missing: run `cargo xtask fmu` first",
-        p.display()
-    );
-    p.canonicalize().unwrap()
-}
 
 /// A Monte Carlo script of `seeds` noise seeds, `stop` seconds each, in `dir`.
 fn mc_script(dir: &Path, seeds: u32, stop: f64, noise_seed: u32) -> PathBuf {
@@ -35,22 +28,6 @@ fn mc_script(dir: &Path, seeds: u32, stop: f64, noise_seed: u32) -> PathBuf {
     let path = dir.join(format!("mc{noise_seed}.dipc"));
     std::fs::write(&path, text).unwrap();
     path
-}
-
-fn dipc(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dipc"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 /// `dipc run` of an `mc_script` plan ran every run to its end, and its exit code is the one its

@@ -4,34 +4,10 @@
 //! that plan and run; a copied results directory reads its own files, never the original's.
 //! Needs the packaged FMUs (`cargo xtask fmu`).
 
+mod support;
+use support::*;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn fmu_dir() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu");
-    assert!(
-        p.join("DipcPlant.fmu").is_file(),
-        "{}/DipcPlant.fmu is missing: run `cargo xtask fmu` first",
-        p.display()
-    );
-    p.canonicalize().unwrap()
-}
-
-fn dipc(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dipc"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// A one-run closed loop starting at `theta1` degrees, with an optional `log to` file.
 fn script(dir: &Path, name: &str, theta1_deg: f64, log_to: Option<&str>) -> PathBuf {
