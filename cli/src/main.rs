@@ -629,6 +629,19 @@ fn jobs_or_note(jobs: Option<usize>) -> usize {
     jobs.unwrap_or(0)
 }
 
+/// `6 of 8 instances were an earlier run's, reset (--reuse)`: how much `--reuse` saved, so a
+/// user (and the CLI test) can see the policy took effect; nothing when no instance was reused.
+fn reuse_line(plan: &dipc_plan::Plan, report: &dipc_runner::exec::PlanReport) -> Option<String> {
+    let reused: usize = report.runs.iter().map(|r| r.timing.instances_reused).sum();
+    let executed = report.runs.iter().filter(|r| r.timing.total_s() > 0.0).count();
+    (reused > 0).then(|| {
+        format!(
+            "{reused} of {} instances were an earlier run's, reset (--reuse)",
+            executed * plan.instances.len()
+        )
+    })
+}
+
 /// Some run was stopped by Ctrl-C (or never started because of it).
 fn interrupted(report: &dipc_runner::exec::PlanReport) -> bool {
     report
@@ -878,6 +891,9 @@ fn run_prepared(
             );
         } else if report.resumed > 0 {
             println!("{} run(s) resumed from earlier results", report.resumed);
+        }
+        if let Some(line) = reuse_line(plan, &report) {
+            println!("{line}");
         }
         println!(
             "wrote {} and {} MCAP file(s) in {}",

@@ -544,9 +544,13 @@ fn reusing_instances_between_runs_gives_the_same_files_byte_for_byte_as_fresh_on
         let cwd = dir.path().join(policy);
         std::fs::create_dir_all(&cwd).unwrap();
         let out = cwd.join("out");
-        let args = ["run", script, "--out", "out", "--quiet", "--jobs", "1"];
+        let args = ["run", script, "--out", "out", "--jobs", "1"];
         let o = dipc(&cwd, &[&args[..], &["--reuse", policy]].concat());
         assert_eq!(o.status.code(), Some(1), "{policy}: {}", text(&o));
+        // The policy took effect: one worker runs the 4 runs, so with reuse the last 3 runs
+        // take the 2 instances of the run before, reset (and `never` reuses none).
+        let said = text(&o).contains("6 of 8 instances were an earlier run's, reset (--reuse)");
+        assert_eq!(said, policy != "never", "{policy}: {}", text(&o));
         let mut got = BTreeMap::new();
         for e in std::fs::read_dir(&out).unwrap() {
             let p = e.unwrap().path();
