@@ -177,24 +177,112 @@ def test_libcosim_from_the_ssp_equals_dipc_run_with_jacobi(libcosim_result, dipc
 
 # fmpy's simulate_ssp starts every connector at 0.0 and sets inputs only before each doStep: in
 # its first step the controller sees y = 0 and the plant u = 0, where dipc (setting inputs during
-# initialization) gives u(t0) = -K x0 = -9.80 N. That one-step difference at t0 decays with the
-# loop. Measured (fmpy 0.3.32): at most 6.2e-3 m, 3.9e-3 rad, 1.9e-3 rad for theta0..2 over
-# 10 s; after 8 s at most 1.4e-4 m and 3e-6 rad.
-FMPY_ATOL = {"theta0": 1e-2, "theta1": 1e-2, "theta2": 5e-3}
-FMPY_TAIL_ATOL = 1e-3
+# initialization) gives u(t0) = -K x0 = -9.80 N. That one step makes them differ by up to
+# 6.2e-3 m / 3.9e-3 rad (fmpy 0.3.32, decaying with the loop), so instead of a tolerance that
+# large, the difference is shown to be exactly that cause: one small loop on fmpy's FMU2Slave
+# (`_jacobi_on_fmpy`, independent of our code) reproduces simulate_ssp when its first inputs are
+# 0 and `dipc run` when they are the initial outputs; nothing else changes between the two.
+# Measured: the zero-start loop equals simulate_ssp bit for bit; the initial-start loop is within
+# 1.7e-14 m of dipc (not from the time points: passing k*h instead of the running sum changes
+# nothing; not isolated further), so 1e-12 leaves room for the platform's libm and no more.
+DIPC_ATOL = 1e-12
 
 
-def test_fmpy_from_the_ssp_agrees_with_dipc_run_with_jacobi(fmpy_result, dipc_jacobi):
-    r, plant = fmpy_result, dipc_jacobi.fmu["plant"]
-    # fmpy's row i holds the time *before* step i and the outputs *after* it (t_i + h). It adds
-    # h to a float time until `time < stop` fails, so it may do one step more than T / h.
-    assert len(r) >= round(SECONDS / H)
+def _ssd_parameters(ssp: Path) -> dict:
+    """{component: {variable: value}} from the SSD's inline parameter bindings."""
+    from fmpy.ssp.ssd import read_ssd
+    out = {}
+    for comp in read_ssd(str(ssp)).system.elements:
+        out[comp.name] = {p.name: (p.type, p.value) for b in comp.parameterBindings
+                          for pset in b.parameterValues for p in pset.parameters}
+    return out
+
+
+def _jacobi_on_fmpy(ssp: Path, connections: list, first_inputs: str) -> dict:
+    """The SSP's two FMUs on fmpy's FMU2Slave under Jacobi, stepping like simulate_ssp (time
+    accumulated by adding h); the inputs of the first step are 0 (`"zero"`, simulate_ssp's
+    convention) or the outputs after initialization, set in initialization mode (`"initial"`,
+    dipc's). Returns the plant's states after every step."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    unzip = extract(str(ssp))
+    params = _ssd_parameters(ssp)
+    fmus, names = {}, {}
+    for comp, source in (("plant", "DipcPlant.fmu"), ("ctrl", "FlqgController.fmu")):
+        path = str(Path(unzip) / "resources" / source)
+        md = read_model_description(path)
+        names[comp] = {v.name: v for v in md.modelVariables}
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), instanceName=comp,
+                        modelIdentifier=md.coSimulation.modelIdentifier)
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        for name, (kind, value) in params.get(comp, {}).items():
+            vr = [names[comp][name].valueReference]
+            if kind == "Real":
+                fmu.setReal(vr, [float(value)])
+            else:
+                fmu.setInteger(vr, [int(value)])
+        fmu.enterInitializationMode()
+        fmus[comp] = fmu
+
+    def get(ref):
+        return fmus[ref["instance"]].getReal([names[ref["instance"]][ref["variable"]].valueReference])[0]
+
+    def put(ref, value):
+        fmus[ref["instance"]].setReal([names[ref["instance"]][ref["variable"]].valueReference], [value])
+
+    if first_inputs == "initial":
+        # plant's outputs first (they do not depend on u), then the controller's u from them
+        for c in sorted(connections, key=lambda c: c["from"]["instance"] != "plant"):
+            put(c["to"], get(c["from"]))
+    for fmu in fmus.values():
+        fmu.exitInitializationMode()
+    values = {c["to"]["instance"] + "." + c["to"]["variable"]:
+              (get(c["from"]) if first_inputs == "initial" else 0.0) for c in connections}
+    out = {s: [] for s in STATES[:3]}
+    time = 0.0
+    while time < SECONDS:
+        for c in connections:
+            put(c["to"], values[c["to"]["instance"] + "." + c["to"]["variable"]])
+        for fmu in fmus.values():
+            fmu.doStep(currentCommunicationPoint=time, communicationStepSize=H)
+        for c in connections:
+            values[c["to"]["instance"] + "." + c["to"]["variable"]] = get(c["from"])
+        for s in STATES[:3]:
+            out[s].append(get({"instance": "plant", "variable": s}))
+        time += H
+    for fmu in fmus.values():
+        fmu.terminate()
+        fmu.freeInstance()
+    return {s: np.asarray(v) for s, v in out.items()}
+
+
+@pytest.fixture(scope="module")
+def connections(dipc):
+    return dipc.plan(ROOT / "examples" / "paper_ideal.dipc")["connections"]
+
+
+def test_fmpy_from_the_ssp_is_jacobi_with_zero_first_inputs(fmpy_result, exported, connections):
+    r = fmpy_result
+    mine = _jacobi_on_fmpy(exported[0], connections, "zero")
+    n = len(mine["theta0"])
+    assert len(r) == n
+    for s in STATES[:3]:
+        d = np.abs(r[f"plant.{s}"] - mine[s]).max()
+        assert d == 0.0, f"plant.{s}: simulate_ssp and the zero-start loop differ by {d:.3g}"
+
+
+def test_dipc_run_with_jacobi_is_the_same_loop_with_initial_first_inputs(
+        exported, connections, dipc_jacobi, fmpy_result):
+    plant = dipc_jacobi.fmu["plant"]
+    mine = _jacobi_on_fmpy(exported[0], connections, "initial")
     n = round(SECONDS / H)
-    r = r[:n]
-    np.testing.assert_allclose(r["time"] + H, plant.t[1:n + 1], rtol=0, atol=1e-9)
-    tail = plant.t[1:n + 1] >= 8.0
-    for s, atol in FMPY_ATOL.items():
-        diff = np.abs(r[f"plant.{s}"] - plant[s][1:n + 1])
-        assert diff.max() <= atol, f"plant.{s}: fmpy and dipc differ by {diff.max():.3g}"
-        assert diff[tail].max() <= FMPY_TAIL_ATOL, \
-            f"plant.{s}: still {diff[tail].max():.3g} apart after 8 s"
+    # fmpy's row i holds the time *before* step i and the outputs *after* it (t_i + h).
+    np.testing.assert_allclose(fmpy_result["time"][:n] + H, plant.t[1:n + 1], rtol=0, atol=1e-9)
+    for s in STATES[:3]:
+        d = np.abs(mine[s][:n] - plant[s][1:n + 1]).max()
+        assert d <= DIPC_ATOL, f"plant.{s}: dipc (Jacobi) and the initial-start loop differ by {d:.3g}"
+    # ... and the first inputs are the whole difference between fmpy and dipc: it is there.
+    zero = np.abs(fmpy_result["plant.theta0"][:n] - plant["theta0"][1:n + 1]).max()
+    assert zero > 1e-3, f"the zero-start convention changed nothing ({zero:.3g})"
