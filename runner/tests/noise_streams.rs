@@ -192,3 +192,100 @@ fn two_repetitions_apply_the_reference_generators_samples() {
         }
     }
 }
+
+/// Samples per stream for the correlation tests: the bound 5/√N is 0.035.
+const CORR_SAMPLES: usize = 20_000;
+
+fn draw(noise: &Noise, id: NoiseSourceId<'_>, offset: u64, n: usize) -> Vec<f64> {
+    let mut src = NoiseSource::new(noise, id, offset).unwrap();
+    (0..n).map(|_| src.next()).collect()
+}
+
+/// The sample correlation of `a[k]` with `b[k + lag]` (both standardized over the overlap).
+fn correlation(a: &[f64], b: &[f64], lag: usize) -> f64 {
+    let (a, b) = (&a[..a.len() - lag], &b[lag..]);
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// The largest |correlation| of `a` and `b` over lags −10..=10 (either leading).
+fn max_cross_correlation(a: &[f64], b: &[f64]) -> (f64, i64) {
+    (0..=10)
+        .flat_map(|lag| {
+            [
+                (correlation(a, b, lag), lag as i64),
+                (correlation(b, a, lag), -(lag as i64)),
+            ]
+        })
+        .map(|(r, lag)| (r.abs(), lag))
+        .fold((0.0, 0), |best, x| if x.0 > best.0 { x } else { best })
+}
+
+/// Distinct values (above) do not make streams independent: a stream that is another shifted by
+/// one sample, or a repetition that replays its neighbour's samples a step later, would pass.
+/// Every pair of the Monte Carlo plan's 30 streams (3 noisy channels × 10 repetitions) is
+/// uncorrelated at lags −10..10 within 5/√N, each stream is white (lags 1..10) with unit
+/// variance, and the detector itself catches a one-sample shift.
+#[test]
+fn the_monte_carlo_streams_are_uncorrelated_across_channels_repetitions_and_lags() {
+    let unit = |seed| Noise {
+        level: NoiseLevel::Std(1.0),
+        seed,
+    };
+    let options = dipc_dsl::CompileOptions {
+        fmu_search_path: vec![root().join("dsl/tests/fixtures/fmu")],
+        load_description: &load,
+    };
+    let plan = dipc_dsl::compile_file(&root().join("examples/paper_realistic_mc.dipc"), &options)
+        .unwrap_or_else(|d| panic!("{d}"));
+    let offsets: std::collections::BTreeSet<u64> =
+        plan.runs.iter().map(|r| r.seed_offset).collect();
+    let mut streams = Vec::new();
+    for &offset in &offsets {
+        for (id, noise) in plan.noise_sources() {
+            let who = format!("{id} at offset {offset}");
+            streams.push((who, draw(&unit(noise.seed), id, offset, CORR_SAMPLES)));
+        }
+    }
+    assert_eq!(streams.len(), 30);
+    let bound = 5.0 / (CORR_SAMPLES as f64).sqrt();
+    for (who, x) in &streams {
+        let var = x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64;
+        assert!((var - 1.0).abs() < 0.05, "{who}: variance {var}");
+        for lag in 1..=10 {
+            let r = correlation(x, x, lag);
+            assert!(
+                r.abs() < bound,
+                "{who}: autocorrelation {r:.4} at lag {lag}"
+            );
+        }
+    }
+    for i in 0..streams.len() {
+        for j in i + 1..streams.len() {
+            let (r, lag) = max_cross_correlation(&streams[i].1, &streams[j].1);
+            assert!(
+                r < bound,
+                "{} and {}: correlation {r:.4} at lag {lag} (bound {bound:.4})",
+                streams[i].0,
+                streams[j].0
+            );
+        }
+    }
+    // The detector: a copy shifted by one sample is found, at its lag.
+    let x = &streams[0].1;
+    let shifted: Vec<f64> = std::iter::once(0.0)
+        .chain(x[..x.len() - 1].iter().copied())
+        .collect();
+    let (r, lag) = max_cross_correlation(x, &shifted);
+    assert!(
+        r > 0.99 && lag == 1,
+        "a shifted copy went unseen: {r} at {lag}"
+    );
+}
