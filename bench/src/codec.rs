@@ -1,7 +1,7 @@
 //! What writing MCAP costs, message by message: messages shaped like the runner's (per
 //! communication point the two instance channels and one `/stimulus/ctrl` message holding the
 //! three noisy inputs' samples, ROS 1 binary: packed little-endian f64) written by the runner's
-//! writer (`dipc_runner::mcap_log::writer`, chunks compressed whole) under each compression
+//! writer (`dipc_runfiles::writer`, chunks compressed whole) under each compression
 //! setting, and by the `mcap` crate's `Writer` (fields streamed into the compressor), which the
 //! runner used before. Evidence for where the runner's logging time goes, for its own writer and
 //! for its zstd level.
@@ -11,8 +11,8 @@ use std::io::BufWriter;
 use std::path::Path;
 use std::time::Instant;
 
-use dipc_runner::mcap_log::writer::{McapWriter, WriterOptions};
-use dipc_runner::mcap_log::{ChunkCompression, ZSTD_LEVEL};
+use dipc_runfiles::writer::{McapWriter, WriterOptions};
+use dipc_runfiles::{layout::ZSTD_LEVEL, ChunkCompression};
 use mcap::records::MessageHeader;
 
 /// A writer and compression setting.

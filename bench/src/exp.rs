@@ -11,7 +11,7 @@ use dipc_runner::exec::{
     execute, load_fmus, ExecError, ExecOptions, Progress, ReusePolicy, RunStatus, RunTiming,
 };
 use dipc_runner::master::{simulate, RunContext, SetupError};
-use dipc_runner::mcap_log::McapOptions;
+use dipc_runfiles::McapOptions;
 
 /// One timed execution of a plan.
 #[derive(Debug, Clone)]

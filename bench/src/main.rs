@@ -18,7 +18,7 @@ use dipc_bench::direct::{self, InProcessLoop};
 use dipc_bench::exp::{self, ExecTiming};
 use dipc_bench::stats::{interleave, repeat, Summary};
 use dipc_bench::{fmu_step, peers, plans};
-use dipc_runner::mcap_log::{ChunkCompression, McapOptions, MessageEncoding};
+use dipc_runfiles::{ChunkCompression, McapOptions, MessageEncoding};
 use fmi2_import::Fmu;
 
 #[global_allocator]

@@ -18,7 +18,7 @@ mod merge;
 mod recover;
 
 use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
-use dipc_runner::mcap_log::McapOptions;
+use dipc_runfiles::McapOptions;
 use fmi2_import::{Fmu, InstantiateOptions};
 
 mod check;
@@ -70,11 +70,11 @@ enum Cmd {
         /// Message encoding of the /fmu and /stimulus channels: `ros1` (binary, Foxglove and
         /// mcap-ros1-support decode it) or `json` (text, about twice the writing cost).
         #[arg(long = "mcap-encoding", default_value = "ros1")]
-        mcap_encoding: dipc_runner::mcap_log::MessageEncoding,
+        mcap_encoding: dipc_runfiles::MessageEncoding,
         /// Chunk compression of the MCAP files: `zstd` (level 1), `lz4` or `none` (fastest to
         /// write, ~1.4x larger for float data).
         #[arg(long = "mcap-compression", default_value = "zstd")]
-        mcap_compression: dipc_runner::mcap_log::ChunkCompression,
+        mcap_compression: dipc_runfiles::ChunkCompression,
         /// Instantiate the FMUs with `loggingOn = true`: their debug messages go to each run's
         /// `/log` channel and into the message of a failed call (the last 1024 per instance).
         #[arg(long = "fmu-logging")]
@@ -138,9 +138,9 @@ enum Cmd {
         #[arg(long)]
         index: usize,
         #[arg(long = "mcap-encoding", default_value = "ros1")]
-        mcap_encoding: dipc_runner::mcap_log::MessageEncoding,
+        mcap_encoding: dipc_runfiles::MessageEncoding,
         #[arg(long = "mcap-compression", default_value = "zstd")]
-        mcap_compression: dipc_runner::mcap_log::ChunkCompression,
+        mcap_compression: dipc_runfiles::ChunkCompression,
         #[arg(long = "fmu-logging")]
         fmu_logging: bool,
     },
@@ -743,7 +743,7 @@ fn simulate_fmu(args: &simulate::Args) -> Result<std::process::ExitCode> {
     let (cols, rows) = export::export_bare_csv(&mcap, &csv)?;
     eprintln!("wrote {} ({cols} variables, {rows} rows)", csv.display());
     if let Some(png) = &args.plot {
-        let channels = export::channels_of(&mcap)?;
+        let channels = dipc_runfiles::read::read_fmu_channels_file(&mcap)?;
         let (files, left_out) = simulate::plot(&channels, &md, png)?;
         if !left_out.is_empty() {
             eprintln!("note: --plot left out {}", left_out.join(", "));

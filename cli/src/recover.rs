@@ -1,5 +1,5 @@
 //! `dipc recover FILE [--out FILE]`: rebuild an MCAP file whose writer was killed as a valid,
-//! indexed file (`dipc_runner::recover`), and say what was kept and lost.
+//! indexed file (`dipc_runfiles::recover`), and say what was kept and lost.
 
 use std::path::{Path, PathBuf};
 
@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 
 pub fn recover(file: &Path, out: Option<&PathBuf>) -> Result<std::process::ExitCode> {
     let output = out.map(PathBuf::as_path).unwrap_or(file);
-    let r = dipc_runner::recover::recover(file, output)?;
+    let r = dipc_runfiles::recover::recover(file, output)?;
     print!("{}", r.describe(file, output));
     if r.already_complete && !same_file(file, output) {
         copy_intact(file, output)?;

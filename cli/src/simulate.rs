@@ -330,12 +330,12 @@ const MAX_PANELS: usize = 12;
 /// `--plot FILE.png`: the logged numeric variables of the run, one panel each over time, drawn
 /// by the report's figure code. Returns the files written and the variables left out.
 pub fn plot(
-    channels: &[dipc_runner::runfiles::FmuChannel],
+    channels: &[dipc_runfiles::FmuChannel],
     md: &ModelDescription,
     png: &Path,
 ) -> Result<(Vec<PathBuf>, Vec<String>)> {
     use dipc_report::plots::{save, Panel, Series, StackedLines, BASELINE};
-    use dipc_runner::runfiles::Values;
+    use dipc_runfiles::Values;
     let mut panels = Vec::new();
     let mut left_out = Vec::new();
     for c in channels {

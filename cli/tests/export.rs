@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use dipc_runner::runfiles::{read_fmu_channels, Values};
+use dipc_runfiles::{read_fmu_channels, Values};
 
 fn fmu_dir() -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/fmu/DipcPlant.fmu");

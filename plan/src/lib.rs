@@ -16,6 +16,7 @@ pub mod expect;
 use serde::{Deserialize, Serialize};
 
 pub mod hash;
+pub mod markers;
 pub mod pattern;
 pub mod presentation;
 pub mod results;

@@ -7,6 +7,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use dipc_runfiles::read::logged_variables;
 use std::path::Path;
 
 use dipc_plan::DisplayUnit;
@@ -222,7 +223,7 @@ impl Ctx {
             }
             if markers.is_empty() {
                 if let Some(plan) = &content.plan {
-                    markers = dipc_runner::runfiles::event_times(plan);
+                    markers = dipc_plan::markers::event_markers(plan);
                 }
             }
             if shown_in.is_empty() {
@@ -453,95 +454,15 @@ pub(crate) fn file_stem(name: &str) -> String {
 pub fn logged_reals(path: &Path) -> anyhow::Result<Vec<Logged>> {
     let bytes = std::fs::read(path)
         .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
-    let summary = mcap::Summary::read(&bytes)
-        .map_err(|e| anyhow::anyhow!("`{}` is not a readable MCAP file: {e}", path.display()))?
-        .ok_or_else(|| anyhow::anyhow!("`{}` has no summary section", path.display()))?;
-    let mut channels: Vec<_> = summary.channels.values().collect();
-    channels.sort_by_key(|c| c.id);
-    let mut out = Vec::new();
-    for ch in channels {
-        let Some(instance) = ch.topic.strip_prefix("/fmu/") else {
-            continue;
-        };
-        if instance.contains('/') {
-            continue;
-        }
-        let Some(names) = ch
-            .metadata
-            .get("fmi_variables")
-            .and_then(|m| serde_json::from_str::<Vec<String>>(m).ok())
-        else {
-            continue;
-        };
-        let Some(schema) = &ch.schema else { continue };
-        let Ok(text) = std::str::from_utf8(&schema.data) else {
-            continue;
-        };
-        let kinds: Vec<(bool, Option<String>)> = match schema.encoding.as_str() {
-            "ros1msg" => ros1_fields(text),
-            "jsonschema" => json_fields(text, ch),
-            _ => continue,
-        };
-        for (name, (real, unit)) in names.iter().zip(kinds) {
-            if real {
-                out.push(Logged {
-                    instance: instance.to_string(),
-                    variable: name.clone(),
-                    unit,
-                });
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// (is a Real, unit) per field after `t` of a ROS 1 message definition as the runner writes it:
-/// a `# … [unit]` comment line before a field carries its unit.
-fn ros1_fields(text: &str) -> Vec<(bool, Option<String>)> {
-    let mut out = Vec::new();
-    let mut unit = None;
-    let mut first = true;
-    for line in text.lines().map(str::trim) {
-        if line.is_empty() {
-            continue;
-        }
-        if let Some(c) = line.strip_prefix('#') {
-            unit = c
-                .trim_end()
-                .strip_suffix(']')
-                .and_then(|c| c.rsplit_once('['))
-                .map(|(_, u)| u.to_string());
-            continue;
-        }
-        if first {
-            // The time field.
-            first = false;
-            unit = None;
-            continue;
-        }
-        let ty = line.split_whitespace().next().unwrap_or("");
-        out.push((ty == "float64", unit.take()));
-    }
-    out
-}
-
-/// (is a Real, unit) per logged variable of a JSON channel, keyed by its `fields` metadata.
-fn json_fields(text: &str, ch: &mcap::Channel) -> Vec<(bool, Option<String>)> {
-    let Ok(schema) = serde_json::from_str::<serde_json::Value>(text) else {
-        return vec![];
-    };
-    let keys: Vec<String> = ch
-        .metadata
-        .get("fields")
-        .and_then(|m| serde_json::from_str(m).ok())
-        .unwrap_or_default();
-    keys.iter()
-        .map(|k| {
-            let p = &schema["properties"][k];
-            (
-                p["type"] == "number",
-                p["unit"].as_str().map(str::to_string),
-            )
+    let variables =
+        logged_variables(&bytes).map_err(|e| anyhow::anyhow!("`{}` {e}", path.display()))?;
+    Ok(variables
+        .into_iter()
+        .filter(|v| v.kind == dipc_runfiles::Kind::Real)
+        .map(|v| Logged {
+            instance: v.instance,
+            variable: v.variable,
+            unit: v.unit,
         })
-        .collect()
+        .collect())
 }

@@ -488,7 +488,7 @@ impl Ctx {
             }
             if markers.is_empty() {
                 if let Some(plan) = &content.plan {
-                    markers = dipc_runner::runfiles::event_times(plan);
+                    markers = dipc_plan::markers::event_markers(plan);
                 }
             }
             let label = if run.ok() {

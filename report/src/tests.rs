@@ -31,7 +31,7 @@ fn write_mcap(path: &Path, run: &str, gain: f64, n: usize) {
     .map(|(k, v)| (k.to_string(), v))
     .collect();
     w.write_metadata(&mcap::records::Metadata {
-        name: dipc_runner::runfiles::ORIGIN_METADATA.into(),
+        name: dipc_runfiles::layout::ORIGIN_METADATA.into(),
         metadata: origin,
     })
     .unwrap();
@@ -146,13 +146,13 @@ fn plan_with_events(n: usize) -> dipc_plan::Plan {
 #[test]
 fn event_times_expand_every_until_before_the_stop() {
     let plan = plan_with_events(3001); // stop = 30 s: events at 10 and 20, not at 30
-    let t: Vec<f64> = dipc_runner::runfiles::event_times(&plan)
+    let t: Vec<f64> = dipc_plan::markers::event_markers(&plan)
         .iter()
         .map(|e| e.0)
         .collect();
     assert_eq!(t, vec![10.0, 20.0]);
     assert_eq!(
-        dipc_runner::runfiles::event_times(&plan)[0].1,
+        dipc_plan::markers::event_markers(&plan)[0].1,
         "plant.shift_theta0 += 0.5"
     );
 }

@@ -29,8 +29,9 @@ use dipc_plan::{Plan, Run};
 
 use crate::column::{Retention, STREAM_POINTS};
 use crate::master::{simulate_recycling, Recycle, RunContext, SetupError, Trace};
+use dipc_runfiles::{McapOptions, RunOrigin};
 use crate::mcap_log::{
-    BackgroundWriter, FmuProvenance, McapLogError, McapOptions, McapStream, RunMetadata, RunOrigin,
+    BackgroundWriter, FmuProvenance, McapLogError, McapStream, RunMetadata,
 };
 pub use fmi2_import::error_chain;
 use fmi2_import::{Fmu, ImportError, InstantiateOptions, LogRecord, Status};

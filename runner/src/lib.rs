@@ -11,16 +11,15 @@
 //! run's memory does not depend on its length. [`metrics`] evaluates the plan's metrics as
 //! streaming accumulators fed every point's sample (in blocks of points); [`exec`] runs all runs of a
 //! plan in parallel and merges their results into `dipc_plan::results::Results` (the
-//! `<plan>.metrics.json` contract). Readers of the run files (`dipc-report`) use only the public
-//! APIs [`runfiles::event_times`] (the event markers, by the master's own schedule) and
-//! [`runfiles::ros1`] (decoding the ROS 1 messages this crate writes), and `dipc export` reads the
-//! logged values back with [`runfiles::read_fmu_channels`]. The `dipc` binary lives in
-//! `dipc-cli`.
+//! `<plan>.metrics.json` contract). The run files' format (names, codecs, the file writer, the
+//! reader, recovery, CSV) belongs to `dipc-runfiles`: [`mcap_log`] only feeds it the trace, and
+//! readers (`dipc-report`, `dipc export`) read through it, not through this crate. The `dipc`
+//! binary lives in `dipc-cli`.
 //!
 //! Scale-out (docs/cluster.md): [`exec`] runs one shard of the run list (`dipc_plan::shard`) and
 //! journals each finished run; [`resume`] finds the runs an earlier execution completed (MCAP
-//! footers and summaries checked); [`isolate`] executes each run in a child process; [`recover`]
-//! rebuilds an indexed MCAP from a file whose writer was killed. [`out_dir`] names the files of an
+//! footers and summaries checked, `dipc_runfiles::finalized`); [`isolate`] executes each run in a
+//! child process. [`out_dir`] names the files of an
 //! output directory and refuses an execution that would overwrite other results' files.
 
 pub mod column;
@@ -30,9 +29,7 @@ pub mod master;
 pub mod mcap_log;
 pub mod metrics;
 pub mod out_dir;
-pub mod recover;
 pub mod resume;
-pub mod runfiles;
 pub mod stimuli;
 
 pub use fmi2_import::error_chain;

@@ -125,14 +125,8 @@ pub enum RunFailure {
     },
 }
 
-/// Base type as the master moves it: enumerations travel as integers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    Real,
-    Int,
-    Bool,
-    Str,
-}
+/// The value type of a variable as the master moves it (the run files' [`Kind`]).
+pub use dipc_runfiles::Kind;
 
 fn kind_of(b: BaseType) -> Option<Kind> {
     Some(match b {

@@ -1,23 +1,23 @@
-//! Writes a run's [`Trace`] as an MCAP file (zstd chunks) that Foxglove opens.
+//! Writes a run's [`Trace`] as a run file (MCAP, zstd chunks, Foxglove opens it) while the step
+//! loop runs: this module turns the master's trace into channels, messages and metadata; the
+//! file format itself (names, the ROS 1 codec, the chunk writer, [`RunOrigin`]) is
+//! `dipc-runfiles`'.
 //!
 //! Channels: `/fmu/<instance>` (fields `t` and every logged variable, schema derived from the
 //! modelDescription), `/stimulus/<instance>` (one message per communication point holding `t` and,
 //! per stimulated or noisy input of the instance, `value` and `applied`, full rate), both in the
-//! chosen [`MessageEncoding`] (binary ROS 1 by default, see [`ros1`]; or JSON with a jsonschema),
-//! and `/log` (JSON `foxglove.Log`). Metadata records: `dipc.run`, `dipc.experiment`,
+//! chosen [`MessageEncoding`] (binary ROS 1 by default; or JSON with a jsonschema), and `/log`
+//! (JSON `foxglove.Log`). Metadata records: `dipc.origin` (first), `dipc.run`, `dipc.experiment`,
 //! `dipc.fmu.<instance>`. `log_time` = `publish_time` = simulation time in ns.
 //!
-//! The file is written while the step loop runs, by [`BackgroundWriter`] reading the trace's
-//! append-only buffers, and finalized when the loop ends, so a run that failed or was interrupted
-//! still gets a complete, finalized file with everything simulated until then. The records are
-//! written by [`writer`], which builds each chunk in memory and compresses it in one call (the
-//! `mcap` crate's `Writer` streams each field into the compressor, which cost as much as the
-//! compression itself; see its docs).
+//! The file is written by [`BackgroundWriter`] reading the trace's append-only buffers, and
+//! finalized when the loop ends, so a run that failed or was interrupted still gets a complete,
+//! finalized file with everything simulated until then.
 //!
 //! The bytes are a function of the trace only, not of the writer thread's timing: messages go out
 //! in communication-point order (at each point the `/fmu/*` rows in instance order, then the
 //! `/stimulus/*` messages in instance order), whatever batches the thread happens to drain, and
-//! [`writer`] closes a chunk by its uncompressed size alone. Two runs of one plan give the same
+//! the writer closes a chunk by its uncompressed size alone. Two runs of one plan give the same
 //! file.
 
 use std::collections::BTreeMap;
@@ -30,73 +30,14 @@ use serde_json::json;
 
 use crate::column::Column;
 use crate::master::{Kind, LoggedInstance, StimulusTrace, Trace};
+use dipc_runfiles::layout::{
+    fmu_topic, stimulus_topic, MessageEncoding, EXPERIMENT_METADATA, FIELDS_KEY,
+    FMI_VARIABLES_KEY, FMU_METADATA_PREFIX, LOG_TOPIC, RUN_METADATA,
+    STIMULUS_SAMPLE_TYPE, ZSTD_LEVEL, ZSTD_LEVEL_JSON,
+};
+use dipc_runfiles::writer;
+use dipc_runfiles::{ros1, time_ns, McapError, McapOptions, MessageHeader, Metadata, RunOrigin};
 use fmi2_import::{LogRecord, Status};
-
-pub mod ros1;
-pub mod writer;
-
-/// How the `/fmu/*` and `/stimulus/*` messages are encoded (`/log` is always JSON foxglove.Log).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum MessageEncoding {
-    /// ROS 1 serialization with `ros1msg` schemas: packed little-endian fields, no formatting.
-    #[default]
-    Ros1,
-    /// JSON objects with a jsonschema: human-readable, about twice the writing cost.
-    Json,
-}
-
-impl std::str::FromStr for MessageEncoding {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "ros1" => Ok(MessageEncoding::Ros1),
-            "json" => Ok(MessageEncoding::Json),
-            other => Err(format!("unknown MCAP encoding `{other}` (ros1, json)")),
-        }
-    }
-}
-
-/// How the MCAP chunks are compressed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ChunkCompression {
-    /// zstd in its fast mode ([`ZSTD_LEVEL`]): ~26 % smaller than uncompressed for these float
-    /// messages; the default.
-    #[default]
-    Zstd,
-    Lz4,
-    /// Fastest to write, largest files.
-    None,
-}
-
-impl std::str::FromStr for ChunkCompression {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "zstd" => Ok(ChunkCompression::Zstd),
-            "lz4" => Ok(ChunkCompression::Lz4),
-            "none" => Ok(ChunkCompression::None),
-            other => Err(format!(
-                "unknown MCAP compression `{other}` (zstd, lz4, none)"
-            )),
-        }
-    }
-}
-
-/// How a run's MCAP file is written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct McapOptions {
-    pub encoding: MessageEncoding,
-    pub compression: ChunkCompression,
-}
-
-impl std::fmt::Display for MessageEncoding {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            MessageEncoding::Ros1 => "ros1",
-            MessageEncoding::Json => "json",
-        })
-    }
-}
 
 #[derive(Debug, thiserror::Error)]
 pub enum McapLogError {
@@ -106,7 +47,7 @@ pub enum McapLogError {
         source: std::io::Error,
     },
     #[error("writing the MCAP file failed")]
-    Mcap(#[from] mcap::McapError),
+    Mcap(#[from] McapError),
     #[error("the MCAP writer thread failed: {0}")]
     Thread(String),
 }
@@ -132,16 +73,6 @@ pub struct RunMetadata {
     pub experiment_text: Option<String>,
     pub fmus: Vec<FmuProvenance>,
     pub labels: BTreeMap<String, String>,
-}
-
-/// Simulation time → nanoseconds (rounded, saturating at 0).
-pub fn time_ns(t: f64) -> u64 {
-    let ns = (t * 1e9).round();
-    if ns <= 0.0 {
-        0
-    } else {
-        ns as u64
-    }
 }
 
 fn foxglove_log_schema() -> serde_json::Value {
@@ -200,19 +131,6 @@ fn push_number(buf: &mut Vec<u8>, x: f64) {
 
 type McapWriter = writer::McapWriter<BufWriter<std::fs::File>>;
 
-/// zstd's level for the chunks: its fast mode, on this thread. The matcher skips ahead where it
-/// finds no match, which on these float messages halves zstd's work per byte for a file 4 %
-/// larger than level 1 (30.2 vs 29.0 MB on paper_realistic; 40.9 MB uncompressed), and it is what
-/// lets the writer thread keep up with the step loop (docs/performance.md). No compressor threads:
-/// runs already write on their own thread and sweeps parallelize across runs, so they would only
-/// compete with those.
-pub const ZSTD_LEVEL: i32 = -3;
-
-/// zstd's level for JSON messages. Text is where the fast mode gives up the most (paper_realistic:
-/// 60.9 MB against level 1's 36.7 MB), and a JSON run's writer is bound by formatting the numbers
-/// anyway, so level 1.
-pub const ZSTD_LEVEL_JSON: i32 = 1;
-
 /// Uncompressed bytes after which a chunk is closed (before the next message). A chunk is one zstd
 /// frame whose matches reach back across the whole chunk: smaller chunks compress worse, larger
 /// ones make the end of a run wait longer (the last chunk is compressed when the run ends) and a
@@ -249,77 +167,6 @@ impl StimulusGroup {
             .map(|st| st.applied.len().min(st.values.len()))
             .min()
             .unwrap_or(0)
-    }
-}
-
-/// Name of the metadata record a run file opens with ([`McapStream::create`]).
-pub const ORIGIN_METADATA: &str = "dipc.origin";
-
-/// Which plan and run wrote a run file: the `dipc.origin` metadata record, written before the
-/// first message so that a file cut short by a kill (and rebuilt by `dipc recover`) still says.
-/// Readers compare it with the results file that names the MCAP (`dipc report`), and the runner
-/// refuses to overwrite another plan's file in a shared output directory.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RunOrigin {
-    pub plan: String,
-    /// The plan's content hash ([`crate::exec::plan_hash`]), as in `<plan>.metrics.json`.
-    pub plan_hash: String,
-    pub run: String,
-}
-
-impl RunOrigin {
-    fn to_metadata(&self) -> mcap::records::Metadata {
-        let metadata = [
-            ("plan", &self.plan),
-            ("plan_hash", &self.plan_hash),
-            ("run", &self.run),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v.clone()))
-        .collect();
-        mcap::records::Metadata {
-            name: ORIGIN_METADATA.into(),
-            metadata,
-        }
-    }
-
-    /// The origin record of an MCAP file's bytes (the whole file or only its beginning, which
-    /// holds the record); `None` when the bytes are not an MCAP file or hold no origin (files
-    /// of runners before 0.4).
-    pub fn read(bytes: &[u8]) -> Option<RunOrigin> {
-        let body = bytes.strip_prefix(mcap::MAGIC)?;
-        // Records up to the first unreadable one: a cut file, or the prefix a caller read.
-        for record in mcap::read::LinearReader::sans_magic(body) {
-            match record {
-                Ok(mcap::records::Record::Metadata(m)) if m.name == ORIGIN_METADATA => {
-                    let field = |k: &str| m.metadata.get(k).cloned();
-                    return Some(RunOrigin {
-                        plan: field("plan")?,
-                        plan_hash: field("plan_hash")?,
-                        run: field("run")?,
-                    });
-                }
-                // The origin comes before the first chunk: past it, it is not there.
-                Ok(mcap::records::Record::Chunk { .. } | mcap::records::Record::Message { .. }) => {
-                    return None
-                }
-                Ok(_) => {}
-                Err(_) => return None,
-            }
-        }
-        None
-    }
-
-    /// The origin of the MCAP file at `path` (reads its first 1 MiB at most).
-    pub fn read_file(path: &Path) -> Option<RunOrigin> {
-        use std::io::Read;
-        let mut head = Vec::new();
-        std::fs::File::open(path)
-            .ok()?
-            .take(1 << 20)
-            .read_to_end(&mut head)
-            .ok()?;
-        RunOrigin::read(&head)
     }
 }
 
@@ -638,7 +485,7 @@ impl McapStream {
             "jsonschema",
             &serde_json::to_vec(&foxglove_log_schema()).expect("schema serializes"),
         )?;
-        let cid = w.add_channel(sid, "/log", "json", &BTreeMap::new())?;
+        let cid = w.add_channel(sid, LOG_TOPIC, "json", &BTreeMap::new())?;
         for (seq, r) in trace.messages.iter().chain(extra_log).enumerate() {
             let t = if r.time.is_finite() {
                 r.time
@@ -768,7 +615,7 @@ fn write_message(
 ) -> Result<(), McapLogError> {
     let ns = time_ns(t);
     w.write_to_known_channel(
-        &mcap::records::MessageHeader {
+        &MessageHeader {
             channel_id,
             sequence: sequence as u32,
             log_time: ns,
@@ -818,7 +665,7 @@ fn ros1_instance_channel(w: &mut McapWriter, li: &LoggedInstance) -> Result<u16,
     );
     let sid = w.add_schema(&type_name, "ros1msg", schema.as_bytes())?;
     let channel_meta = channel_metadata(li, &fields);
-    Ok(w.add_channel(sid, &format!("/fmu/{}", li.instance), "ros1", &channel_meta)?)
+    Ok(w.add_channel(sid, &fmu_topic(&li.instance), "ros1", &channel_meta)?)
 }
 
 /// Metadata of an `/fmu/<instance>` channel: `fmi_variables`, the FMI names of the logged
@@ -828,11 +675,11 @@ fn channel_metadata(li: &LoggedInstance, fields: &[String]) -> BTreeMap<String, 
     let names: Vec<&String> = li.vars.iter().map(|v| &v.name).collect();
     BTreeMap::from([
         (
-            "fmi_variables".to_string(),
+            FMI_VARIABLES_KEY.to_string(),
             serde_json::to_string(&names).expect("names serialize"),
         ),
         (
-            "fields".to_string(),
+            FIELDS_KEY.to_string(),
             serde_json::to_string(fields).expect("names serialize"),
         ),
     ])
@@ -878,19 +725,19 @@ fn json_instance_channel(
         props.insert(key.clone(), serde_json::Value::Object(p));
     }
     let schema = json!({
-        "title": format!("dipc.fmu.{}", li.model_name),
+        "title": format!("{FMU_METADATA_PREFIX}{}", li.model_name),
         "description": format!("Variables of FMU instance `{}` ({}), one message per logged communication point", li.instance, li.model_name),
         "type": "object",
         "properties": props,
         "required": std::iter::once("t".to_string()).chain(keys.iter().cloned()).collect::<Vec<_>>(),
     });
     let sid = w.add_schema(
-        &format!("dipc.fmu.{}", li.model_name),
+        &format!("{FMU_METADATA_PREFIX}{}", li.model_name),
         "jsonschema",
         &serde_json::to_vec(&schema).expect("schema serializes"),
     )?;
     let channel_meta = channel_metadata(li, keys);
-    Ok(w.add_channel(sid, &format!("/fmu/{}", li.instance), "json", &channel_meta)?)
+    Ok(w.add_channel(sid, &fmu_topic(&li.instance), "json", &channel_meta)?)
 }
 
 /// What `value` and `applied` are, for the schemas.
@@ -911,7 +758,7 @@ fn stimulus_channel(
     instance: &str,
     names: &[&str],
 ) -> Result<(u16, Vec<Vec<u8>>), McapLogError> {
-    let topic = format!("/stimulus/{instance}");
+    let topic = stimulus_topic(instance);
     let about = format!(
         "The exact samples the master applied to the stimulated or noisy inputs of FMU instance \
          `{instance}` at one communication point"
@@ -919,11 +766,11 @@ fn stimulus_channel(
     let meta = |fields: &[String]| {
         BTreeMap::from([
             (
-                "fmi_variables".to_string(),
+                FMI_VARIABLES_KEY.to_string(),
                 serde_json::to_string(names).expect("names serialize"),
             ),
             (
-                "fields".to_string(),
+                FIELDS_KEY.to_string(),
                 serde_json::to_string(fields).expect("names serialize"),
             ),
         ])
@@ -991,9 +838,6 @@ fn stimulus_channel(
     })
 }
 
-/// The ROS 1 type of one input's sample in a `/stimulus/<instance>` message.
-const STIMULUS_SAMPLE_TYPE: &str = "dipc/StimulusSample";
-
 /// The `dipc.run`, `dipc.experiment` and `dipc.fmu.<instance>` metadata records.
 fn write_metadata(
     w: &mut McapWriter,
@@ -1018,8 +862,8 @@ fn write_metadata(
     for (k, v) in &meta.labels {
         run_md.insert(format!("label.{k}"), v.clone());
     }
-    w.write_metadata(&mcap::records::Metadata {
-        name: "dipc.run".into(),
+    w.write_metadata(&Metadata {
+        name: RUN_METADATA.into(),
         metadata: run_md,
     })?;
     let mut exp = BTreeMap::new();
@@ -1030,8 +874,8 @@ fn write_metadata(
     if let Some(t) = &meta.experiment_text {
         exp.insert("text".into(), t.clone());
     }
-    w.write_metadata(&mcap::records::Metadata {
-        name: "dipc.experiment".into(),
+    w.write_metadata(&Metadata {
+        name: EXPERIMENT_METADATA.into(),
         metadata: exp,
     })?;
     for f in &meta.fmus {
@@ -1044,8 +888,8 @@ fn write_metadata(
         if let Some(g) = &f.generation_tool {
             m.insert("generation_tool".into(), g.clone());
         }
-        w.write_metadata(&mcap::records::Metadata {
-            name: format!("dipc.fmu.{}", f.instance),
+        w.write_metadata(&Metadata {
+            name: format!("{FMU_METADATA_PREFIX}{}", f.instance),
             metadata: m,
         })?;
     }
@@ -1056,6 +900,7 @@ fn write_metadata(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dipc_runfiles::ChunkCompression;
     use crate::master::LoggedVar;
 
     /// A trace being filled row by row from this thread while the writer thread drains it.

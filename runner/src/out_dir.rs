@@ -14,7 +14,7 @@ use dipc_plan::results::Results;
 use dipc_plan::shard::Shard;
 use dipc_plan::Plan;
 
-use crate::mcap_log::RunOrigin;
+use dipc_runfiles::RunOrigin;
 
 /// `<plan>.metrics.json` in `dir`.
 pub fn results_path(plan: &Plan, dir: &Path) -> PathBuf {

@@ -219,7 +219,7 @@ pub fn read_topic(path: &Path, topic: &str) -> Vec<(u64, serde_json::Value)> {
                 serde_json::Value::Object(obj)
             }
             "ros1" => {
-                use dipc_runner::runfiles::ros1::Layout;
+                use dipc_runfiles::ros1::Layout;
                 let schema = m
                     .channel
                     .schema

@@ -30,7 +30,7 @@ use mcap::records::{
 };
 use mcap::{McapError, McapResult, MAGIC};
 
-use super::ChunkCompression;
+use crate::layout::ChunkCompression;
 
 /// How an [`McapWriter`] writes its file.
 #[derive(Debug, Clone)]

@@ -19,6 +19,8 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Record};
 
+use crate::layout::{RECOVERED_METADATA, RUN_METADATA};
+
 /// What a recovery kept and lost.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovery {
@@ -66,7 +68,7 @@ impl Recovery {
              end",
             self.lost_bytes, self.cut_at, self.stop_reason
         ));
-        if !self.metadata.iter().any(|m| m == "dipc.run") {
+        if !self.metadata.iter().any(|m| m == RUN_METADATA) {
             s.push_str(
                 " (the /log messages and the dipc.run, dipc.experiment and dipc.fmu.* metadata)",
             );
@@ -214,7 +216,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovery, RecoverError> {
         format!("dipc {}", env!("CARGO_PKG_VERSION")),
     );
     w.write_metadata(&mcap::records::Metadata {
-        name: "dipc.recovered".into(),
+        name: RECOVERED_METADATA.into(),
         metadata: note,
     })
     .map_err(mcap_err)?;

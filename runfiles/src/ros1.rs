@@ -11,7 +11,7 @@
 //! `a.b[1]`). [`field_names`] maps them injectively; the channel's metadata `fmi_variables` lists
 //! the original names in field order, so nothing is lost.
 
-use crate::master::Kind;
+use crate::layout::Kind;
 
 /// Field name of the communication time in every instance and stimulus message.
 pub const TIME_FIELD: &str = "t";
@@ -149,6 +149,12 @@ pub fn push_string(buf: &mut Vec<u8>, s: &[u8]) {
     buf.extend_from_slice(s);
 }
 
+/// The unit of a field's comment line, `cart position [m]` → `m`.
+fn unit_of_comment(comment: &str) -> Option<String> {
+    let (_, unit) = comment.trim_end().strip_suffix(']')?.rsplit_once('[')?;
+    Some(unit.to_string())
+}
+
 /// One section of a schema text: the type it defines (`None`: the message itself) and its
 /// (line index, line) pairs.
 type Section<'a> = (Option<&'a str>, Vec<(usize, &'a str)>);
@@ -165,6 +171,9 @@ pub struct Layout {
     pub size: usize,
     /// Whether a field is a `string` (messages then vary in size).
     pub has_strings: bool,
+    /// Per field, the unit of a `# … [unit]` comment line right before it (how the runner
+    /// writes each variable's unit), else `None`.
+    pub units: Vec<Option<String>>,
 }
 
 impl Layout {
@@ -199,6 +208,7 @@ impl Layout {
             fields: Vec::new(),
             size: 0,
             has_strings: false,
+            units: Vec::new(),
         };
         if sections[1..].iter().any(|(name, _)| name.is_none()) {
             return Err("a `===` section without a `MSG: <type>` line".into());
@@ -215,7 +225,12 @@ impl Layout {
         prefix: &str,
         depth: usize,
     ) -> Result<(), String> {
+        let mut unit: Option<String> = None;
         for &(i, line) in lines {
+            if let Some(comment) = line.trim().strip_prefix('#') {
+                unit = unit_of_comment(comment);
+                continue;
+            }
             let line = line.split('#').next().unwrap_or("").trim();
             if line.is_empty() {
                 continue;
@@ -238,11 +253,13 @@ impl Layout {
                         return Err(format!("schema line {}: types nested too deep", i + 1));
                     }
                     self.add_fields(sections, sub, &format!("{prefix}{name}."), depth + 1)?;
+                    unit = None;
                     continue;
                 }
             };
             self.fields
                 .push((format!("{prefix}{name}"), kind, self.size));
+            self.units.push(unit.take());
             self.size += size;
         }
         Ok(())
@@ -400,5 +417,15 @@ mod tests {
             .contains("MSG"));
         let looped = "float64 t\nA a\n===\nMSG: A\nA a\n";
         assert!(Layout::parse(looped).unwrap_err().contains("too deep"));
+    }
+
+    #[test]
+    fn a_comment_line_before_a_field_gives_its_unit() {
+        let schema = "float64 t\n# cart position [m]\nfloat64 x\nint32 n  # count [1]\n\
+                      # no unit here\nbool b\n# angle [rad]\n\nfloat64 y\n";
+        let layout = Layout::parse(schema).unwrap();
+        let units: Vec<Option<&str>> = layout.units.iter().map(|u| u.as_deref()).collect();
+        // A trailing comment is not a unit line; a blank line keeps the pending unit.
+        assert_eq!(units, [None, Some("m"), None, None, Some("rad")]);
     }
 }

@@ -1,4 +1,4 @@
-//! The runner's MCAP writer (`dipc_runner::mcap_log::writer`) against the reference, the `mcap`
+//! The run files' MCAP writer (`dipc_runfiles::writer`) against the reference, the `mcap`
 //! crate's `Writer`: the same calls through both give the same bytes without compression, and the
 //! same records with zstd or lz4; the CRCs check; an unfinished or failing writer loses nothing
 //! already written and does not panic.
@@ -6,8 +6,8 @@
 use std::collections::BTreeMap;
 use std::io::{Cursor, Write};
 
-use dipc_runner::mcap_log::writer::{McapWriter, WriterOptions};
-use dipc_runner::mcap_log::ChunkCompression;
+use dipc_runfiles::writer::{McapWriter, WriterOptions};
+use dipc_runfiles::ChunkCompression;
 use mcap::records::{MessageHeader, Metadata, Record};
 
 const CHUNK: u64 = 4096;

@@ -1,0 +1,66 @@
+//! The report marks events where `dipc_plan::markers` says they fall; the master applies them
+//! where its [`EventSchedule`] says. The two read the same grid rule, and this test holds them
+//! to the same points, in the same order, for every example plan (with the DSL's
+//! modelDescription fixtures, so no FMU needs to be built).
+
+use std::path::{Path, PathBuf};
+
+use dipc_runner::stimuli::EventSchedule;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn load(path: &Path) -> Result<fmi2_md::ModelDescription, String> {
+    let stem = path.file_stem().ok_or("no file name")?.to_string_lossy();
+    let xml = std::fs::read_to_string(root().join(format!("dsl/tests/fixtures/{stem}.xml")))
+        .map_err(|e| format!("no fixture for {stem}: {e}"))?;
+    fmi2_md::ModelDescription::from_xml(&xml).map_err(|e| e.to_string())
+}
+
+fn example_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            example_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "dipc") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn the_report_marks_every_event_the_master_applies_at_its_point() {
+    let options = dipc_dsl::CompileOptions {
+        fmu_search_path: vec![root().join("dsl/tests/fixtures/fmu")],
+        load_description: &load,
+    };
+    let mut files = Vec::new();
+    example_files(&root().join("examples"), &mut files);
+    files.sort();
+    let mut marked = 0;
+    for f in &files {
+        let Ok(plan) = dipc_dsl::compile_file(f, &options) else {
+            continue; // include-only fragments
+        };
+        let sim = &plan.simulation;
+        let n = plan.step_count();
+        let schedule = EventSchedule::on(&plan.events, sim).unwrap();
+        let applied: Vec<(u64, usize)> = schedule
+            .entries()
+            .iter()
+            .filter(|s| s.step < n)
+            .map(|s| (s.step, s.event_index))
+            .collect();
+        let markers = dipc_plan::markers::event_markers(&plan);
+        assert_eq!(markers.len(), applied.len(), "{}", f.display());
+        for ((t, text), (k, i)) in markers.iter().zip(&applied) {
+            assert_eq!(t.to_bits(), sim.point(*k).to_bits(), "{}", f.display());
+            let target = plan.events[*i].target.to_string();
+            assert!(text.starts_with(&target), "{}: {text} for {target}", f.display());
+        }
+        marked += markers.len();
+    }
+    // paper_ideal alone disturbs the cart twice per run (40 s, 80 s).
+    assert!(marked >= 2, "no example has events: {marked}");
+}
