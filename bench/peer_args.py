@@ -1,6 +1,6 @@
 """The command line every peer loop of the bench shares (bench/fmpy_loop.py,
-bench/libcosim_loop.py): the two FMUs, the horizon and step, the trial count and the controller's
-law and estimator codes, as `dipc-bench` (bench/src/peers.rs) passes them."""
+bench/libcosim_loop.py, bench/ecos_loop.py): the two FMUs, the horizon and step, the trial count
+and the controller's law and estimator codes, as `dipc-bench` (bench/src/peers.rs) passes them."""
 
 import argparse
 

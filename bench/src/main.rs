@@ -37,10 +37,15 @@ struct Args {
     /// <workspace>/target/fmu).
     #[arg(long)]
     fmu_dir: Option<PathBuf>,
-    /// Python interpreter with fmpy and libcosimpy (default: <workspace>/.venv/bin/python).
+    /// Python interpreter with fmpy, libcosimpy and ecospy (default:
+    /// <workspace>/.venv/bin/python).
     #[arg(long)]
     python: Option<PathBuf>,
-    /// Skip the peer masters (fmpy, libcosim).
+    /// The `dipc` binary timed with and without --isolate beside the peers (default: the one
+    /// next to this binary, built by `cargo build --release -p dipc-cli`).
+    #[arg(long)]
+    dipc: Option<PathBuf>,
+    /// Skip the peer masters (fmpy, libcosim, Ecos) and the `dipc run` CLI rows.
     #[arg(long, alias = "no-fmpy")]
     no_peers: bool,
     /// Where the MCAP files of timed runs are written (and deleted).
@@ -251,7 +256,7 @@ fn real_main() -> Result<()> {
         r.section("1. cost per step: FMU through the C ABI vs the Rust model called directly");
         step_costs(&mut r, &b, &plant, &ctrl)?;
 
-        // ---- 2. paper_realistic: runner vs in-process loop vs fmpy ----
+        // ---- 2. paper_realistic: runner vs in-process loop vs the peers (fmpy, libcosim, Ecos) ----
         r.section(
             "2. paper_realistic (FLQG, hgo_kalman, noisy positions, 1 ms, every output to MCAP)",
         );
@@ -264,7 +269,7 @@ fn real_main() -> Result<()> {
                 .or(plant.as_ref().err())
                 .unwrap()
                 .clone();
-            r.skip("runner, in-process loop, fmpy", &why);
+            r.skip("runner, in-process loop, peers", &why);
             r.target("runner ≥ 1000× real time with logging", "-".into(), None);
             r.target("runner ≤ 1.5× in-process loop time", "-".into(), None);
             r.target(
@@ -662,91 +667,7 @@ fn closed_loop(
     );
 
     // The peers, each on the same closed loop over the same horizon, in this run.
-    let mut vs_fmpy = None;
-    let peers: [(&str, &str, peers::ExtraArgs, &str); 3] = [
-        (
-            "fmpy",
-            "bench/fmpy_loop.py",
-            &[],
-            "FMU2Slave loop in Python, no logging",
-        ),
-        (
-            "libcosim",
-            "bench/libcosim_loop.py",
-            &["--observer", "none"],
-            "C++ fixed-step master, no observer",
-        ),
-        (
-            "libcosim",
-            "bench/libcosim_loop.py",
-            &["--observer", "file"],
-            "C++ fixed-step master + file observer (CSV of every variable)",
-        ),
-    ];
-    let python = peers::find_python(ws, args.python.as_deref());
-    for (tool, script, extra, what) in peers {
-        if args.no_peers {
-            r.skip(&format!("{tool} ({what})"), "--no-peers");
-            continue;
-        }
-        let py = match &python {
-            Ok(py) => py,
-            Err(e) => {
-                r.skip(&format!("{tool} ({what})"), &e.to_string());
-                continue;
-            }
-        };
-        let res = {
-            peers::run(
-                py,
-                &ws.join(script),
-                plant_path,
-                ctrl_path,
-                b.peer_stop,
-                H,
-                b.peer_trials,
-                plans::LAW_FLQR,
-                plans::ESTIMATOR_HGO_KALMAN,
-                extra,
-            )
-        };
-        match res {
-            Ok(f) => {
-                let s = Summary::of(
-                    &f.wall_s
-                        .iter()
-                        .map(|w| f.steps as f64 * H / w)
-                        .collect::<Vec<_>>(),
-                )
-                .expect("peer trials");
-                r.row(
-                    &format!("{tool} {} ({what}; {} s)", f.tool_version, b.peer_stop),
-                    pm(&s, "×RT", 1),
-                    format!("Python {}", f.python_version),
-                );
-                // Logging against logging where the peer logs; the runner's full MCAP
-                // against a peer that logs nothing is the conservative comparison.
-                let logs = extra.contains(&"file");
-                let ratio = rt.median / s.median;
-                r.row(
-                    &format!("  runner with MCAP / {tool} speed"),
-                    format!("{ratio:.1}×"),
-                    if logs {
-                        "both write every output at every step".into()
-                    } else {
-                        format!(
-                            "runner without MCAP / {tool}: {:.1}×",
-                            bare.median / s.median
-                        )
-                    },
-                );
-                if tool == "fmpy" {
-                    vs_fmpy = Some(ratio);
-                }
-            }
-            Err(e) => r.skip(&format!("{tool} ({what})"), &e.to_string()),
-        }
-    }
+    let vs_fmpy = peer_rows(r, b, ws, plant_path, ctrl_path, scratch, args, &rt, &bare);
     r.target(
         "runner ≥ 1000× real time with logging",
         format!("{:.0}×", headline.median),
@@ -773,6 +694,371 @@ fn closed_loop(
         vs_fmpy.map(|v| v >= 20.0),
     );
     Ok(())
+}
+
+/// One peer row of section 2: the script, its arguments beyond the loop's, and what it is.
+struct Peer {
+    tool: &'static str,
+    script: &'static str,
+    extra: peers::ExtraArgs<'static>,
+    what: &'static str,
+    /// It writes every variable at every step: compared with the runner's full MCAP alone.
+    logs: bool,
+    /// It runs each FMU outside the master's process: also compared with `dipc run --isolate`.
+    isolated: bool,
+}
+
+const PEERS: [Peer; 6] = [
+    Peer {
+        tool: "fmpy",
+        script: "bench/fmpy_loop.py",
+        extra: &[],
+        what: "FMU2Slave loop in Python, no logging",
+        logs: false,
+        isolated: false,
+    },
+    Peer {
+        tool: "libcosim",
+        script: "bench/libcosim_loop.py",
+        extra: &["--observer", "none"],
+        what: "C++ fixed-step master, no observer",
+        logs: false,
+        isolated: false,
+    },
+    Peer {
+        tool: "libcosim",
+        script: "bench/libcosim_loop.py",
+        extra: &["--observer", "file"],
+        what: "C++ fixed-step master + file observer (CSV of every variable)",
+        logs: true,
+        isolated: false,
+    },
+    Peer {
+        tool: "Ecos",
+        script: "bench/ecos_loop.py",
+        extra: &["--mode", "none"],
+        what: "C++ fixed-step master, in-process, no logging",
+        logs: false,
+        isolated: false,
+    },
+    Peer {
+        tool: "Ecos",
+        script: "bench/ecos_loop.py",
+        extra: &["--mode", "csv"],
+        what: "C++ fixed-step master + CSV writer (every variable, 6 decimals)",
+        logs: true,
+        isolated: false,
+    },
+    Peer {
+        tool: "Ecos",
+        script: "bench/ecos_loop.py",
+        extra: &["--mode", "proxyfmu"],
+        what: "C++ fixed-step master, each FMU in a proxyfmu process, no logging",
+        logs: false,
+        isolated: true,
+    },
+];
+
+/// The peer rows: `dipc run` as a process with and without `--isolate`, then each of [`PEERS`]
+/// with its ratios against the runner's `rt` (full MCAP) and `bare` (`log none`) speeds; returns
+/// the runner's ratio to fmpy (an issue-8 target).
+#[allow(clippy::too_many_arguments)]
+fn peer_rows(
+    r: &mut Report,
+    b: &Budget,
+    ws: &Path,
+    plant_path: &Path,
+    ctrl_path: &Path,
+    scratch: &Path,
+    args: &Args,
+    rt: &Summary,
+    bare: &Summary,
+) -> Option<f64> {
+    let isolated_cli = if args.no_peers {
+        r.skip("dipc run (CLI) with and without --isolate", "--no-peers");
+        None
+    } else {
+        dipc_cli_rows(r, b, plant_path, ctrl_path, scratch, args)
+    };
+    let python = peers::find_python(ws, args.python.as_deref());
+    // The runner on the peers' horizon, timed right before and after each peer: on a shared
+    // host the ratio of these is the one measured in the same minute.
+    let beside = plans::paper_realistic(plant_path, ctrl_path, b.peer_stop, H, plans::LAW_FLQR);
+    let beside_bare = plans::log_none(beside.clone());
+    let mut vs_fmpy = None;
+    for p in &PEERS {
+        let label = format!("{} ({})", p.tool, p.what);
+        if args.no_peers {
+            r.skip(&label, "--no-peers");
+            continue;
+        }
+        let py = match &python {
+            Ok(py) => py,
+            Err(e) => {
+                r.skip(&label, &e.to_string());
+                continue;
+            }
+        };
+        let (plan, out) = if p.logs {
+            (&beside, Some(scratch))
+        } else {
+            (&beside_bare, None)
+        };
+        let before = runner_loop_speeds(plan, out, b.peer_trials);
+        let res = peers::run(
+            py,
+            &ws.join(p.script),
+            plant_path,
+            ctrl_path,
+            b.peer_stop,
+            H,
+            b.peer_trials,
+            plans::LAW_FLQR,
+            plans::ESTIMATOR_HGO_KALMAN,
+            p.extra,
+        );
+        let after = runner_loop_speeds(plan, out, b.peer_trials);
+        let f = match res {
+            Ok(f) => f,
+            Err(e) => {
+                r.skip(&label, &e.to_string());
+                continue;
+            }
+        };
+        let s = peer_row(r, p, &f, b.peer_stop);
+        let ratio = section2_ratio_row(r, p, rt, bare, &s);
+        beside_ratio_row(
+            r,
+            p,
+            before.and_then(|x| after.map(|y| [x, y].concat())),
+            &s,
+        );
+        if p.isolated {
+            isolated_ratio_row(r, p.tool, isolated_cli.as_ref(), &s);
+        }
+        if p.tool == "fmpy" {
+            vs_fmpy = Some(ratio);
+        }
+    }
+    vs_fmpy
+}
+
+/// The peer's own row (speed, µs per step, what its script checked); returns its speed.
+fn peer_row(r: &mut Report, p: &Peer, f: &peers::PeerTiming, stop: f64) -> Summary {
+    let s = peer_speed(f);
+    let per_step = format!(
+        "{:.1} µs/step; Python {}",
+        1e6 * H / s.median,
+        f.python_version
+    );
+    let note = match &f.check {
+        Some(c) => format!("{per_step}; {c}"),
+        None => per_step,
+    };
+    r.row(
+        &format!("{} {} ({}; {stop} s)", p.tool, f.tool_version, p.what),
+        pm(&s, "×RT", 1),
+        note,
+    );
+    s
+}
+
+/// The runner's section-2 speeds (`rt` with MCAP, `bare` without) against the peer's `s`;
+/// returns the MCAP ratio.
+fn section2_ratio_row(r: &mut Report, p: &Peer, rt: &Summary, bare: &Summary, s: &Summary) -> f64 {
+    // Logging against logging where the peer logs; the runner's full MCAP against a peer that
+    // logs nothing is the conservative comparison.
+    let ratio = rt.median / s.median;
+    r.row(
+        &format!("  runner with MCAP / {} speed", p.tool),
+        format!("{ratio:.1}×"),
+        if p.logs {
+            "both write every output at every step".into()
+        } else {
+            format!(
+                "runner without MCAP / {}: {:.1}×",
+                p.tool,
+                bare.median / s.median
+            )
+        },
+    );
+    ratio
+}
+
+/// Simulated seconds per wall second of each trial of a peer.
+fn peer_speed(f: &peers::PeerTiming) -> Summary {
+    Summary::of(
+        &f.wall_s
+            .iter()
+            .map(|w| f.steps as f64 * H / w)
+            .collect::<Vec<_>>(),
+    )
+    .expect("peer trials")
+}
+
+/// The runner's speed over its step loop alone (plus the MCAP writer's drain when it logs), as
+/// the peers time theirs, in `trials` executions of `plan`; MCAP under `out` if given.
+fn runner_loop_speeds(
+    plan: &dipc_plan::Plan,
+    out: Option<&Path>,
+    trials: usize,
+) -> Result<Vec<f64>> {
+    (0..trials)
+        .map(|_| {
+            let t = timed_run(plan, out)?;
+            Ok(t.sim_s / (t.phases.loop_s + t.phases.drain_s))
+        })
+        .collect()
+}
+
+/// The peer against the runner timed just before and after it (`speeds`).
+fn beside_ratio_row(r: &mut Report, p: &Peer, speeds: Result<Vec<f64>>, peer: &Summary) {
+    let label = format!(
+        "  runner {} timed around it, step loops / {} speed",
+        if p.logs { "with MCAP" } else { "`log none`" },
+        p.tool
+    );
+    match speeds.map(|v| Summary::of(&v)) {
+        Ok(Some(x)) => r.row(
+            &label,
+            format!("{:.1}×", x.median / peer.median),
+            format!(
+                "runner {} over its step loop{}, as the peer's is timed",
+                pm(&x, "×RT", 0),
+                if p.logs { " + MCAP drain" } else { "" }
+            ),
+        ),
+        Ok(None) => r.skip(&label, "no runner trials"),
+        Err(e) => r.skip(&label, &format!("{e:#}")),
+    }
+}
+
+/// `dipc run --isolate` against a peer that runs its FMUs out of process.
+fn isolated_ratio_row(r: &mut Report, tool: &str, dipc: Option<&Summary>, peer: &Summary) {
+    match dipc {
+        Some(d) => r.row(
+            &format!("  dipc run --isolate / {tool} speed"),
+            format!("{:.1}×", d.median / peer.median),
+            "dipc's whole process (start, load, run, MCAP) against the peer's step loop alone"
+                .into(),
+        ),
+        None => r.skip(
+            &format!("  dipc run --isolate / {tool} speed"),
+            "no dipc run --isolate row",
+        ),
+    }
+}
+
+/// `dipc run PLAN.json` as a user runs it, with and without `--isolate` (the run in a child
+/// process of the CLI; its FMUs stay in that child's process), on the bench's paper_realistic
+/// plan over the peers' horizon: wall time of the whole `dipc` process (start, load, run,
+/// metrics, MCAP), trials interleaved. Returns the `--isolate` speed, `None` (with a skipped
+/// row) if the binary is missing or a run fails.
+fn dipc_cli_rows(
+    r: &mut Report,
+    b: &Budget,
+    plant_path: &Path,
+    ctrl_path: &Path,
+    scratch: &Path,
+    args: &Args,
+) -> Option<Summary> {
+    let plan = plans::paper_realistic(plant_path, ctrl_path, b.peer_stop, H, plans::LAW_FLQR);
+    let timed = dipc_binary(args.dipc.as_deref()).and_then(|dipc| {
+        let json = tempfile::Builder::new()
+            .suffix(".json")
+            .tempfile_in(scratch)
+            .map_err(|e| e.to_string())?;
+        std::fs::write(json.path(), plan.to_json()).map_err(|e| e.to_string())?;
+        let sim_s = plan.simulation.stop - plan.simulation.start;
+        let mut plain = || time_dipc_run(&dipc, json.path(), scratch, false, sim_s);
+        let mut isolated = || time_dipc_run(&dipc, json.path(), scratch, true, sim_s);
+        interleave(1, b.ratio_trials, [&mut plain, &mut isolated]).map(|s| (dipc, s))
+    });
+    let (dipc, [plain, isolated]) = match timed {
+        Ok(t) => t,
+        Err(why) => {
+            r.skip("dipc run (CLI) with and without --isolate", &why);
+            return None;
+        }
+    };
+    r.row(
+        &format!("dipc run PLAN.json (CLI, MCAP; {} s)", b.peer_stop),
+        pm(&plain, "×RT", 0),
+        format!(
+            "{}: whole process (start, load, run, metrics, MCAP)",
+            dipc.display()
+        ),
+    );
+    r.row(
+        &format!(
+            "dipc run PLAN.json --isolate (the run in a child process; {} s)",
+            b.peer_stop
+        ),
+        pm(&isolated, "×RT", 0),
+        format!(
+            "isolation costs {:.1} ms per run",
+            1e3 * b.peer_stop * (1.0 / isolated.median - 1.0 / plain.median)
+        ),
+    );
+    Some(isolated)
+}
+
+/// `--dipc`, else the `dipc` binary beside this one (the same target directory and profile).
+fn dipc_binary(explicit: Option<&Path>) -> Result<PathBuf, String> {
+    if let Some(p) = explicit {
+        return Ok(p.to_path_buf());
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find dipc-bench: {e}"))?;
+    let dipc = exe.with_file_name(format!("dipc{}", std::env::consts::EXE_SUFFIX));
+    if dipc.is_file() {
+        Ok(dipc)
+    } else {
+        Err(format!(
+            "{} not found (cargo build --release -p dipc-cli, or pass --dipc)",
+            dipc.display()
+        ))
+    }
+}
+
+/// One `dipc run` of `plan_json` into a fresh directory under `scratch`: simulated seconds per
+/// wall second of the process; an error with its stderr's end unless every run completed.
+fn time_dipc_run(
+    dipc: &Path,
+    plan_json: &Path,
+    scratch: &Path,
+    isolate: bool,
+    sim_s: f64,
+) -> Result<f64, String> {
+    let out = tempfile::Builder::new()
+        .prefix("dipc-bench-cli-")
+        .tempdir_in(scratch)
+        .map_err(|e| e.to_string())?;
+    let mut cmd = Command::new(dipc);
+    cmd.arg("run")
+        .arg(plan_json)
+        .arg("--out")
+        .arg(out.path())
+        .args(["--quiet", "--jobs", "1"]);
+    if isolate {
+        cmd.arg("--isolate");
+    }
+    let t0 = std::time::Instant::now();
+    let o = cmd
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", dipc.display()))?;
+    let wall = t0.elapsed().as_secs_f64();
+    // Exit 0: every run completed (docs/runner.md, "Exit codes").
+    if !o.status.success() {
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let tail: Vec<&str> = stderr.lines().rev().take(3).collect();
+        return Err(format!(
+            "dipc run{} failed ({}): {}",
+            if isolate { " --isolate" } else { "" },
+            o.status,
+            tail.into_iter().rev().collect::<Vec<_>>().join(" / ")
+        ));
+    }
+    Ok(sim_s / wall)
 }
 
 /// The sweep to time: `examples/hgo_scan.dipc` if it compiles, else the fallback grid of

@@ -1,8 +1,10 @@
-//! The peer masters of the bench: fmpy's `FMU2Slave` in a Python loop (`bench/fmpy_loop.py`) and
+//! The peer masters of the bench: fmpy's `FMU2Slave` in a Python loop (`bench/fmpy_loop.py`),
 //! OSP libcosim's C++ fixed-step master through libcosimpy (`bench/libcosim_loop.py`, with or
-//! without its file observer). Each script drives the same two FMUs over the same closed loop with
-//! the project's Python and prints one JSON report (tool version, Python version, per-trial wall
-//! time of the step loop); [`run`] starts it and [`parse_report`] reads it.
+//! without its file observer) and Ecos's C++ master through ecospy (`bench/ecos_loop.py`: no
+//! logging, its CSV writer, or each FMU in a `proxyfmu` process). Each script drives the same two
+//! FMUs over the same closed loop with the project's Python and prints one JSON report (tool
+//! version, Python version, per-trial wall time of the step loop, and what it checked of the
+//! loop's result); [`run`] starts it and [`parse_report`] reads it.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -39,6 +41,9 @@ pub struct PeerTiming {
     /// Wall seconds of the step loop, one per trial.
     pub wall_s: Vec<f64>,
     pub steps: u64,
+    /// What the script verified about the loop's result (`bench/ecos_loop.py` compares the final
+    /// state with a reference loop), when it says.
+    pub check: Option<String>,
 }
 
 /// `explicit`, else `<workspace>/.venv/bin/python` (the venv tests/run_python.sh creates).
@@ -85,6 +90,7 @@ pub fn parse_report(python: &Path, stdout: &str) -> Result<PeerTiming, PeerError
         python_version: text("python"),
         wall_s,
         steps,
+        check: v.get("check").and_then(|c| c.as_str()).map(str::to_string),
     })
 }
 
@@ -147,6 +153,15 @@ mod tests {
         assert_eq!(r.wall_s, vec![1.5, 1.25]);
         assert_eq!(r.steps, 10_000);
         assert_eq!(r.tool_version, "0.3.20");
+        assert_eq!(r.check, None);
+    }
+
+    #[test]
+    fn the_check_a_script_reports_is_kept() {
+        let s = "{\"version\": \"0.7.2\", \"check\": \"final theta = reference\", \
+                 \"trials\": [{\"wall_s\": 0.02, \"steps\": 10000}]}";
+        let r = parse_report(Path::new("py"), s).unwrap();
+        assert_eq!(r.check.as_deref(), Some("final theta = reference"));
     }
 
     #[test]
