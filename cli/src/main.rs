@@ -24,7 +24,6 @@ use fmi2_import::{Fmu, InstantiateOptions};
 mod check;
 mod info;
 mod simulate;
-mod ssp;
 mod table;
 
 /// One rule for every command (docs/runner.md, "Exit codes"); `dipc --help` prints it.
@@ -497,8 +496,8 @@ fn real_main() -> Result<std::process::ExitCode> {
                     .with_context(|| format!("instance `{}`", i.name))?;
                 mds.insert(i.name.clone(), md);
             }
-            let export = ssp::export(&plan, &mds, run.as_deref())?;
-            ssp::write(&export, &out)?;
+            let export = dipc_ssp::export(&plan, &mds, run.as_deref())?;
+            dipc_ssp::write(&export, &out)?;
             if !export.dropped.is_empty() {
                 eprintln!("warning: SSP 1.0 cannot express these parts of `{}`; the archive leaves them out (they are listed in its SystemStructure.ssd annotation):", plan.name);
                 for d in &export.dropped {

@@ -1,5 +1,7 @@
-//! `dipc ssp`: one run of an experiment as an SSP 1.0 archive (System Structure and
-//! Parameterization), the system description fmpy, OSP libcosim and OMSimulator read.
+//! `dipc-ssp`: one run of an experiment as an SSP 1.0 archive (System Structure and
+//! Parameterization), the system description fmpy, OSP libcosim and OMSimulator read; `dipc ssp`
+//! is its command line. [`export`] builds the archive's content from a resolved plan and the
+//! FMUs' modelDescriptions, [`write`] zips it.
 //!
 //! The archive holds `SystemStructure.ssd` and the FMUs under `resources/`. The SSD has one
 //! component per instance (its outputs and connected inputs as connectors, with units), the
