@@ -836,7 +836,7 @@ fn run_prepared(
     let mut results = report.results();
     results.presentation = plan.presentation.clone();
     // Atomically: `--resume` after a kill must find the old file or the new one, never half.
-    merge::write_atomically(&json_path, &results.to_json())?;
+    dipc_runner::out_dir::write_atomically(&json_path, &results.to_json())?;
     if !quiet {
         print!("{}", table::run_table(plan, &report));
     }

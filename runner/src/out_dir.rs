@@ -1,4 +1,5 @@
-//! The files of an output directory and who owns them.
+//! The files of an output directory and who owns them: their names, the atomic write of a
+//! results file ([`write_atomically`]), and merging shards' directories into one ([`merge`]).
 //!
 //! One directory may hold the results of several experiments (`cargo xtask demo` puts all of
 //! its plans in `out/`): each plan has its `<plan>.metrics.json`, its journal
@@ -15,6 +16,27 @@ use dipc_plan::shard::Shard;
 use dipc_plan::Plan;
 
 use dipc_runfiles::RunOrigin;
+
+pub mod merge;
+
+/// A file of an output directory could not be read or written, or results do not fit together
+/// (the message names the file and the way out).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct OutDirError(pub String);
+
+/// Write via a temporary file and a rename, so that a kill leaves the old file or the new one
+/// (`--resume` after a kill must find one or the other, never half).
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), OutDirError> {
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp",
+        path.file_name().unwrap_or_default().to_string_lossy()
+    ));
+    std::fs::write(&tmp, text)
+        .map_err(|e| OutDirError(format!("cannot write `{}`: {e}", tmp.display())))?;
+    std::fs::rename(&tmp, path)
+        .map_err(|e| OutDirError(format!("cannot write `{}`: {e}", path.display())))
+}
 
 /// `<plan>.metrics.json` in `dir`.
 pub fn results_path(plan: &Plan, dir: &Path) -> PathBuf {
