@@ -24,6 +24,7 @@
 
 pub mod column;
 pub mod exec;
+pub mod first_step;
 pub mod isolate;
 pub mod master;
 pub mod mcap_log;
