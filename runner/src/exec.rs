@@ -28,7 +28,7 @@ use dipc_plan::shard::Shard;
 use dipc_plan::{Plan, Run};
 
 use crate::column::{Retention, STREAM_POINTS};
-use crate::master::{simulate_recycling, Recycle, RunContext, SetupError, Trace};
+use crate::master::{simulate_reusing, ReuseHook, RunContext, SetupError, Trace};
 use dipc_runfiles::{McapOptions, RunOrigin};
 use crate::mcap_log::{
     BackgroundWriter, FmuProvenance, McapLogError, McapStream, RunMetadata,
@@ -828,7 +828,7 @@ fn execute_run(
     if let Some(p) = pool.as_deref_mut() {
         p.take_count();
     }
-    let result = simulate_recycling(
+    let result = simulate_reusing(
         plan,
         run,
         ctx,
@@ -848,7 +848,7 @@ fn execute_run(
             }
             first_fmi_call = Instant::now();
         },
-        pool.as_deref_mut().map(|p| p as &mut dyn Recycle),
+        pool.as_deref_mut().map(|p| p as &mut dyn ReuseHook),
     );
     let simulated = Instant::now();
     // simulate_with fails only before it calls the hook, so no file exists then.

@@ -14,7 +14,7 @@
 //! bytes and never allocates); `steps` maps each fmi2DoStep status to going on, a
 //! [`Termination`] (the FMU asked to end: the run ends cleanly) or a [`RunFailure`], and turns
 //! what the loop only counted (warnings, cut Strings) into `/log` records after the run;
-//! `recycle` is the hook through which instances outlive a run (reuse across a sweep); `fast`
+//! `reuse` is the hook through which instances outlive a run (reuse across a sweep); `fast`
 //! holds the loop's table of plain Real connections (set without the general per-target path);
 //! `metric_block` keeps the metrics' signals of the last points and hands them to the
 //! accumulators a block at a time.
@@ -41,7 +41,7 @@ mod init;
 mod io;
 mod metric_block;
 mod prepare;
-mod recycle;
+mod reuse_hook;
 mod step_loop;
 mod steps;
 mod timing;
@@ -53,7 +53,7 @@ use io::IoBuf;
 pub use io::STRING_CAPACITY;
 use metric_block::MetricBlock;
 use prepare::*;
-pub use recycle::Recycle;
+pub use reuse_hook::ReuseHook;
 use step_loop::*;
 pub use steps::Termination;
 use steps::{step_instance, string_notes, StepWarnings, Stepped};
@@ -214,17 +214,17 @@ pub fn simulate_with(
     retention: Retention,
     on_start: impl FnOnce(&Trace),
 ) -> Result<RunResult, SetupError> {
-    simulate_recycling(plan, run, ctx, retention, on_start, None)
+    simulate_reusing(plan, run, ctx, retention, on_start, None)
 }
 
-/// [`simulate_with`], taking instances from `recycle` and giving them back after the run.
-pub fn simulate_recycling(
+/// [`simulate_with`], taking instances from `reuse` and giving them back after the run.
+pub fn simulate_reusing(
     plan: &Plan,
     run: &Run,
     ctx: &RunContext<'_>,
     retention: Retention,
     on_start: impl FnOnce(&Trace),
-    mut recycle: Option<&mut dyn Recycle>,
+    mut reuse: Option<&mut dyn ReuseHook>,
 ) -> Result<RunResult, SetupError> {
     let mut p = prepare(plan, run, ctx.fmus)?;
     p.trace_capacity.check(trace_memory_limit(), retention)?;
@@ -249,7 +249,7 @@ pub fn simulate_recycling(
         &mut initialized,
         &mut interrupted,
         &mut loop_start,
-        recycle.as_deref_mut(),
+        reuse.as_deref_mut(),
     );
     // The metrics' last points, however the run ended (inside the loop's span: it is the
     // loop's work, deferred).
@@ -278,7 +278,7 @@ pub fn simulate_recycling(
     for inst in insts.iter_mut() {
         p.trace.messages.extend(inst.take_messages());
     }
-    match recycle {
+    match reuse {
         Some(r) => r.give_back(insts, clean),
         None => drop(insts),
     }

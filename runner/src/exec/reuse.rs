@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use dipc_plan::Plan;
 use fmi2_import::{Fmu, Instance, InstantiateOptions};
 
-use crate::master::Recycle;
+use crate::master::ReuseHook;
 
 /// Which FMUs' instances are reset and reused between the runs of one worker.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -101,7 +101,7 @@ impl Pool {
     }
 }
 
-impl Recycle for Pool {
+impl ReuseHook for Pool {
     fn take(&mut self, index: usize, name: &str) -> Option<Instance> {
         let inst = self
             .spare

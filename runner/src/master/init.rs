@@ -114,9 +114,9 @@ pub(super) fn run_instances(
     initialized: &mut bool,
     interrupted: &mut bool,
     loop_start: &mut Option<Instant>,
-    recycle: Option<&mut (dyn Recycle + '_)>,
+    reuse: Option<&mut (dyn ReuseHook + '_)>,
 ) -> Result<Option<Termination>, RunFailure> {
-    initialize_instances(plan, ctx, p, insts, initialized, recycle)?;
+    initialize_instances(plan, ctx, p, insts, initialized, reuse)?;
     // The step loop: no allocation, no lock (see tests/no_alloc.rs).
     *loop_start = Some(Instant::now());
     match plan.simulation.algorithm {
@@ -133,12 +133,12 @@ pub(super) fn initialize_instances(
     p: &mut Prepared,
     insts: &mut Vec<Instance>,
     initialized: &mut bool,
-    mut recycle: Option<&mut (dyn Recycle + '_)>,
+    mut reuse: Option<&mut (dyn ReuseHook + '_)>,
 ) -> Result<(), RunFailure> {
     let sim = &plan.simulation;
     let start = sim.start;
     for (i, name) in p.names.iter().enumerate() {
-        let inst = match recycle.as_deref_mut().and_then(|r| r.take(i, name)) {
+        let inst = match reuse.as_deref_mut().and_then(|r| r.take(i, name)) {
             Some(reused) => reused,
             None => ctx.fmus[name].instantiate(name, ctx.instantiate)?,
         };

@@ -1,12 +1,12 @@
-//! The hook through which a run's instances can outlive it: [`Recycle`] (implemented by
-//! `crate::exec::reuse`, used by [`super::simulate_recycling`]).
+//! The hook through which a run's instances can outlive it: [`ReuseHook`] (implemented by
+//! `crate::exec::reuse`, used by [`super::simulate_reusing`]).
 
 use fmi2_import::Instance;
 
 /// Instances handed from one run of a plan to the next (`crate::exec::reuse`):
-/// [`super::simulate_recycling`] takes an instance from it instead of instantiating one, and gives
+/// [`super::simulate_reusing`] takes an instance from it instead of instantiating one, and gives
 /// every instance back when the run is over.
-pub trait Recycle {
+pub trait ReuseHook {
     /// A ready (reset) instance for the plan's instance `index`, called `name`, or `None` to
     /// instantiate one.
     fn take(&mut self, index: usize, name: &str) -> Option<Instance>;
