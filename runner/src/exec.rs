@@ -555,13 +555,8 @@ pub fn plan_hash(plan: &Plan, fmus: &BTreeMap<String, Fmu>) -> String {
 }
 
 pub use crate::out_dir::journal_path;
+use crate::out_dir::JournalLine;
 
-/// One line of the journal.
-#[derive(serde::Serialize, serde::Deserialize)]
-pub(crate) struct JournalLine {
-    pub plan_hash: String,
-    pub run: RunResult,
-}
 
 /// [`execute`] over FMUs already loaded by [`load_fmus`] for this plan.
 pub fn execute_loaded(

@@ -43,6 +43,13 @@ pub fn results_path(plan: &Plan, dir: &Path) -> PathBuf {
     dir.join(format!("{}.metrics.json", plan.name))
 }
 
+/// One line of the journal: a finished run's result, with the hash of the plan it belongs to.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub(crate) struct JournalLine {
+    pub plan_hash: String,
+    pub run: dipc_plan::results::RunResult,
+}
+
 /// The journal of finished runs, `<plan>.runs.jsonl` in `dir`: one JSON line per run.
 pub fn journal_path(plan: &Plan, dir: &Path) -> PathBuf {
     dir.join(format!("{}.runs.jsonl", plan.name))
@@ -93,7 +100,7 @@ pub fn check_claim(
             .collect();
         let foreign: Vec<String> = text
             .lines()
-            .filter_map(|l| serde_json::from_str::<crate::exec::JournalLine>(l).ok())
+            .filter_map(|l| serde_json::from_str::<JournalLine>(l).ok())
             .filter(|l| l.plan_hash == plan_hash && !mine.contains(&l.run.name.as_str()))
             .map(|l| l.run.name)
             .collect();

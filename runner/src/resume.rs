@@ -19,7 +19,7 @@ use std::path::Path;
 use dipc_plan::results::{Results, RunResult};
 use dipc_plan::Plan;
 
-use crate::exec::{journal_path, mcap_file_name, JournalLine};
+use crate::out_dir::{journal_path, JournalLine};
 use dipc_runfiles::mcap_finalized;
 
 /// The runs recorded as done in `out_dir`, by name, their `mcap` set to the file checked.
@@ -71,7 +71,7 @@ pub fn completed_runs(
             continue;
         }
         if r.mcap.is_some() {
-            let path = out_dir.join(mcap_file_name(plan, run));
+            let path = out_dir.join(plan.mcap_file_name(run));
             if mcap_finalized(&path, &run.name, r.status.label()).is_err() {
                 continue;
             }
