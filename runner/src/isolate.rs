@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 use dipc_plan::results::RunResult;
 use dipc_plan::Plan;
 
-use crate::exec::{interrupted, mcap_file_name, ExecOptions, RunReport, RunStatus};
+use crate::outcome::{RunReport, RunStatus};
 
 /// How to start a run's child process.
 #[derive(Debug, Clone)]
@@ -39,7 +39,7 @@ pub(crate) fn run_in_child(
     plan: &Plan,
     index: usize,
     iso: &Isolation,
-    opts: &ExecOptions,
+    out_dir: Option<&std::path::Path>,
     interrupt: Option<&AtomicBool>,
 ) -> RunReport {
     let run = &plan.runs[index];
@@ -59,7 +59,7 @@ pub(crate) fn run_in_child(
             timing: Default::default(),
         }
     };
-    if interrupted(interrupt) {
+    if interrupt.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
         return not_run(RunStatus::Interrupted);
     }
     let mut child = match Command::new(&iso.program)
@@ -102,10 +102,8 @@ pub(crate) fn run_in_child(
         pause = (pause * 2).min(Duration::from_millis(50));
     };
     let out = reader.join().unwrap_or_default();
-    let partial = opts
-        .out_dir
-        .as_ref()
-        .map(|d| d.join(mcap_file_name(plan, run)))
+    let partial = out_dir
+        .map(|d| d.join(plan.mcap_file_name(run)))
         .filter(|p| p.is_file());
     let left = |what: String| match &partial {
         Some(p) => format!(

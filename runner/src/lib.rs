@@ -30,6 +30,7 @@ pub mod master;
 pub mod mcap_log;
 pub mod metrics;
 pub mod out_dir;
+pub mod outcome;
 pub mod resume;
 pub mod stimuli;
 
