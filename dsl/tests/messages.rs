@@ -113,3 +113,18 @@ fn an_include_of_a_missing_file_suggests_the_nearest_script() {
         "{d}"
     );
 }
+
+/// `include "/dev/zero"` (found by the dsl_compile fuzz target) is refused with its size, not
+/// read until memory runs out.
+#[cfg(unix)]
+#[test]
+fn an_endless_include_is_refused_not_read_forever() {
+    let script = std::env::temp_dir().join(format!("dipc-endless-{}.dipc", std::process::id()));
+    std::fs::write(&script, "include \"/dev/zero\"\n").unwrap();
+    let err = dipc_dsl::statements(&script)
+        .err()
+        .expect("refused")
+        .to_string();
+    let _ = std::fs::remove_file(&script);
+    assert!(err.contains("larger than 16 MiB"), "{err}");
+}

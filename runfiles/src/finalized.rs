@@ -43,16 +43,28 @@ pub fn mcap_finalized(path: &Path, run_name: &str, status: &str) -> Result<(), S
         .and_then(|_| f.read_exact(&mut summary))
         .map_err(|e| e.to_string())?;
     let mut run_index = None;
-    for rec in mcap::read::LinearReader::sans_magic(&summary) {
-        match rec.map_err(|e| format!("bad summary: {e}"))? {
-            mcap::records::Record::MetadataIndex(i) if i.name == RECOVERED_METADATA => {
-                return Err("rebuilt by `dipc recover`: the end of the run is missing".into())
+    // Framed here, only the metadata indexes parsed: mcap 0.26's `parse_record`, which its
+    // LinearReader calls on every record, panics on a short Attachment.
+    let mut rest = &summary[..];
+    while !rest.is_empty() {
+        let body = rest
+            .get(1..9)
+            .and_then(|l| usize::try_from(u64::from_le_bytes(l.try_into().ok()?)).ok())
+            .and_then(|len| rest.get(9..9usize.checked_add(len)?))
+            .ok_or("bad summary: a record runs past its end")?;
+        if rest[0] == mcap::records::op::METADATA_INDEX {
+            match mcap::parse_record(rest[0], body) {
+                Ok(mcap::records::Record::MetadataIndex(i)) if i.name == RECOVERED_METADATA => {
+                    return Err("rebuilt by `dipc recover`: the end of the run is missing".into())
+                }
+                Ok(mcap::records::Record::MetadataIndex(i)) if i.name == RUN_METADATA => {
+                    run_index = Some(i)
+                }
+                Ok(_) => {}
+                Err(e) => return Err(format!("bad summary: {e}")),
             }
-            mcap::records::Record::MetadataIndex(i) if i.name == RUN_METADATA => {
-                run_index = Some(i)
-            }
-            _ => {}
         }
+        rest = &rest[9 + body.len()..];
     }
     let idx = run_index.ok_or("no dipc.run metadata")?;
     if idx.offset.saturating_add(idx.length) > summary_start || idx.length < 9 {
@@ -62,6 +74,9 @@ pub fn mcap_finalized(path: &Path, run_name: &str, status: &str) -> Result<(), S
     f.seek(SeekFrom::Start(idx.offset))
         .and_then(|_| f.read_exact(&mut rec))
         .map_err(|e| e.to_string())?;
+    if rec[0] != mcap::records::op::METADATA {
+        return Err("the dipc.run metadata index does not point at a metadata record".into());
+    }
     let md = match mcap::parse_record(rec[0], &rec[9..]) {
         Ok(mcap::records::Record::Metadata(m)) => m,
         _ => return Err("the dipc.run metadata record does not parse".into()),

@@ -252,34 +252,18 @@ fn scan(bytes: &[u8]) -> (Vec<Kept>, u64, u64, String) {
             );
         }
         let body = &bytes[body_start..body_start + len as usize];
-        let record = match mcap::parse_record(op, body) {
+        let record = match parse_record(op, body) {
             Ok(r) => r,
             Err(e) => break format!("a record (opcode {op:#04x}) that does not parse: {e}"),
         };
         match record {
-            Record::Chunk { header, data } => {
-                let mut inner = Vec::new();
-                let mut ok = true;
-                match mcap::read::ChunkReader::new(header, &data) {
-                    Ok(reader) => {
-                        for rec in reader {
-                            match rec {
-                                Ok(rec) => keep(rec, &mut inner),
-                                Err(_) => {
-                                    ok = false;
-                                    break;
-                                }
-                            }
-                        }
-                    }
-                    Err(_) => ok = false,
+            Record::Chunk { header, data } => match chunk_records(&header, &data) {
+                Ok(inner) => {
+                    kept.extend(inner);
+                    chunks += 1;
                 }
-                if !ok {
-                    break "a chunk that does not decompress or parse".into();
-                }
-                kept.extend(inner);
-                chunks += 1;
-            }
+                Err(_) => break "a chunk that does not decompress or parse".into(),
+            },
             Record::DataEnd(_) | Record::Footer(_) => {
                 break "the data section ends there, but the summary is unreadable".into()
             }
@@ -288,6 +272,82 @@ fn scan(bytes: &[u8]) -> (Vec<Kept>, u64, u64, String) {
         pos = body_start + len as usize;
     };
     (kept, chunks, pos as u64, reason)
+}
+
+/// The whole records of one chunk, or why it cannot be read. Decompressed here, into no more
+/// than the header's `uncompressed_size` and only as far as the data really goes, and framed as
+/// the top level is: the `mcap` crate's `ChunkReader` trusts each record's length field, so one
+/// damaged length made it reserve 1 TiB (an abort) in a compressed chunk and overflow (a panic)
+/// in an uncompressed one.
+fn chunk_records(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<Kept>, String> {
+    let size = header.uncompressed_size;
+    let plain: std::borrow::Cow<[u8]> = match header.compression.as_str() {
+        "" => data.into(),
+        "zstd" => read_at_most(zstd::stream::read::Decoder::new(data), size)?.into(),
+        "lz4" => read_at_most(lz4::Decoder::new(data), size)?.into(),
+        other => return Err(format!("unknown compression `{other}`")),
+    };
+    if plain.len() as u64 != size {
+        return Err(format!(
+            "{} bytes uncompressed, the header says {size}",
+            plain.len()
+        ));
+    }
+    if header.uncompressed_crc != 0 && crc32fast::hash(&plain) != header.uncompressed_crc {
+        return Err("the chunk's CRC does not match".into());
+    }
+    let (mut kept, mut rest) = (Vec::new(), &plain[..]);
+    while !rest.is_empty() {
+        let (op, body, tail) = split_record(rest).ok_or("a record runs past the chunk's end")?;
+        keep(parse_record(op, body)?, &mut kept);
+        rest = tail;
+    }
+    Ok(kept)
+}
+
+/// Opcode and body of the record at the front of `bytes`, and the bytes after it; `None` when
+/// the record is cut short.
+fn split_record(bytes: &[u8]) -> Option<(u8, &[u8], &[u8])> {
+    let len = usize::try_from(u64::from_le_bytes(bytes.get(1..9)?.try_into().ok()?)).ok()?;
+    let end = len.checked_add(9)?;
+    Some((bytes[0], bytes.get(9..end)?, bytes.get(end..)?))
+}
+
+fn read_at_most(
+    decoder: std::io::Result<impl std::io::Read>,
+    limit: u64,
+) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    std::io::Read::read_to_end(
+        &mut decoder.map_err(|e| e.to_string())?.take(limit),
+        &mut out,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// `mcap::parse_record`, except that an Attachment body too short for its header and CRC is an
+/// error: mcap 0.26 slices it out of bounds (a panic) instead of reporting it.
+pub(crate) fn parse_record(op: u8, body: &[u8]) -> Result<Record<'_>, String> {
+    if op == mcap::records::op::ATTACHMENT && !attachment_fits(body) {
+        return Err("an attachment record cut short".into());
+    }
+    mcap::parse_record(op, body).map_err(|e| e.to_string())
+}
+
+/// Whether an Attachment body holds its header (log time, create time, name, media type, data
+/// length) and the CRC after the data.
+fn attachment_fits(body: &[u8]) -> bool {
+    let string_len = |at: usize| -> Option<usize> {
+        Some(u32::from_le_bytes(body.get(at..at + 4)?.try_into().ok()?) as usize)
+    };
+    let Some(name) = string_len(16) else {
+        return false;
+    };
+    let Some(media_type) = string_len(20 + name) else {
+        return false;
+    };
+    body.len() >= 20 + name + 4 + media_type + 8 + 4
 }
 
 fn keep(rec: Record<'_>, out: &mut Vec<Kept>) {

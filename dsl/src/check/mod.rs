@@ -562,9 +562,24 @@ impl Checker<'_, '_> {
     }
 }
 
+/// The largest script or included file read, in bytes.
+pub const MAX_SCRIPT_BYTES: u64 = 16 << 20;
+
 /// Read a script file; invalid UTF-8 is reported with its line and column.
 pub fn read_script(path: &Path) -> Result<String, String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    // A device (`include "/dev/zero"`) would be read until memory runs out (found by the
+    // dsl_compile fuzz target): a script is read up to MAX_SCRIPT_BYTES, pipes included.
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SCRIPT_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_SCRIPT_BYTES {
+        return Err(format!(
+            "the file is larger than {} MiB: not a script",
+            MAX_SCRIPT_BYTES >> 20
+        ));
+    }
     String::from_utf8(bytes).map_err(|e| {
         let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
         let good = std::str::from_utf8(good).unwrap_or("");
