@@ -7,11 +7,11 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use dipc_plan::Plan;
+use dipc_runfiles::McapOptions;
 use dipc_runner::exec::{
     execute, load_fmus, ExecError, ExecOptions, Progress, ReusePolicy, RunStatus, RunTiming,
 };
 use dipc_runner::master::{simulate, RunContext, SetupError};
-use dipc_runfiles::McapOptions;
 
 /// One timed execution of a plan.
 #[derive(Debug, Clone)]

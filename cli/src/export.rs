@@ -54,4 +54,3 @@ pub fn export_runs(mcaps: &[&Path]) -> Result<()> {
     }
     Ok(())
 }
-

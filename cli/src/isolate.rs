@@ -8,9 +8,9 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
+use dipc_runfiles::{ChunkCompression, McapOptions};
 use dipc_runner::exec::ExecOptions;
 use dipc_runner::isolate::Isolation;
-use dipc_runfiles::{ChunkCompression, McapOptions};
 
 /// Where the parent writes the plan its children read.
 pub fn plan_file(out: &Path, plan: &dipc_plan::Plan) -> PathBuf {

@@ -17,8 +17,8 @@ mod isolate;
 mod merge;
 mod recover;
 
-use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use dipc_runfiles::McapOptions;
+use dipc_runner::exec::{execute_loaded, ExecOptions, Progress};
 use fmi2_import::{Fmu, InstantiateOptions};
 
 mod check;
@@ -632,7 +632,11 @@ fn jobs_or_note(jobs: Option<usize>) -> usize {
 /// user (and the CLI test) can see the policy took effect; nothing when no instance was reused.
 fn reuse_line(plan: &dipc_plan::Plan, report: &dipc_runner::exec::PlanReport) -> Option<String> {
     let reused: usize = report.runs.iter().map(|r| r.timing.instances_reused).sum();
-    let executed = report.runs.iter().filter(|r| r.timing.total_s() > 0.0).count();
+    let executed = report
+        .runs
+        .iter()
+        .filter(|r| r.timing.total_s() > 0.0)
+        .count();
     (reused > 0).then(|| {
         format!(
             "{reused} of {} instances were an earlier run's, reset (--reuse)",

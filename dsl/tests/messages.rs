@@ -122,8 +122,7 @@ fn an_endless_include_is_refused_not_read_forever() {
     let script = std::env::temp_dir().join(format!("dipc-endless-{}.dipc", std::process::id()));
     std::fs::write(&script, "include \"/dev/zero\"\n").unwrap();
     let err = dipc_dsl::statements(&script)
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     let _ = std::fs::remove_file(&script);
     assert!(err.contains("larger than 16 MiB"), "{err}");

@@ -5,9 +5,9 @@
 //! Everything comes from the experiment's `<plan>.metrics.json` ([`Experiment`]) and the MCAP
 //! files of its runs; nothing here knows the paper.
 
+use dipc_runfiles::read::logged_variables;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use dipc_runfiles::read::logged_variables;
 use std::path::Path;
 
 use dipc_plan::DisplayUnit;

@@ -7,8 +7,8 @@
 //! once its `dipc.origin` record shows that this plan and run wrote it.
 
 use dipc_runfiles::layout::EXPERIMENT_METADATA;
-use dipc_runfiles::read::{metadata_record, read_wanted};
 pub use dipc_runfiles::read::Trajectory;
+use dipc_runfiles::read::{metadata_record, read_wanted};
 use dipc_runfiles::RunOrigin;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -255,7 +255,8 @@ fn recorded_plan(bytes: &[u8]) -> Option<dipc_plan::Plan> {
 pub fn read_trajectories(path: &Path, wanted: &[&str]) -> anyhow::Result<McapContent> {
     let bytes = std::fs::read(path)
         .map_err(|e| anyhow::anyhow!("cannot read `{}`: {e}", path.display()))?;
-    let picked = read_wanted(&bytes, wanted).map_err(|e| anyhow::anyhow!("`{}` {e}", path.display()))?;
+    let picked =
+        read_wanted(&bytes, wanted).map_err(|e| anyhow::anyhow!("`{}` {e}", path.display()))?;
     Ok(McapContent {
         instances: picked.instances,
         problem: picked.problem.map(|p| format!("`{}` {p}", path.display())),

@@ -31,9 +31,9 @@ use serde_json::json;
 use crate::column::Column;
 use crate::master::{Kind, LoggedInstance, StimulusTrace, Trace};
 use dipc_runfiles::layout::{
-    fmu_topic, stimulus_topic, MessageEncoding, EXPERIMENT_METADATA, FIELDS_KEY,
-    FMI_VARIABLES_KEY, FMU_METADATA_PREFIX, LOG_TOPIC, RUN_METADATA,
-    STIMULUS_SAMPLE_TYPE, ZSTD_LEVEL, ZSTD_LEVEL_JSON,
+    fmu_topic, stimulus_topic, MessageEncoding, EXPERIMENT_METADATA, FIELDS_KEY, FMI_VARIABLES_KEY,
+    FMU_METADATA_PREFIX, LOG_TOPIC, RUN_METADATA, STIMULUS_SAMPLE_TYPE, ZSTD_LEVEL,
+    ZSTD_LEVEL_JSON,
 };
 use dipc_runfiles::writer;
 use dipc_runfiles::{ros1, time_ns, McapError, McapOptions, MessageHeader, Metadata, RunOrigin};
@@ -900,8 +900,8 @@ fn write_metadata(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dipc_runfiles::ChunkCompression;
     use crate::master::LoggedVar;
+    use dipc_runfiles::ChunkCompression;
 
     /// A trace being filled row by row from this thread while the writer thread drains it.
     fn growing_trace(rows: usize) -> Trace {

@@ -57,7 +57,11 @@ fn the_report_marks_every_event_the_master_applies_at_its_point() {
         for ((t, text), (k, i)) in markers.iter().zip(&applied) {
             assert_eq!(t.to_bits(), sim.point(*k).to_bits(), "{}", f.display());
             let target = plan.events[*i].target.to_string();
-            assert!(text.starts_with(&target), "{}: {text} for {target}", f.display());
+            assert!(
+                text.starts_with(&target),
+                "{}: {text} for {target}",
+                f.display()
+            );
         }
         marked += markers.len();
     }

@@ -6,9 +6,9 @@ mod common;
 use common::*;
 use dipc_plan::results::RunOutcome;
 use dipc_plan::*;
+use dipc_runfiles::{McapOptions, MessageEncoding};
 use dipc_runner::exec::{execute, ExecOptions, RunStatus};
 use dipc_runner::master::{simulate, RunContext, RunFailure};
-use dipc_runfiles::{McapOptions, MessageEncoding};
 use fmi2_import::Fmu;
 use std::collections::BTreeMap;
 

@@ -7,9 +7,9 @@ mod probe;
 
 use common::*;
 use dipc_plan::*;
+use dipc_runfiles::{McapOptions, MessageEncoding};
 use dipc_runner::exec::{execute, ExecOptions, RunStatus};
 use dipc_runner::master::{check_run, simulate, RunContext};
-use dipc_runfiles::{McapOptions, MessageEncoding};
 use probe::*;
 
 /// What `label` is after `k` steps, written independently of the C code's loop.
@@ -111,10 +111,9 @@ fn the_ros1_schema_declares_strings_and_the_trace_gives_them_back() {
     // `so` changes once (from "" to "héllo"): stored twice, not once per row.
     let so = li.vars.iter().position(|v| v.name == "so").unwrap();
     assert_eq!(li.strings[so].as_ref().unwrap().len(), 2);
-    let layout = dipc_runfiles::ros1::Layout::parse(
-        "float64 t\nstring s\nint32 n\nstring u\nbool b\n",
-    )
-    .unwrap();
+    let layout =
+        dipc_runfiles::ros1::Layout::parse("float64 t\nstring s\nint32 n\nstring u\nbool b\n")
+            .unwrap();
     assert!(layout.has_strings);
     let mut msg = 1.5f64.to_le_bytes().to_vec();
     dipc_runfiles::ros1::push_string(&mut msg, b"abc");

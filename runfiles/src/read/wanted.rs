@@ -208,8 +208,8 @@ pub fn read_wanted(bytes: &[u8], wanted: &[&str]) -> Result<Picked, ReadError> {
         ));
     }
     let mut out = Picked::default();
-    let stream =
-        mcap::MessageStream::new(bytes).map_err(|e| ReadError(format!("is not an MCAP file: {e}")))?;
+    let stream = mcap::MessageStream::new(bytes)
+        .map_err(|e| ReadError(format!("is not an MCAP file: {e}")))?;
     let mut ros1_pickers: BTreeMap<u16, Option<Ros1Picker>> = BTreeMap::new();
     let mut json_keys: BTreeMap<u16, Vec<String>> = BTreeMap::new();
     for msg in stream {
