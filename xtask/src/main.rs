@@ -4,7 +4,8 @@
 //! only parses and dispatches: `fmu` packages the FMUs (linux64, and win64 when `win64` finds
 //! the cross toolchain), `test` runs every check CI runs, `demo` runs the paper's experiments
 //! and writes the report, `robustness` runs the robustness study, `bench` runs the benchmarks, `wine` tests the win64 binaries under
-//! wine. `cmd` holds the process and directory helpers every module uses; it uses none of them.
+//! wine, `docs` regenerates the numbers the docs quote, `fuzz` runs the fuzz targets, `tidy`
+//! checks the code's shape (module cycles, file sizes). `cmd` holds the process and directory helpers every module uses; it uses none of them.
 
 use clap::{Parser, Subcommand};
 
@@ -12,11 +13,14 @@ mod arch;
 mod bench;
 mod cmd;
 mod demo;
+mod docs;
 mod fmu;
+mod fuzz;
 #[cfg(test)]
 mod links;
 mod robustness;
 mod test;
+mod tidy;
 mod win64;
 mod wine;
 
@@ -44,6 +48,12 @@ enum Command {
     Robustness(robustness::Args),
     /// Test the win64 DLLs under wine: their C-ABI suites, and a closed loop equal to linux64's
     Wine(wine::Args),
+    /// Rewrite the generated blocks of docs/*.md from fresh results (`--check`: fail when stale)
+    Docs(docs::Args),
+    /// Run the fuzz targets (fuzz/, cargo-fuzz on nightly) for a fixed time budget each
+    Fuzz(fuzz::Args),
+    /// The code-shape checks of `cargo xtask test`: no module cycles, no oversized file
+    Tidy,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -54,5 +64,8 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(args) => bench::run_bench(args),
         Command::Robustness(args) => robustness::run_robustness(args),
         Command::Wine(args) => wine::run_wine(args),
+        Command::Docs(args) => docs::run_docs(args),
+        Command::Fuzz(args) => fuzz::run_fuzz(args),
+        Command::Tidy => tidy::run(),
     }
 }

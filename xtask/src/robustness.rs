@@ -5,8 +5,9 @@
 
 use crate::cmd::{self, run};
 use anyhow::Result;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -18,8 +19,8 @@ pub struct Args {
     jobs: usize,
 }
 
-/// The study's scripts, in report order.
-fn scripts() -> Result<Vec<PathBuf>> {
+/// The study's scripts, in report order (`cargo xtask docs` runs the same list).
+pub(crate) fn scripts() -> Result<Vec<PathBuf>> {
     let ex = cmd::workspace_root().join("examples");
     let mut out: Vec<PathBuf> = [
         "robustness_roa",
@@ -42,11 +43,25 @@ fn scripts() -> Result<Vec<PathBuf>> {
 pub fn run_robustness(args: Args) -> Result<()> {
     crate::fmu::build_tools(crate::win64::Win64::Auto)?;
     let dipc = cmd::dipc_bin()?;
-    let fmu_dir = cmd::fmu_dir()?;
     let out = cmd::workspace_root().join(&args.out);
-    let started = std::time::Instant::now();
+    let simulated = run_study(&out, args.jobs)?;
+    run("dipc report", Command::new(&dipc).arg("report").arg(&out))?;
+    eprintln!(
+        "\n== xtask robustness: experiments ran in {:.1} s; report: {}",
+        simulated.as_secs_f64(),
+        out.join("report.md").display()
+    );
+    Ok(())
+}
+
+/// Runs every script of the study into `out` (`jobs` runs at a time, 0: one per core) with the
+/// built `dipc` and FMUs, printing each script's wall time; returns the whole wall time.
+pub(crate) fn run_study(out: &Path, jobs: usize) -> Result<Duration> {
+    let dipc = cmd::dipc_bin()?;
+    let fmu_dir = cmd::fmu_dir()?;
+    let started = Instant::now();
     for script in scripts()? {
-        let t = std::time::Instant::now();
+        let t = Instant::now();
         let shown = script
             .strip_prefix(cmd::workspace_root())
             .unwrap_or(&script)
@@ -58,21 +73,14 @@ pub fn run_robustness(args: Args) -> Result<()> {
                 .arg("run")
                 .arg(&script)
                 .arg("--out")
-                .arg(&out)
+                .arg(out)
                 .arg("--fmu-path")
                 .arg(&fmu_dir)
                 .arg("--jobs")
-                .arg(args.jobs.to_string())
+                .arg(jobs.to_string())
                 .arg("--quiet"),
         )?;
         eprintln!("   {shown}: {:.1} s", t.elapsed().as_secs_f64());
     }
-    let simulated = started.elapsed();
-    run("dipc report", Command::new(&dipc).arg("report").arg(&out))?;
-    eprintln!(
-        "\n== xtask robustness: experiments ran in {:.1} s; report: {}",
-        simulated.as_secs_f64(),
-        out.join("report.md").display()
-    );
-    Ok(())
+    Ok(started.elapsed())
 }

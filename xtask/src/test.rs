@@ -1,6 +1,8 @@
 //! `cargo xtask test`: every check CI runs, in order of cost — formatting, lints, the crate
 //! dependencies against `ARCHITECTURE.md` (`arch.rs`), the FMUs, the Rust tests, the win64
-//! binaries under wine (`cargo xtask wine`), `dipc check` over every example, the Slurm
+//! binaries under wine (`cargo xtask wine`), `dipc check` over every example, the generated
+//! blocks of docs/*.md against fresh runs (`cargo xtask docs --check`), the fuzz targets for a
+//! fixed budget each (`cargo xtask fuzz`; required when `CI=true`), the Slurm
 //! scale-out test on a private single-node cluster (tests/slurm/run.sh; required when `CI=true`),
 //! then the fmpy validation suite (tests/run_python.sh).
 
@@ -20,6 +22,9 @@ pub struct Args {
     /// Skip the Slurm job-array test (tests/slurm/run.sh); CI never passes it
     #[arg(long)]
     no_slurm: bool,
+    /// Skip the fuzz targets (cargo xtask fuzz); CI never passes it
+    #[arg(long)]
+    no_fuzz: bool,
     /// Extra arguments passed to pytest (e.g. `-k plant -x`)
     #[arg(last = true)]
     pytest_args: Vec<String>,
@@ -43,6 +48,8 @@ pub fn run_all(args: Args) -> Result<()> {
     )?;
     // Crate dependencies against the "must never depend on" column of ARCHITECTURE.md.
     crate::arch::check()?;
+    // Module cycles and oversized files (xtask/src/tidy.rs).
+    crate::tidy::run()?;
     // The runner's and the plant's integration tests load the packaged FMUs: build them first.
     // win64 is required unless opted out: CI must never pass with linux-only archives.
     let win64 = if args.no_win64 {
@@ -60,6 +67,7 @@ pub fn run_all(args: Args) -> Result<()> {
     if !args.no_win64 {
         crate::wine::run_wine(crate::wine::Args::default())?;
     }
+    fuzz(args.no_fuzz)?;
     let dipc = cmd::dipc_bin()?;
     // The examples name ../../target/fmu/*.fmu relative to themselves; the search path makes them
     // find the FMUs just built when the target directory is elsewhere (CARGO_TARGET_DIR, …).
@@ -76,6 +84,8 @@ pub fn run_all(args: Args) -> Result<()> {
         )?;
     }
     eprintln!("\n== xtask: {} example scripts check", scripts.len());
+    // The numbers docs/*.md quote, regenerated from fresh runs; fails when a doc is stale.
+    crate::docs::run_docs(crate::docs::Args::ci_check())?;
     if args.no_slurm {
         eprintln!("\n!! xtask test: --no-slurm: the Slurm scale-out test is SKIPPED");
     } else {
@@ -94,6 +104,32 @@ pub fn run_all(args: Args) -> Result<()> {
     eprintln!("\n== xtask test: all checks passed");
     Ok(())
 }
+
+/// The fuzz targets (fuzz/, `cargo xtask fuzz`) for [`FUZZ_SECONDS`] each. They need nightly
+/// and cargo-fuzz: without them a skip on a developer's machine, an error on CI (`CI=true`),
+/// where `.ci/run` installs both.
+fn fuzz(skip: bool) -> Result<()> {
+    if skip {
+        eprintln!("\n!! xtask test: --no-fuzz: the fuzz targets are SKIPPED");
+        return Ok(());
+    }
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    if let Err(e) = crate::fuzz::check_tools() {
+        if ci {
+            return Err(e.context("the fuzz targets are required on CI (CI=true)"));
+        }
+        eprintln!("\n!! xtask test: the fuzz targets are SKIPPED: {e:#}");
+        return Ok(());
+    }
+    crate::fuzz::run_fuzz(crate::fuzz::Args {
+        seconds: FUZZ_SECONDS,
+        ..Default::default()
+    })
+}
+
+/// Seconds per fuzz target in `cargo xtask test`: CI's budget (five targets; `cargo xtask fuzz`
+/// alone defaults to longer runs).
+const FUZZ_SECONDS: u64 = 30;
 
 /// tests/slurm/run.sh: a real single-node Slurm cluster runs a sharded sweep. It exits 77 when it
 /// cannot run here (no slurm-wlm/munge, not root): a skip on a developer's machine, an error on
