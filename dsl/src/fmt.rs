@@ -291,25 +291,8 @@ pub fn variable(name: &str, pattern: bool) -> String {
     }
 }
 
-/// `s` as a DSL string literal: in double quotes, with `"`, backslash, newline and tab escaped.
-pub fn quoted(s: &str) -> String {
-    string(s)
-}
-
-fn string(s: &str) -> String {
-    let mut o = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            '\n' => o.push_str("\\n"),
-            '\t' => o.push_str("\\t"),
-            c => o.push(c),
-        }
-    }
-    o.push('"');
-    o
-}
+pub use crate::literal::quoted;
+use crate::literal::quoted as string;
 
 fn conn_option(c: &ConnOption) -> String {
     let seed = |s: &Option<Spanned<u64>>| match s {

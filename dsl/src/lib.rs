@@ -16,6 +16,7 @@ pub mod ast;
 mod check;
 pub mod diag;
 pub mod fmt;
+mod literal;
 pub mod locate;
 pub mod parse;
 pub mod units;

@@ -395,7 +395,7 @@ fn quote_hint(text: &str, at: usize) -> Option<String> {
     let name = format!("{head}{}", &text[at..end]);
     Some(format!(
         "a variable name with other characters is written in quotes: `{instance}.{}`",
-        crate::fmt::quoted(&name)
+        crate::literal::quoted(&name)
     ))
 }
 

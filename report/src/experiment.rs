@@ -16,11 +16,11 @@ use plotters::style::RGBColor;
 
 use crate::cells::{fmt, md_escape};
 use crate::decimate;
+use crate::document::Ctx;
 use crate::load::{self, Experiment, RunRecord};
 use crate::plots::{self, Panel, Series};
 use crate::sections::{SectionStatus, MAX_PLOT_POINTS};
 use crate::seeds::{self, SeedRun};
-use crate::tables::Ctx;
 
 /// Panels of the figure drawn for an experiment without `plot` statements.
 pub const DEFAULT_PANELS: usize = 4;
@@ -135,7 +135,7 @@ impl Ctx {
         } else {
             e.runs.iter().filter(|r| p.runs.contains(&r.name)).collect()
         };
-        let stem = format!("{}_plot{}", file_stem(&e.name), index + 1);
+        let stem = format!("{}_plot{}", plots::file_stem(&e.name), index + 1);
         self.figure(e, &p.title, &signals, &runs, &stem)
     }
 
@@ -162,7 +162,7 @@ impl Ctx {
             &format!("{}: run {}", e.name, run.name),
             &shown,
             &[run],
-            &format!("{}_logged", file_stem(&e.name)),
+            &format!("{}_logged", plots::file_stem(&e.name)),
         );
         if !text.is_empty() && logged.len() > shown.len() {
             let _ = writeln!(
@@ -433,19 +433,6 @@ pub fn expectations_text(e: &Experiment) -> String {
     }
     md.push('\n');
     md
-}
-
-/// A plan name as a file-name part.
-pub(crate) fn file_stem(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }
 
 /// The Real variables an MCAP file logs on its `/fmu/<instance>` channels, in channel and field

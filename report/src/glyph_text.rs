@@ -6,7 +6,7 @@
 //! 15–18 px every letter then lands up to a pixel off its place, independently of its neighbours,
 //! and gaps of 1–2 px become visibly uneven: "tim e". (The advance widths it lays labels out with
 //! are right.) [`GlyphText`] wraps the bitmap backend and sets text in the report's font
-//! ([`crate::plots::FONT`], DejaVu Sans) itself: the pen advances by the glyph advance plus
+//! ([`FONT`], DejaVu Sans) itself: the pen advances by the glyph advance plus
 //! kerning in floating point and each glyph is rasterised at its fractional position. The SVG
 //! figures need none of this: their text is one `<text>` element per string, set by the viewer.
 //!
@@ -22,7 +22,9 @@ use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind, FontStyle,
 };
 
-use crate::plots::FONT;
+/// Font family name used by every figure (registered from the bundled DejaVu Sans by
+/// [`crate::plots::register_fonts`]).
+pub const FONT: &str = "sans-serif";
 
 /// The bundled DejaVu face for a plotters font style (oblique for italic, as registered).
 fn face(style: FontStyle) -> Option<&'static FontRef<'static>> {

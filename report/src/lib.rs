@@ -14,6 +14,7 @@
 
 pub mod cells;
 pub mod decimate;
+pub mod document;
 pub mod experiment;
 pub mod glyph_text;
 pub mod load;
@@ -43,7 +44,7 @@ pub fn generate(out_dir: &Path) -> anyhow::Result<ReportSummary> {
     }
     let paper = paper::load()?;
     let (experiments, warnings) = load::discover(out_dir);
-    let mut ctx = tables::Ctx::new(out_dir, paper, experiments, warnings);
+    let mut ctx = document::Ctx::new(out_dir, paper, experiments, warnings);
     let md = ctx.render();
     let report = out_dir.join("report.md");
     std::fs::write(&report, md)

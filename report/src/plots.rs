@@ -14,8 +14,20 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::glyph_text::GlyphText;
 
-/// Font family name used by every figure (registered from the bundled DejaVu Sans).
-pub const FONT: &str = "sans-serif";
+pub use crate::glyph_text::FONT;
+
+/// A plan name as a file-name part (of the figures' file names).
+pub(crate) fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
 
 /// Colours of the two compared controllers: baseline (LQR/LQG) and proposed (FLQR/FLQG).
 pub const BASELINE: RGBColor = RGBColor(31, 119, 180);

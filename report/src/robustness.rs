@@ -11,11 +11,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::cells::fmt;
+use crate::document::Ctx;
 use crate::load::{Experiment, RunRecord};
 use crate::plots::{self, Heatmap, Palette};
 use crate::sections::SectionStatus;
 use crate::stats;
-use crate::tables::Ctx;
 
 pub const ROA: [&str; 2] = ["robustness_roa", "robustness_roa_noisy"];
 pub const MISMATCH: [&str; 2] = ["robustness_mismatch", "robustness_mismatch_noisy"];

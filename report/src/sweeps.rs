@@ -11,9 +11,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use crate::document::Ctx;
 use crate::load::{Experiment, RunRecord};
 use crate::plots::{Heatmap, Palette};
-use crate::tables::Ctx;
 
 /// Grids up to this many cells get their values written in the cells.
 const ANNOTATE_MAX_CELLS: usize = 144;
@@ -249,10 +249,10 @@ impl Ctx {
                 h.annotate = h.xs.len() * h.ys.len() <= ANNOTATE_MAX_CELLS;
                 let stem = format!(
                     "{}_{}map{}",
-                    crate::experiment::file_stem(&e.name),
+                    crate::plots::file_stem(&e.name),
                     v.map_or(String::new(), |v| format!(
                         "{}_",
-                        crate::experiment::file_stem(v)
+                        crate::plots::file_stem(v)
                     )),
                     m_index + 1
                 );

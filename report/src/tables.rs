@@ -4,12 +4,12 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
 use crate::cells::*;
 use crate::decimate;
+use crate::document::Ctx;
 use crate::load::{self, Experiment, RunRecord};
-use crate::paper::{PaperNumbers, PaperTable, PAPER_NUMBERS_PATH};
+use crate::paper::{PaperTable, PAPER_NUMBERS_PATH};
 use crate::plots::{self, Heatmap, IntervalPanel, IntervalPanels, Palette, Panel, Series};
 use crate::sections::{
     SectionStatus, CONSTANTS, HGO_SCAN, IDEAL, MAX_PLOT_POINTS, MONTE_CARLO, REALISTIC,
@@ -18,17 +18,6 @@ use crate::stats::{self, Interval};
 
 /// The experiments the report has sections for; any other is listed under "Other".
 const PAPER_EXPERIMENTS: [&str; 5] = [IDEAL, REALISTIC, MONTE_CARLO, HGO_SCAN, CONSTANTS];
-
-/// The report under construction.
-pub struct Ctx {
-    pub out_dir: PathBuf,
-    pub fig_dir: PathBuf,
-    pub paper: PaperNumbers,
-    pub experiments: BTreeMap<String, Experiment>,
-    pub warnings: Vec<String>,
-    pub figures: Vec<PathBuf>,
-    pub sections: Vec<(String, SectionStatus)>,
-}
 
 impl Ctx {
     /// The experiment called `name`, or `None` after writing "not run" and recording the section
@@ -49,23 +38,6 @@ impl Ctx {
                 .push((title.to_string(), SectionStatus::NotRun));
         }
         e
-    }
-
-    pub fn new(
-        out_dir: &Path,
-        paper: PaperNumbers,
-        experiments: BTreeMap<String, Experiment>,
-        warnings: Vec<String>,
-    ) -> Ctx {
-        Ctx {
-            out_dir: out_dir.to_path_buf(),
-            fig_dir: out_dir.join("figures"),
-            paper,
-            experiments,
-            warnings,
-            figures: Vec::new(),
-            sections: Vec::new(),
-        }
     }
 
     pub(crate) fn save(&mut self, fig: &impl plots::Figure, stem: &str) -> Option<String> {

@@ -35,13 +35,7 @@ pub const OVERSIZE: &[(&str, usize)] = &[
 
 /// Module cycles there were when the rule came (issue 28), as the check prints them; breaking
 /// one removes its line here, and a new cycle fails the check.
-pub const KNOWN_CYCLES: &[&str] = &[
-    "dsl: fmt ↔ parse",
-    "fmu/export-kit: access ↔ instance",
-    "report: experiment ↔ sweeps",
-    "report: glyph_text ↔ plots",
-    "report: robustness ↔ tables",
-];
+pub const KNOWN_CYCLES: &[&str] = &["fmu/export-kit: access ↔ instance"];
 
 /// Child modules that `text` declares test-only (`#[cfg(test)]` then `mod name;`).
 fn test_only_children(text: &str) -> Vec<String> {
