@@ -28,14 +28,13 @@ pub const MAX_LINES: usize = 1000;
 pub const OVERSIZE: &[(&str, usize)] = &[
     ("bench/src/main.rs", 1400),
     ("dsl/src/parse.rs", 1140),
-    ("fmu/export-kit/src/instance.rs", 1050),
     ("plan/src/lib.rs", 1140),
     ("report/src/tables.rs", 1160),
 ];
 
 /// Module cycles there were when the rule came (issue 28), as the check prints them; breaking
 /// one removes its line here, and a new cycle fails the check.
-pub const KNOWN_CYCLES: &[&str] = &["fmu/export-kit: access ↔ instance"];
+pub const KNOWN_CYCLES: &[&str] = &[];
 
 /// Child modules that `text` declares test-only (`#[cfg(test)]` then `mod name;`).
 fn test_only_children(text: &str) -> Vec<String> {

@@ -11,7 +11,7 @@
 //! reports it with the same message — so the tables only ever decide *how fast* a call
 //! succeeds, never *whether* it does.
 
-use crate::instance::{allowed, State};
+use crate::lifecycle::{allowed, State};
 use crate::model::{Kind, ModelDef};
 
 /// The settable range of one Real in one state, within the finite doubles: ±`f64::MAX` when

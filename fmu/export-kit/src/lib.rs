@@ -26,6 +26,7 @@ mod access;
 pub mod describe;
 pub mod identity;
 pub mod instance;
+mod lifecycle;
 pub mod model;
 #[cfg(feature = "package")]
 pub mod package;
