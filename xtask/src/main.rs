@@ -52,7 +52,8 @@ enum Command {
     Docs(docs::Args),
     /// Run the fuzz targets (fuzz/, cargo-fuzz on nightly) for a fixed time budget each
     Fuzz(fuzz::Args),
-    /// The code-shape checks of `cargo xtask test`: no module cycles, no oversized file
+    /// The code-shape checks of `cargo xtask test`: crate dependencies against ARCHITECTURE.md,
+    /// no module cycles, no oversized file
     Tidy,
 }
 
@@ -66,6 +67,6 @@ fn main() -> anyhow::Result<()> {
         Command::Wine(args) => wine::run_wine(args),
         Command::Docs(args) => docs::run_docs(args),
         Command::Fuzz(args) => fuzz::run_fuzz(args),
-        Command::Tidy => tidy::run(),
+        Command::Tidy => arch::check().and_then(|()| tidy::run()),
     }
 }
