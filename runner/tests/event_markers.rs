@@ -3,41 +3,16 @@
 //! to the same points, in the same order, for every example plan (with the DSL's
 //! modelDescription fixtures, so no FMU needs to be built).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{example_scripts, fixture_options};
 
 use dipc_runner::stimuli::EventSchedule;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn load(path: &Path) -> Result<fmi2_md::ModelDescription, String> {
-    let stem = path.file_stem().ok_or("no file name")?.to_string_lossy();
-    let xml = std::fs::read_to_string(root().join(format!("dsl/tests/fixtures/{stem}.xml")))
-        .map_err(|e| format!("no fixture for {stem}: {e}"))?;
-    fmi2_md::ModelDescription::from_xml(&xml).map_err(|e| e.to_string())
-}
-
-fn example_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            example_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "dipc") {
-            out.push(p);
-        }
-    }
-}
-
 #[test]
 fn the_report_marks_every_event_the_master_applies_at_its_point() {
-    let options = dipc_dsl::CompileOptions {
-        fmu_search_path: vec![root().join("dsl/tests/fixtures/fmu")],
-        load_description: &load,
-    };
-    let mut files = Vec::new();
-    example_files(&root().join("examples"), &mut files);
-    files.sort();
+    let options = fixture_options();
+    let files = example_scripts();
     let mut marked = 0;
     for f in &files {
         let Ok(plan) = dipc_dsl::compile_file(f, &options) else {

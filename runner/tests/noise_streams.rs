@@ -5,46 +5,16 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 
 use common::*;
 use dipc_plan::*;
 use dipc_runner::master::{simulate, RunContext};
 use dipc_runner::stimuli::NoiseSource;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// The DSL's modelDescription fixtures (kept equal to the packaged FMUs by `dsl_fixtures.rs`), so
-/// the examples compile without built FMUs.
-fn load(path: &Path) -> Result<fmi2_md::ModelDescription, String> {
-    let stem = path.file_stem().ok_or("no file name")?.to_string_lossy();
-    let xml = std::fs::read_to_string(root().join(format!("dsl/tests/fixtures/{stem}.xml")))
-        .map_err(|e| format!("no fixture for {stem}: {e}"))?;
-    fmi2_md::ModelDescription::from_xml(&xml).map_err(|e| e.to_string())
-}
-
-fn example_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap() {
-        let p = e.unwrap().path();
-        if p.is_dir() {
-            example_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "dipc") {
-            out.push(p);
-        }
-    }
-}
-
 #[test]
 fn no_two_noise_streams_of_any_example_plan_coincide() {
-    let options = dipc_dsl::CompileOptions {
-        fmu_search_path: vec![root().join("dsl/tests/fixtures/fmu")],
-        load_description: &load,
-    };
-    let mut files = Vec::new();
-    example_files(&root().join("examples"), &mut files);
-    files.sort();
+    let options = fixture_options();
+    let files = example_scripts();
     let mut streams_of = BTreeMap::new();
     for f in &files {
         let plan =
@@ -239,10 +209,7 @@ fn the_monte_carlo_streams_are_uncorrelated_across_channels_repetitions_and_lags
         level: NoiseLevel::Std(1.0),
         seed,
     };
-    let options = dipc_dsl::CompileOptions {
-        fmu_search_path: vec![root().join("dsl/tests/fixtures/fmu")],
-        load_description: &load,
-    };
+    let options = fixture_options();
     let plan = dipc_dsl::compile_file(&root().join("examples/paper_realistic_mc.dipc"), &options)
         .unwrap_or_else(|d| panic!("{d}"));
     let offsets: std::collections::BTreeSet<u64> =

@@ -17,6 +17,46 @@ pub mod counting;
 pub const LAG_XML: &str =
     include_str!("../../../fmu/fmi2-import/tests/fixtures/lag_modelDescription.xml");
 
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The DSL's modelDescription fixtures (kept equal to the packaged FMUs by `dsl_fixtures.rs`), so
+/// the examples compile without built FMUs.
+pub fn load_fixture(path: &Path) -> Result<fmi2_md::ModelDescription, String> {
+    let stem = path.file_stem().ok_or("no file name")?.to_string_lossy();
+    let xml = std::fs::read_to_string(root().join(format!("dsl/tests/fixtures/{stem}.xml")))
+        .map_err(|e| format!("no fixture for {stem}: {e}"))?;
+    fmi2_md::ModelDescription::from_xml(&xml).map_err(|e| e.to_string())
+}
+
+/// The options that compile the examples against [`load_fixture`].
+pub fn fixture_options() -> dipc_dsl::CompileOptions<'static> {
+    dipc_dsl::CompileOptions {
+        fmu_search_path: vec![root().join("dsl/tests/fixtures/fmu")],
+        load_description: &load_fixture,
+    }
+}
+
+/// Every `*.dipc` under `examples/` (recursively), sorted.
+pub fn example_scripts() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "dipc") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(&root().join("examples"), &mut out);
+    out.sort();
+    out
+}
+
 pub fn scratch_dir() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dipc-runner-tests");
     std::fs::create_dir_all(&d).unwrap();
