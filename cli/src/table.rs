@@ -115,20 +115,9 @@ fn aggregate_cell(units: &Presentation, report: &PlanReport, group: &str) -> Str
     }
 }
 
-/// The run's group across seeds (as `dipc_plan::expect::group_name` names it): its name without the `seedK` part (variant and sweep point).
+/// The run's group across seeds: its name without the `seedK` part (variant and sweep point).
 fn group_of(r: &RunReport) -> Option<String> {
-    let seed = r.labels.get("seed")?;
-    let seed_part = format!("seed{seed}");
-    let parts: Vec<&str> = r
-        .name
-        .split('#')
-        .filter(|p| *p != seed_part.as_str())
-        .collect();
-    Some(if parts.is_empty() {
-        "all seeds".into()
-    } else {
-        parts.join("#")
-    })
+    dipc_plan::expect::seed_group(&r.name, &r.labels)
 }
 
 /// Per group with more than one seed: `mean ± half-width (n)` of each metric over the runs that

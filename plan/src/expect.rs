@@ -99,16 +99,22 @@ pub fn is_true(v: f64) -> bool {
 /// `LQR`, `LQR#R=1kΩ#seed2` → `LQR#R=1kΩ`; only seeds: `all seeds`); a run without a `seed`
 /// label is its own group, named as the run.
 pub fn group_name(run: &RunResult) -> String {
-    let Some(seed) = run.labels.get("seed") else {
-        return run.name.clone();
-    };
-    let seed_part = format!("seed{seed}");
-    let parts: Vec<&str> = run.name.split('#').filter(|p| *p != seed_part).collect();
-    if parts.is_empty() {
+    seed_group(&run.name, &run.labels).unwrap_or_else(|| run.name.clone())
+}
+
+/// The group across seeds of the run `name` with `labels` ([`group_name`]); `None` when the run
+/// has no `seed` label. The runner's table and the report name groups with this too.
+pub fn seed_group(
+    name: &str,
+    labels: &std::collections::BTreeMap<String, String>,
+) -> Option<String> {
+    let seed_part = format!("seed{}", labels.get("seed")?);
+    let parts: Vec<&str> = name.split('#').filter(|p| *p != seed_part).collect();
+    Some(if parts.is_empty() {
         "all seeds".into()
     } else {
         parts.join("#")
-    }
+    })
 }
 
 /// The runs' groups in order of their first run, each with its runs in plan order.

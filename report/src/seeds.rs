@@ -78,18 +78,7 @@ pub struct SeedGroup {
 
 /// The run's group across seeds: its name without the `seedK` part; `None` without a seed label.
 pub fn group_name(run: &SeedRun) -> Option<String> {
-    let seed = run.labels.get("seed")?;
-    let seed_part = format!("seed{seed}");
-    let parts: Vec<&str> = run
-        .name
-        .split('#')
-        .filter(|p| *p != seed_part.as_str())
-        .collect();
-    Some(if parts.is_empty() {
-        "all seeds".into()
-    } else {
-        parts.join("#")
-    })
+    dipc_plan::expect::seed_group(&run.name, &run.labels)
 }
 
 /// The groups in first-run order, or `None` when a run has no seed or no group has two runs
