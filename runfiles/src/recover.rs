@@ -120,7 +120,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovery, RecoverError> {
             path: input.to_path_buf(),
         });
     }
-    if matches!(mcap::Summary::read(&bytes), Ok(Some(_))) {
+    if finalized_summary(&bytes) {
         return Ok(Recovery {
             already_complete: true,
             messages: 0,
@@ -303,6 +303,46 @@ fn chunk_records(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec
         rest = tail;
     }
     Ok(kept)
+}
+
+/// Whether `bytes` end in a footer whose summary section reads as whole records: a finalized file,
+/// nothing to recover. Framed here, as the chunks are: `mcap::Summary::read` panics on a short
+/// record in a damaged summary (found by the mcap_recover fuzz target).
+fn finalized_summary(bytes: &[u8]) -> bool {
+    // footer record: opcode, u64 length (20), summary start, summary offset start, crc
+    const FOOTER: usize = 1 + 8 + 8 + 8 + 4;
+    let magic = mcap::MAGIC.len();
+    let Some(footer_at) = bytes.len().checked_sub(FOOTER + magic) else {
+        return false;
+    };
+    if footer_at < magic
+        || !bytes.ends_with(mcap::MAGIC)
+        || bytes[footer_at] != mcap::records::op::FOOTER
+    {
+        return false;
+    }
+    let start = u64::from_le_bytes(
+        bytes[footer_at + 9..footer_at + 17]
+            .try_into()
+            .expect("8 bytes"),
+    );
+    let Ok(start) = usize::try_from(start) else {
+        return false;
+    };
+    if start < magic || start >= footer_at {
+        return false;
+    }
+    let mut rest = &bytes[start..footer_at];
+    while !rest.is_empty() {
+        let Some((op, body, tail)) = split_record(rest) else {
+            return false;
+        };
+        if parse_record(op, body).is_err() {
+            return false;
+        }
+        rest = tail;
+    }
+    true
 }
 
 /// Opcode and body of the record at the front of `bytes`, and the bytes after it; `None` when

@@ -155,3 +155,14 @@ fn a_truncated_attachment_in_the_summary_is_not_finalized_and_does_not_panic() {
         "a file without dipc.run is not a finished run"
     );
 }
+
+/// A file whose footer points at a summary with a record cut short (found by the fuzz target
+/// in CI): deciding whether it is already complete must not panic in `mcap::Summary::read`.
+#[test]
+fn a_damaged_summary_is_recovered_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.mcap");
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/damaged_summary.mcap");
+    // Recovered or refused with a reason: either way, an answer and no panic.
+    let _ = recover(&input, &out);
+}

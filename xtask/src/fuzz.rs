@@ -39,6 +39,10 @@ pub struct Args {
     /// wrap harmlessly in release builds.
     #[arg(long)]
     pub debug_assertions: bool,
+    /// libFuzzer's random seed (default: a new one each run). `cargo xtask test` fixes it, so
+    /// that a crash CI finds starts from the same mutations when it is rerun here.
+    #[arg(long)]
+    pub seed: Option<u64>,
 }
 
 impl Default for Args {
@@ -47,6 +51,7 @@ impl Default for Args {
             seconds: DEFAULT_SECONDS,
             only: Vec::new(),
             debug_assertions: false,
+            seed: None,
         }
     }
 }
@@ -194,6 +199,7 @@ fn run_target(
         .arg(format!("-max_total_time={seconds}"))
         .arg(format!("-timeout={INPUT_TIMEOUT_SECONDS}"))
         .arg(format!("-rss_limit_mb={RSS_LIMIT_MB}"))
+        .args(args.seed.map(|n| format!("-seed={n}")))
         // After cargo-fuzz's own -artifact_prefix (fuzz/artifacts/), which libFuzzer overrides
         // with the last one given: reproducers stay out of the tree.
         .arg(format!("-artifact_prefix={}/", artifacts.display()))

@@ -123,6 +123,7 @@ fn fuzz(skip: bool) -> Result<()> {
     }
     crate::fuzz::run_fuzz(crate::fuzz::Args {
         seconds: FUZZ_SECONDS,
+        seed: Some(FUZZ_SEED),
         ..Default::default()
     })
 }
@@ -130,6 +131,9 @@ fn fuzz(skip: bool) -> Result<()> {
 /// Seconds per fuzz target in `cargo xtask test`: CI's budget (five targets; `cargo xtask fuzz`
 /// alone defaults to longer runs).
 const FUZZ_SECONDS: u64 = 30;
+
+/// libFuzzer's seed in `cargo xtask test` (`cargo xtask fuzz --seed 1` starts the same way).
+const FUZZ_SEED: u64 = 1;
 
 /// tests/slurm/run.sh: a real single-node Slurm cluster runs a sharded sweep. It exits 77 when it
 /// cannot run here (no slurm-wlm/munge, not root): a skip on a developer's machine, an error on
